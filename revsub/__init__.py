@@ -1,0 +1,3 @@
+"""revsub: smooth solids of revolution by Morin–Warren–Weimer subdivision."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,260 @@
+"""Surfaces of revolution (section 3.2 of Morin, Warren and Weimer 2001).
+
+A profile polygon ``profile`` (n, 2) float64 of (x, z) points, x = distance from the z axis, with
+one initial tension per segment, is revolved around the z axis with M = ``segments`` copies. The
+control mesh is eq. (16): copy i is the profile turned by 2πi/M with its x scaled by
+c = β csc β, β = 2π/M; the tension around the axis is cos(2π/M), so every cross-section of the
+limit is an exact circle and the limit surface passes through the limit profile.
+
+Kinds of profile:
+
+- ``"closed"``: a closed polygon off the axis, revolved through 2π (genus 1).
+- ``"axis"``: an open polygon whose two end points lie on the axis. With ``poles="pi"`` the
+  profile is mirrored into a polygon symmetric about the axis and revolved through π (the paper's
+  single-sheeted construction; poles are degenerate quads during subdivision, Fig. 10). With
+  ``poles="interpolate"`` the open profile is revolved through 2π with the interpolating end rule.
+  Either way each pole is one vertex of the output.
+- ``"open"``: any other open profile, an open sheet with the end rule ``ends``.
+
+The surface is a tensor product, so its level-K mesh is the outer product of the level-K profile
+and the level-K circle polygon (`revolve`, the fast path); `revolution_cage` builds the quad mesh of
+eq. (16) for the general kernel, which must agree with it (tests/test_revolve.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .curve import _check_curve, limit_curve, subdivide_curve
+
+KINDS = ("axis", "closed", "open")
+POLES = ("pi", "interpolate")
+
+
+@dataclass(frozen=True)
+class RevolvedMesh:
+    """The output of `revolve`.
+
+    vertices (N, 3) float64; normals (N, 3) float64 unit, outward (limit-surface normals);
+    quads (Q, 4) int64 and triangles (T, 3) int64 (the fans around poles), all counter-clockwise
+    seen from outside; profile (n_K, 2) float64, the profile samples (limit points with
+    ``limit=True``) that every ring is built on; ring (R, 2) float64, the unit circle samples
+    (cos φ, sin φ); pole_rows: indices of profile samples that collapsed into a pole vertex.
+    """
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    quads: np.ndarray
+    triangles: np.ndarray
+    profile: np.ndarray
+    ring: np.ndarray
+    closed_profile: bool
+
+    def triangulate(self) -> np.ndarray:
+        """All faces as triangles (F, 3) int64, counter-clockwise from outside.
+
+        Each quad is split along the diagonal from its corner 0 to corner 2.
+        """
+        q = self.quads
+        split = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]], axis=0)
+        return np.concatenate([self.triangles, split], axis=0)
+
+
+def _profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
+    """The polygon and curve rule that generate the profile direction."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    if poles not in POLES:
+        raise ValueError(f"poles must be one of {POLES}, got {poles!r}")
+    closed = kind == "closed"
+    p, t = _check_curve(profile, tensions, closed, ends if kind == "open" else "interpolate")
+    if p.shape[1] != 2:
+        raise ValueError(f"a profile has shape (n, 2) of (x, z) points, got {p.shape}")
+    if kind == "axis":
+        if p[0, 0] != 0.0 or p[-1, 0] != 0.0:
+            raise ValueError("an axis profile starts and ends on the axis (x = 0)")
+        if poles == "pi":
+            # Mirror into a closed polygon symmetric about the axis: vertex j's partner is −j mod N.
+            mirrored = p[-2:0:-1] * np.array([-1.0, 1.0])
+            return np.concatenate([p, mirrored]), np.concatenate([t, t[::-1]]), True, "interpolate"
+        return p, t, False, "interpolate"
+    return p, t, closed, ends
+
+
+def _sample_count(n: int, levels: int, kind: str, poles: str, ends: str) -> int:
+    L = 2**levels
+    if kind == "closed":
+        return n * L
+    if kind == "open" and ends == "extend":
+        return (n - 3) * L + 1
+    return (n - 1) * L + 1
+
+
+def revolve(
+    profile,
+    tensions,
+    segments: int,
+    levels: int,
+    *,
+    kind: str = "axis",
+    poles: str = "pi",
+    ends: str = "interpolate",
+    limit: bool = True,
+) -> RevolvedMesh:
+    """Revolve a profile polygon and subdivide it ``levels`` times (the separable fast path).
+
+    profile: (n, 2) float64 (x, z); tensions: (n_seg,) float64 initial tensions ≥ −1 (n_seg = n
+    for ``kind="closed"``, else n − 1), or a scalar. segments: M ≥ 3 (even for the π-revolve).
+    limit: project the vertices onto the limit surface (exact), otherwise keep the level-K control
+    mesh. Normals are always the limit surface's.
+
+    Output sizes, with R = M·2^K rings points and T profile samples (T = n·2^K closed,
+    (n−1)·2^K + 1 axis/interpolate, (n−3)·2^K + 1 extend): vertices R·T, less R − 1 for every end
+    on the axis; quads R·(T − 1) (R·T closed) less R for every pole, which gives R triangles.
+    Consecutive profile samples that coincide (the middle of a sharp, triple point with
+    ``limit=False``) are welded and their zero-area faces dropped.
+    """
+    M = int(segments)
+    if M != segments or M < 3:
+        raise ValueError(f"segments must be a whole number >= 3, got {segments!r}")
+    if kind == "axis" and poles == "pi" and M % 2:
+        raise ValueError(f"the pi-revolve needs an even number of segments, got {M}")
+    if int(levels) != levels or levels < 0:
+        raise ValueError("levels must be a whole number >= 0")
+    poly, ptens, closed, rule = _profile_polygon(profile, tensions, kind, poles, ends)
+    n_user = np.asarray(profile).shape[0]
+
+    # The circle polygon of eq. (16): a regular M-gon of radius c = β csc β.
+    beta = 2.0 * np.pi / M
+    ang = beta * np.arange(M)
+    circle = np.stack([np.cos(ang), np.sin(ang)], axis=1) * (beta / np.sin(beta))
+    cK, ct = subdivide_curve(circle, np.full(M, np.cos(beta)), levels, closed=True)
+    ring, _ = limit_curve(cK, ct, closed=True)  # the unit circle at uniform angles, to rounding
+    pos_ring = ring if limit else cK
+
+    pK, pt = subdivide_curve(poly, ptens, levels, closed=closed, ends=rule)
+    lp, tangent = limit_curve(pK, pt, closed=closed, ends=rule)
+    samples = lp if limit else pK[1:-1] if (not closed and rule == "extend") else pK
+    if kind == "axis" and poles == "pi":
+        T = (n_user - 1) * 2**levels + 1  # the half from pole to pole
+        samples, tangent = samples[:T], tangent[:T]
+    samples = samples.copy()
+    return _build(samples, tangent, ring, pos_ring, closed=(kind == "closed"))
+
+
+def _build(samples, tangent, ring, pos_ring, *, closed: bool) -> RevolvedMesh:
+    """Combine profile samples (T, 2) and ring points (R, 2) into the welded, oriented mesh."""
+    T = samples.shape[0]
+    R = ring.shape[0]
+    # Weld coinciding consecutive samples (sharp points with limit off), keep their tangent.
+    scale = max(float(np.abs(samples).max()), 1e-300)
+    keep = np.ones(T, dtype=bool)
+    same = np.all(np.abs(np.diff(samples, axis=0)) <= 1e-13 * scale, axis=1)
+    keep[1:] = ~same
+    if closed and T > 1 and np.all(np.abs(samples[-1] - samples[0]) <= 1e-13 * scale):
+        keep[-1] = False
+    samples, tangent = samples[keep], tangent[keep]
+    T = samples.shape[0]
+    pole = samples[:, 0] == 0.0
+    if not closed:
+        pole &= (np.arange(T) == 0) | (np.arange(T) == T - 1)
+    else:
+        pole[:] = False
+    # Outward: the winding below is outward when the profile, closed along the axis, runs
+    # counter-clockwise in the (x, z) plane (positive shoelace area); otherwise flip it.
+    x, z = samples[:, 0], samples[:, 1]
+    xn, zn = (np.roll(x, -1), np.roll(z, -1))
+    area = (
+        0.5 * np.sum(x * zn - xn * z) if closed else 0.5 * np.sum(x[:-1] * z[1:] - x[1:] * z[:-1])
+    )
+    sign = 1.0 if area >= 0 else -1.0
+
+    # Vertex ids: pole rows are one vertex each, other rows R vertices.
+    row_size = np.where(pole, 1, R)
+    row_start = np.concatenate([[0], np.cumsum(row_size)[:-1]])
+    N = int(row_size.sum())
+    verts = np.empty((N, 3))
+    normals = np.empty((N, 3))
+    nrm_r, nrm_z = sign * tangent[:, 1], -sign * tangent[:, 0]  # right-hand normal of the profile
+    rows = np.flatnonzero(~pole)
+    if rows.size:
+        idx = row_start[rows][:, None] + np.arange(R)[None, :]
+        verts[idx, 0] = samples[rows, 0][:, None] * pos_ring[None, :, 0]
+        verts[idx, 1] = samples[rows, 0][:, None] * pos_ring[None, :, 1]
+        verts[idx, 2] = samples[rows, 1][:, None]
+        normals[idx, 0] = nrm_r[rows][:, None] * ring[None, :, 0]
+        normals[idx, 1] = nrm_r[rows][:, None] * ring[None, :, 1]
+        normals[idx, 2] = nrm_z[rows][:, None]
+    for r in np.flatnonzero(pole):
+        verts[row_start[r]] = (0.0, 0.0, samples[r, 1])
+        normals[row_start[r]] = (0.0, 0.0, np.sign(nrm_z[r]) if nrm_z[r] != 0 else 1.0)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+
+    # Faces between consecutive rows (and last → first for a closed profile).
+    pairs = [(t, t + 1) for t in range(T - 1)]
+    if closed:
+        pairs.append((T - 1, 0))
+    phi = np.arange(R)
+    quads, tris = [], []
+    for t0, t1 in pairs:
+        a = row_start[t0] + (0 if pole[t0] else phi)
+        b = row_start[t0] + (0 if pole[t0] else (phi + 1) % R)
+        c = row_start[t1] + (0 if pole[t1] else (phi + 1) % R)
+        d = row_start[t1] + (0 if pole[t1] else phi)
+        a, b, c, d = (np.broadcast_to(k, (R,)) for k in (a, b, c, d))
+        if pole[t0] and pole[t1]:
+            continue
+        if pole[t0]:
+            tris.append(np.stack([a, c, d], axis=1))
+        elif pole[t1]:
+            tris.append(np.stack([a, b, c], axis=1))
+        else:
+            quads.append(np.stack([a, b, c, d], axis=1))
+    quads = np.concatenate(quads).astype(np.int64) if quads else np.zeros((0, 4), np.int64)
+    tris = np.concatenate(tris).astype(np.int64) if tris else np.zeros((0, 3), np.int64)
+    if sign < 0:
+        quads = quads[:, ::-1].copy()
+        tris = tris[:, ::-1].copy()
+    return RevolvedMesh(verts, normals, quads, tris, samples, ring, closed)
+
+
+def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", poles: str = "pi"):
+    """The control mesh of eq. (16) for the general quad kernel.
+
+    Returns (vertices (N, 3) float64, quads (F, 4) int64, tensions (F, 2) float64). Column 0 of
+    the tensions runs around the axis (cos(2π/M)), column 1 along the profile. For the π-revolve
+    the M/2 copies of the mirrored polygon are joined back to copy 0 with vertex j matched to its
+    mirror partner −j mod N; the pole copies stay distinct vertices (degenerate quads, Fig. 10).
+    Only the interpolating end rule exists on meshes with boundary (``kind="open"`` with
+    ``ends="extend"`` has no cage).
+    """
+    M = int(segments)
+    poly, ptens, closed, _ = _profile_polygon(profile, tensions, kind, poles, "interpolate")
+    n = poly.shape[0]
+    beta = 2.0 * np.pi / M
+    c = beta / np.sin(beta)
+    pi_revolve = kind == "axis" and poles == "pi"
+    copies = M // 2 if pi_revolve else M
+    ang = beta * np.arange(copies)
+    verts = np.empty((copies, n, 3))
+    verts[:, :, 0] = c * np.cos(ang)[:, None] * poly[None, :, 0]
+    verts[:, :, 1] = c * np.sin(ang)[:, None] * poly[None, :, 0]
+    verts[:, :, 2] = poly[None, :, 1]
+    vid = np.arange(copies * n).reshape(copies, n)
+    n_seg = n if closed else n - 1
+    j = np.arange(n_seg)
+    quads = []
+    for i in range(copies):
+        a, d = vid[i, j], vid[i, (j + 1) % n]
+        if i + 1 < copies:
+            b, cc = vid[i + 1, j], vid[i + 1, (j + 1) % n]
+        elif pi_revolve:
+            b, cc = vid[0, (-j) % n], vid[0, (-(j + 1)) % n]
+        else:
+            b, cc = vid[0, j], vid[0, (j + 1) % n]
+        quads.append(np.stack([a, b, cc, d], axis=1))
+    quads = np.concatenate(quads).astype(np.int64)
+    tens = np.stack([np.full(quads.shape[0], np.cos(beta)), np.tile(ptens, copies)], axis=1)
+    return verts.reshape(-1, 3), quads, tens
