@@ -67,7 +67,10 @@ def distance_to_cone(v, r, h):
     d = np.array([-r, h]) / np.hypot(r, h)
     rel = np.stack([rho - r, v[:, 2]], axis=1)
     along = rel @ d
-    side = np.where((along >= -1e-12) & (along <= np.hypot(r, h) + 1e-12),
-                    np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0]), np.inf)
+    side = np.where(
+        (along >= -1e-12) & (along <= np.hypot(r, h) + 1e-12),
+        np.abs(rel[:, 0] * d[1] - rel[:, 1] * d[0]),
+        np.inf,
+    )
     base = np.where(rho <= r + 1e-12, np.abs(v[:, 2]), np.inf)
     return np.minimum(side, base)

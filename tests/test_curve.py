@@ -39,7 +39,11 @@ def test_non_uniform_vertex_rule_eq13():
     tens = np.ones(8)
     tens[3], tens[4] = 0.2, 1.9  # the segments left and right of vertex 4 (Fig. 4)
     a, b = np.sqrt(1.2 / 2), np.sqrt(2.9 / 2)
-    for j, expected in ((3, 1 / (4 + 4 * a)), (4, 1 - 1 / (4 + 4 * a) - 1 / (4 + 4 * b)), (5, 1 / (4 + 4 * b))):
+    for j, expected in (
+        (3, 1 / (4 + 4 * a)),
+        (4, 1 - 1 / (4 + 4 * a) - 1 / (4 + 4 * b)),
+        (5, 1 / (4 + 4 * b)),
+    ):
         p[:] = 0
         p[j] = 1
         out, _ = subdivide_curve(p, tens, 1, closed=True)
@@ -135,7 +139,9 @@ def test_linear_precision_and_affine_invariance(closed):
         lin = np.arange(n, dtype=float)[:, None] * 0.7 - 2.0
         pk, tk = subdivide_curve(lin, np.full(n - 1, 3.0), 4)
         lp, _ = limit_curve(pk, tk)
-        np.testing.assert_allclose(lp[:, 0], np.linspace(-2.0, 0.7 * (n - 1) - 2.0, pk.shape[0]), atol=1e-13)
+        np.testing.assert_allclose(
+            lp[:, 0], np.linspace(-2.0, 0.7 * (n - 1) - 2.0, pk.shape[0]), atol=1e-13
+        )
     # affine invariance with random tensions
     p = RNG.normal(size=(n, 3))
     A = RNG.normal(size=(3, 3))
@@ -157,7 +163,9 @@ def test_rounds_compose():
     np.testing.assert_array_equal(ta, tb)
 
 
-@pytest.mark.parametrize("closed,ends", [(True, "interpolate"), (False, "interpolate"), (False, "extend")])
+@pytest.mark.parametrize(
+    "closed,ends", [(True, "interpolate"), (False, "interpolate"), (False, "extend")]
+)
 def test_limit_points_are_level_invariant_with_non_uniform_tensions(closed, ends):
     n = 8
     p = RNG.normal(size=(n, 3))
@@ -172,14 +180,18 @@ def test_limit_points_are_level_invariant_with_non_uniform_tensions(closed, ends
 
 
 def test_limit_points_match_deep_subdivision():
-    # The limit of a vertex between segments of different tension: the product method against
-    # 22 more rounds of the scheme itself (control points converge like 4^-k).
-    n = 7
-    p = RNG.normal(size=(n, 2))
+    # The limit of vertices between segments of different tension: the product method against
+    # more rounds of the scheme itself. Control points converge like 4^-k, so the distance to our
+    # limit must fall 16-fold every two levels, down to rounding.
+    p = np.random.default_rng(3).normal(size=(7, 2))
     t = np.array([-1.0, 0.0, 0.2, 1.9, 10.0, 100.0, 1.0])
     lp, _ = limit_curve(p, t, closed=True)
-    deep, _ = subdivide_curve(p, t, 22, closed=True)
-    np.testing.assert_allclose(deep[:: 2**22], lp, atol=5e-12)
+    err = {}
+    for k in (14, 16, 18):
+        deep, _ = subdivide_curve(p, t, k, closed=True)
+        err[k] = np.abs(deep[:: 2**k] - lp).max()
+    assert 12 < err[14] / err[16] < 20 and 8 < err[16] / err[18] < 20
+    assert err[18] < 1e-10  # a wrong limit would stall at its own error instead
 
 
 def test_bad_input_is_refused():
