@@ -184,6 +184,8 @@ def vertex_limit_masks(left, right):
     for r in range(PRODUCT_ROUNDS - 1, -1, -1):
         lim = np.einsum("bi,bij->bj", lim, mats[r])
         tan = np.einsum("bi,bij->bj", tan, mats[r]) * 2.0  # undo the tangent's eigenvalue 1/2
+        # keep the weights summing to 0 (rounding would otherwise grow 2-fold a round)
+        tan -= tan.sum(axis=1, keepdims=True) * (np.array([1.0, 4.0, 1.0]) / 6.0)
     return lim, tan
 
 
@@ -209,6 +211,7 @@ def end_tangent_mask(first, second):
     tan = np.tile(np.array([-1.0, 1.0, 0.0]), (B, 1))
     for r in range(PRODUCT_ROUNDS - 1, -1, -1):
         tan = np.einsum("bi,bij->bj", tan, mats[r]) * 2.0
+        tan -= tan.sum(axis=1, keepdims=True) * np.array([1.0, 0.0, 0.0])  # see vertex_limit_masks
     return tan
 
 

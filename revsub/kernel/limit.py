@@ -85,8 +85,18 @@ def _stationary_vectors(n: int):
     sub = np.real(vec[:, order[1:3]])
     if not np.isclose(abs(lam[order[1]]), abs(lam[order[2]]), rtol=1e-9, atol=0):
         raise ArithmeticError(f"valence {n}: the subdominant eigenvalue is not double")
-    qmat, _ = np.linalg.qr(sub)
-    return lim, qmat.T.copy()
+    sub -= np.outer(lim, sub.sum(axis=0))  # exactly no eigenvalue-1 part
+    tan = np.linalg.qr(sub)[0].T.copy()
+    # Orientation convention (as for the closed form): on a planar ring listed counter-clockwise,
+    # t1 × t2 points towards the viewer.
+    ang = 2.0 * np.pi * np.arange(n) / n
+    ring = np.zeros((2 * n + 1, 3))
+    ring[1 : n + 1, :2] = np.c_[np.cos(ang), np.sin(ang)]
+    ring[n + 1 :, :2] = 1.5 * np.c_[np.cos(ang + np.pi / n), np.sin(ang + np.pi / n)]
+    t1, t2 = tan @ ring
+    if np.cross(t1, t2)[2] < 0:
+        tan[1] *= -1
+    return lim, tan
 
 
 def ring_masks(a0: np.ndarray, b0: np.ndarray):
@@ -107,6 +117,10 @@ def ring_masks(a0: np.ndarray, b0: np.ndarray):
     for S in reversed(mats):
         lim = np.einsum("bi,bij->bj", lim, S)
         tan = np.einsum("bki,bij->bkj", tan, S)
+        # A tangent mask annihilates constants (its weights sum to 0, invariant under S since
+        # S·1 = 1). Rounding breaks that slightly, and renormalising the shrinking tangent part
+        # would amplify the error 1/λ-fold a round: remove the eigenvalue-1 part every round.
+        tan -= tan.sum(axis=2, keepdims=True) * lim0
         tan /= np.linalg.norm(tan, axis=2, keepdims=True)
     return lim, tan
 
@@ -222,16 +236,15 @@ def limit_points(vertices, quads, tensions):
         if np.any(weak):
             poly = np.stack([pe[weak], pf[weak]], axis=2).reshape(-1, 2 * n, 3)
             cross[weak] = _unit(np.cross(poly, np.roll(poly, -1, axis=1)).sum(axis=1))
-        normals[vid] = cross
+        # The ring runs clockwise seen from the front of its first quad: the normal is −t1 × t2.
+        normals[vid] = -cross
     bh = np.flatnonzero(topo.twin < 0)
     if bh.size:
         _boundary_limits(topo, alpha, v, bh, out)
         bv = topo.boundary_vertex
         normals[bv] = _unit(ref[bv])
-    # Orient with the quads; where the tangents are parallel or vanish (a pole of degenerate
-    # quads, a crease) fall back to the quads' own normal.
-    flip = np.einsum("ij,ij->i", normals, ref) < 0
-    normals[flip] *= -1
+    # Where the tangents are parallel or vanish (a crease, a pole of degenerate quads in a
+    # non-orientable cage) fall back to the quads' own normal.
     weak = np.linalg.norm(normals, axis=1) < 1e-10
     normals[weak] = ref[weak]
     return out, _unit(normals)
