@@ -24,6 +24,7 @@ eq. (16) for the general kernel, which must agree with it (tests/test_revolve.py
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,22 +36,80 @@ POLES = ("pi", "interpolate")
 
 @dataclass(frozen=True)
 class RevolvedMesh:
-    """The output of `revolve`.
+    """The output of `revolve`: positions and normals, with the faces derived on demand.
 
-    vertices (N, 3) float64; normals (N, 3) float64 unit, outward (limit-surface normals);
-    quads (Q, 4) int64 and triangles (T, 3) int64 (the fans around poles), all counter-clockwise
-    seen from outside; profile (n_K, 2) float64, the profile samples (limit points with
-    ``limit=True``) that every ring is built on; ring (R, 2) float64, the unit circle samples
-    (cos φ, sin φ); pole_rows: indices of profile samples that collapsed into a pole vertex.
+    vertices (N, 3) float64; profile (T, 2) float64, the profile samples (limit points with
+    ``limit=True``) that every ring is built on, welded; profile_normals (T, 2) float64, the unit
+    outward normals (radial, z) of the limit profile there; ring (R, 2) float64, the unit circle
+    samples (cos φ, sin φ). ``normals`` (N, 3) float64, the limit surface's unit outward normals,
+    is computed from these when first asked for.
+    Vertex layout: [first pole] + T_body rows of R points (row-major: profile sample, then angle)
+    + [last pole]. ``quads`` (Q, 4) int64 and ``triangles`` (T, 3) int64 (the fans around the
+    poles) are counter-clockwise seen from outside; they are integer topology only, computed
+    from the layout when first asked for (OpenSubdiv's split of topology from evaluation).
     """
 
     vertices: np.ndarray
-    normals: np.ndarray
-    quads: np.ndarray
-    triangles: np.ndarray
     profile: np.ndarray
+    profile_normals: np.ndarray
     ring: np.ndarray
     closed_profile: bool
+    first_pole: bool
+    last_pole: bool
+    outward_sign: float
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        nr, nz = self.profile_normals[:, 0], self.profile_normals[:, 1]
+        lo, hi = int(self.first_pole), self.profile.shape[0] - int(self.last_pole)
+        R = self.ring.shape[0]
+        out = np.empty_like(self.vertices)
+        body = out[lo : lo + (hi - lo) * R].reshape(hi - lo, R, 3)
+        np.multiply(nr[lo:hi, None], self.ring[None, :, 0], out=body[..., 0])
+        np.multiply(nr[lo:hi, None], self.ring[None, :, 1], out=body[..., 1])
+        body[..., 2] = nz[lo:hi, None]
+        # a pole's normal is the axis direction, outward
+        if self.first_pole:
+            out[0] = (0.0, 0.0, 1.0 if nz[0] >= 0 else -1.0)
+        if self.last_pole:
+            out[-1] = (0.0, 0.0, 1.0 if nz[-1] >= 0 else -1.0)
+        return out
+
+    @property
+    def rows(self) -> int:
+        """Number of body rows (profile samples that are not poles)."""
+        return self.profile.shape[0] - int(self.first_pole) - int(self.last_pole)
+
+    @cached_property
+    def quads(self) -> np.ndarray:
+        R, nb, lo = self.ring.shape[0], self.rows, int(self.first_pole)
+        phi = np.arange(R, dtype=np.int64)
+        nxt = (phi + 1) % R
+        rows = np.arange(nb if self.closed_profile else nb - 1, dtype=np.int64)
+        r0 = lo + rows[:, None] * R
+        r1 = lo + ((rows + 1) % nb)[:, None] * R
+        quads = np.empty((rows.shape[0], R, 4), dtype=np.int64)
+        quads[..., 0] = r0 + phi
+        quads[..., 1] = r0 + nxt
+        quads[..., 2] = r1 + nxt
+        quads[..., 3] = r1 + phi
+        quads = quads.reshape(-1, 4)
+        return quads[:, ::-1].copy() if self.outward_sign < 0 else quads
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        R, nb, lo = self.ring.shape[0], self.rows, int(self.first_pole)
+        N = self.vertices.shape[0]
+        phi = np.arange(R, dtype=np.int64)
+        nxt = (phi + 1) % R
+        fans = []
+        if self.first_pole:
+            fans.append(np.stack([np.zeros(R, np.int64), lo + nxt, lo + phi], axis=1))
+        if self.last_pole:
+            last = lo + (nb - 1) * R
+            fans.append(np.stack([last + phi, last + nxt, np.full(R, N - 1, np.int64)], axis=1))
+        tris = np.concatenate(fans) if fans else np.zeros((0, 3), np.int64)
+        return tris[:, ::-1].copy() if self.outward_sign < 0 else tris
 
     def triangulate(self) -> np.ndarray:
         """All faces as triangles (F, 3) int64, counter-clockwise from outside.
@@ -157,67 +216,39 @@ def _build(samples, tangent, ring, pos_ring, *, closed: bool) -> RevolvedMesh:
         keep[-1] = False
     samples, tangent = samples[keep], tangent[keep]
     T = samples.shape[0]
-    pole = samples[:, 0] == 0.0
-    if not closed:
-        pole &= (np.arange(T) == 0) | (np.arange(T) == T - 1)
-    else:
-        pole[:] = False
+    # Only an end of an open profile can lie on the axis (the language checks the interior).
+    first_pole = bool(not closed and samples[0, 0] == 0.0)
+    last_pole = bool(not closed and T > 1 and samples[-1, 0] == 0.0)
     # Outward: the winding below is outward when the profile, closed along the axis, runs
     # counter-clockwise in the (x, z) plane (positive shoelace area); otherwise flip it.
     x, z = samples[:, 0], samples[:, 1]
-    xn, zn = (np.roll(x, -1), np.roll(z, -1))
-    area = (
-        0.5 * np.sum(x * zn - xn * z) if closed else 0.5 * np.sum(x[:-1] * z[1:] - x[1:] * z[:-1])
-    )
-    sign = 1.0 if area >= 0 else -1.0
-
-    # Vertex ids: pole rows are one vertex each, other rows R vertices.
-    row_size = np.where(pole, 1, R)
-    row_start = np.concatenate([[0], np.cumsum(row_size)[:-1]])
-    N = int(row_size.sum())
-    verts = np.empty((N, 3))
-    normals = np.empty((N, 3))
-    nrm_r, nrm_z = sign * tangent[:, 1], -sign * tangent[:, 0]  # right-hand normal of the profile
-    rows = np.flatnonzero(~pole)
-    if rows.size:
-        idx = row_start[rows][:, None] + np.arange(R)[None, :]
-        verts[idx, 0] = samples[rows, 0][:, None] * pos_ring[None, :, 0]
-        verts[idx, 1] = samples[rows, 0][:, None] * pos_ring[None, :, 1]
-        verts[idx, 2] = samples[rows, 1][:, None]
-        normals[idx, 0] = nrm_r[rows][:, None] * ring[None, :, 0]
-        normals[idx, 1] = nrm_r[rows][:, None] * ring[None, :, 1]
-        normals[idx, 2] = nrm_z[rows][:, None]
-    for r in np.flatnonzero(pole):
-        verts[row_start[r]] = (0.0, 0.0, samples[r, 1])
-        normals[row_start[r]] = (0.0, 0.0, np.sign(nrm_z[r]) if nrm_z[r] != 0 else 1.0)
-    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
-
-    # Faces between consecutive rows (and last → first for a closed profile).
-    pairs = [(t, t + 1) for t in range(T - 1)]
     if closed:
-        pairs.append((T - 1, 0))
-    phi = np.arange(R)
-    quads, tris = [], []
-    for t0, t1 in pairs:
-        a = row_start[t0] + (0 if pole[t0] else phi)
-        b = row_start[t0] + (0 if pole[t0] else (phi + 1) % R)
-        c = row_start[t1] + (0 if pole[t1] else (phi + 1) % R)
-        d = row_start[t1] + (0 if pole[t1] else phi)
-        a, b, c, d = (np.broadcast_to(k, (R,)) for k in (a, b, c, d))
-        if pole[t0] and pole[t1]:
-            continue
-        if pole[t0]:
-            tris.append(np.stack([a, c, d], axis=1))
-        elif pole[t1]:
-            tris.append(np.stack([a, b, c], axis=1))
-        else:
-            quads.append(np.stack([a, b, c, d], axis=1))
-    quads = np.concatenate(quads).astype(np.int64) if quads else np.zeros((0, 4), np.int64)
-    tris = np.concatenate(tris).astype(np.int64) if tris else np.zeros((0, 3), np.int64)
-    if sign < 0:
-        quads = quads[:, ::-1].copy()
-        tris = tris[:, ::-1].copy()
-    return RevolvedMesh(verts, normals, quads, tris, samples, ring, closed)
+        area = 0.5 * np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z)
+    else:
+        area = 0.5 * np.sum(x[:-1] * z[1:] - x[1:] * z[:-1])
+    sign = 1.0 if area >= 0 else -1.0
+    # Right-hand normal of the profile; the ring is the unit circle and the tangent a unit
+    # vector, so the normals come out unit length without a pass over the big arrays.
+    nrm_r, nrm_z = sign * tangent[:, 1], -sign * tangent[:, 0]
+    ring = ring / np.linalg.norm(ring, axis=1, keepdims=True)
+
+    # Vertices: [first pole] + body rows of R ring points + [last pole].
+    lo, hi = int(first_pole), T - int(last_pole)
+    nb = hi - lo
+    if nb < 1:
+        raise ValueError("the profile has no point off the axis")
+    N = lo + nb * R + int(last_pole)
+    verts = np.empty((N, 3))
+    body = verts[lo : lo + nb * R].reshape(nb, R, 3)
+    np.multiply(x[lo:hi, None], pos_ring[None, :, 0], out=body[..., 0])
+    np.multiply(x[lo:hi, None], pos_ring[None, :, 1], out=body[..., 1])
+    body[..., 2] = z[lo:hi, None]
+    if first_pole:
+        verts[0] = (0.0, 0.0, z[0])
+    if last_pole:
+        verts[-1] = (0.0, 0.0, z[-1])
+    pn = np.stack([nrm_r, nrm_z], axis=1)
+    return RevolvedMesh(verts, samples, pn, ring, closed, first_pole, last_pole, sign)
 
 
 def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", poles: str = "pi"):
