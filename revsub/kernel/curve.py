@@ -168,24 +168,10 @@ def vertex_limit_masks(left, right):
     after PRODUCT_ROUNDS rounds leaves an error far below rounding. For left = right it agrees
     with the closed form of `limit_weight` to about 1e-16.
     """
-    a = np.asarray(left, dtype=np.float64).copy()
-    b = np.asarray(right, dtype=np.float64).copy()
-    B = a.shape[0]
-    mats = np.zeros((PRODUCT_ROUNDS, B, 3, 3))
-    for r in range(PRODUCT_ROUNDS):
-        a, b = update_tension(a), update_tension(b)
-        ua, ub = 1.0 / (4.0 + 4.0 * a), 1.0 / (4.0 + 4.0 * b)
-        m = mats[r]
-        m[:, 0, 0] = m[:, 0, 1] = 0.5
-        m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = ua, 1.0 - ua - ub, ub
-        m[:, 2, 1] = m[:, 2, 2] = 0.5
-    lim = np.tile(np.array([1.0, 4.0, 1.0]) / 6.0, (B, 1))
-    tan = np.tile(np.array([-0.5, 0.0, 0.5]), (B, 1))
-    for r in range(PRODUCT_ROUNDS - 1, -1, -1):
-        lim = np.einsum("bi,bij->bj", lim, mats[r])
-        tan = np.einsum("bi,bij->bj", tan, mats[r]) * 2.0  # undo the tangent's eigenvalue 1/2
-        # keep the weights summing to 0 (rounding would otherwise grow 2-fold a round)
-        tan -= tan.sum(axis=1, keepdims=True) * (np.array([1.0, 4.0, 1.0]) / 6.0)
+    mats = _stencil_matrices(left, right, end=False)
+    limit0 = np.array([1.0, 4.0, 1.0]) / 6.0
+    lim = _pull_back(mats, limit0, 1.0, None)
+    tan = _pull_back(mats, np.array([-0.5, 0.0, 0.5]), 2.0, limit0)
     return lim, tan
 
 
@@ -195,24 +181,49 @@ def end_tangent_mask(first, second):
     first, second: (B,) tensions of the first two segments. Returns (B, 3) weights on
     (p_0, p_1, p_2) giving the tangent direction (pointing into the curve). Same product method as
     `vertex_limit_masks`; the stationary one-sided matrix has the left eigenvector (−1, 1, 0) for
-    its eigenvalue 1/2.
+    its eigenvalue 1/2 (and (1, 0, 0) for eigenvalue 1: the end point is fixed).
     """
-    a = np.asarray(first, dtype=np.float64).copy()
-    b = np.asarray(second, dtype=np.float64).copy()
-    B = a.shape[0]
-    mats = np.zeros((PRODUCT_ROUNDS, B, 3, 3))
-    for r in range(PRODUCT_ROUNDS):
+    mats = _stencil_matrices(first, second, end=True)
+    return _pull_back(mats, np.array([-1.0, 1.0, 0.0]), 2.0, np.array([1.0, 0.0, 0.0]))
+
+
+def _stencil_matrices(first, second, *, end: bool) -> np.ndarray:
+    """S_{k+1} … S_{k+PRODUCT_ROUNDS} of a 3-point stencil, shape (PRODUCT_ROUNDS, B, 3, 3).
+
+    Interior vertex (p_{-1}, p_0, p_1): rows edge point, eq. (13), edge point. Interpolated end
+    (p_0, p_1, p_2): rows fixed end, edge point, eq. (13) at p_1. ``first``/``second`` are the
+    current tensions of the stencil's two segments; eq. (8) updates them before each round.
+    """
+    a = np.asarray(first, dtype=np.float64)
+    b = np.asarray(second, dtype=np.float64)
+    mats = np.zeros((PRODUCT_ROUNDS, a.shape[0], 3, 3))
+    for m in mats:
         a, b = update_tension(a), update_tension(b)
         ua, ub = 1.0 / (4.0 + 4.0 * a), 1.0 / (4.0 + 4.0 * b)
-        m = mats[r]
-        m[:, 0, 0] = 1.0
-        m[:, 1, 0] = m[:, 1, 1] = 0.5
-        m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = ua, 1.0 - ua - ub, ub
-    tan = np.tile(np.array([-1.0, 1.0, 0.0]), (B, 1))
-    for r in range(PRODUCT_ROUNDS - 1, -1, -1):
-        tan = np.einsum("bi,bij->bj", tan, mats[r]) * 2.0
-        tan -= tan.sum(axis=1, keepdims=True) * np.array([1.0, 0.0, 0.0])  # see vertex_limit_masks
-    return tan
+        if end:
+            m[:, 0, 0] = 1.0
+            m[:, 1, 0] = m[:, 1, 1] = 0.5
+            m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = ua, 1.0 - ua - ub, ub
+        else:
+            m[:, 0, 0] = m[:, 0, 1] = 0.5
+            m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = ua, 1.0 - ua - ub, ub
+            m[:, 2, 1] = m[:, 2, 2] = 0.5
+    return mats
+
+
+def _pull_back(mats: np.ndarray, start: np.ndarray, scale: float, limit0) -> np.ndarray:
+    """start · S_{k+L} ⋯ S_{k+1} for every stencil: (B, 3).
+
+    scale undoes the eigenvalue of ``start`` each round (2 for a tangent). For a tangent, limit0
+    (the eigenvalue-1 left eigenvector, summing to 1) is used to keep the weights summing to 0:
+    rounding would otherwise grow 2-fold a round against the shrinking tangent part.
+    """
+    vec = np.tile(start, (mats.shape[1], 1))
+    for m in mats[::-1]:
+        vec = np.einsum("bi,bij->bj", vec, m) * scale
+        if limit0 is not None:
+            vec -= vec.sum(axis=1, keepdims=True) * limit0
+    return vec
 
 
 def _masks(left, right):
