@@ -89,7 +89,7 @@ def subdivide_once(points: np.ndarray, tensions: np.ndarray, *, closed: bool, en
     return out, np.repeat(a, 2)[1:-1]
 
 
-def round_steps(points, tensions, *, closed: bool = True):
+def round_steps(points, tensions):
     """The three steps of one round of eq. (12) (Fig. 3), for pictures and tests.
 
     Returns (linear, weighted, final) polygons: linear subdivision p̂ (right factor), the weighted
@@ -98,8 +98,6 @@ def round_steps(points, tensions, *, closed: bool = True):
     Closed polygons only; tensions are the current ones and are updated first, by eq. (8).
     """
     p, t = _check_curve(points, tensions, True, "interpolate")
-    if not closed:
-        raise ValueError("round_steps shows closed polygons")
     a = update_tension(t)
     n, d = p.shape
     nxt = np.roll(p, -1, axis=0)
@@ -265,12 +263,12 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
         tg = tan[:, :1] * pm + tan[:, 1:2] * p + tan[:, 2:] * pp
         return lp, _unit_tangents(tg, p, closed=True)
     lim, tan = _masks(t[:-1], t[1:])
-    lp = np.empty_like(p)
-    tg = np.empty_like(p)
+    lp = np.zeros_like(p)
+    tg = np.zeros_like(p)
     lp[1:-1] = lim[:, :1] * p[:-2] + lim[:, 1:2] * p[1:-1] + lim[:, 2:] * p[2:]
     tg[1:-1] = tan[:, :1] * p[:-2] + tan[:, 1:2] * p[1:-1] + tan[:, 2:] * p[2:]
     if ends == "extend":
-        return lp[1:-1], _unit_tangents(tg, p, closed=False)[1:-1]
+        return lp[1:-1], _unit_tangents(tg[1:-1], p[1:-1], closed=False)
     lp[0], lp[-1] = p[0], p[-1]
     if p.shape[0] >= 3:
         e0 = end_tangent_mask(t[:1], t[1:2])[0]

@@ -260,6 +260,11 @@ def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", pol
     mirror partner −j mod N; the pole copies stay distinct vertices (degenerate quads, Fig. 10).
     Only the interpolating end rule exists on meshes with boundary (``kind="open"`` with
     ``ends="extend"`` has no cage).
+
+    Orientation: the closed and open cages are wound like `revolve`'s faces for a profile running
+    counter-clockwise in (x, z). The π-revolve cage cannot be oriented at all: with its pole copies
+    kept apart it is a Klein bottle (the mirrored half is wound the other way), which the
+    scheme does not mind; `revolve` welds the poles and orients the result.
     """
     M = int(segments)
     poly, ptens, closed, _ = _profile_polygon(profile, tensions, kind, poles, "interpolate")
