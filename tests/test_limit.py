@@ -91,3 +91,28 @@ def test_extraordinary_limit_matches_deep_subdivision():
         err.append(np.abs(vk[:8] - lp).max())
     assert err[1] < err[0] / 8  # converging to our limit (rate λ² ≥ … between 1/4 and 1/16)
     assert err[1] < 1e-3
+
+
+@pytest.mark.parametrize("mesh", MESHES, ids=[m[0] for m in MESHES])
+def test_mesh_scheme_is_affine_invariant_and_keeps_planes(mesh):
+    _, v, q = mesh
+    v = perturb(np.asarray(v, float), np.random.default_rng(2))
+    t = RNG.uniform(-1, 10, (q.shape[0], 2))
+    A = RNG.normal(size=(3, 3))
+    b = RNG.normal(size=3)
+    v1, _, t1 = subdivide_quads(v @ A.T + b, q, t, 2)
+    v2, q2, _ = subdivide_quads(v, q, t, 2)
+    np.testing.assert_allclose(v1, v2 @ A.T + b, atol=1e-12)
+    l1, _ = limit_points(v1, q2, t1)
+    l2, _ = limit_points(v2, q2, t1)
+    np.testing.assert_allclose(l1, l2 @ A.T + b, atol=1e-12)
+    # linear precision: a planar mesh stays in its plane, with normals along the plane's normal
+    flat = v.copy()
+    flat[:, 2] = 0.3 * flat[:, 0] - 0.2 * flat[:, 1] + 1.0
+    vf, qf, tf = subdivide_quads(flat, q, t, 2)
+    lf, nf = limit_points(vf, qf, tf)
+    for pts in (vf, lf):
+        assert np.abs(pts[:, 2] - (0.3 * pts[:, 0] - 0.2 * pts[:, 1] + 1.0)).max() < 1e-13
+    plane = np.array([0.3, -0.2, -1.0]) / np.linalg.norm([0.3, -0.2, -1.0])
+    interior = ~QuadTopology.build(qf, vf.shape[0]).boundary_vertex
+    assert np.abs(np.abs(nf[interior] @ plane) - 1).max() < 1e-9

@@ -220,3 +220,72 @@ def test_bad_arguments():
         revolve(p + np.array([0.1, 0.0]), t, 8, 2)
     with pytest.raises(ValueError, match="kind"):
         revolve(p, t, 8, 2, kind="spiral")
+
+
+def test_open_surface_orientation_does_not_depend_on_its_height():
+    base = np.array([(1.0, 0.0), (1.5, 0.5), (2.0, 1.0)])
+    signs = {
+        revolve(base + np.array([0.0, dz]), 1.0, 8, 2, kind="open").outward_sign
+        for dz in (-7, 0, 5, 100)
+    }
+    assert len(signs) == 1
+    flipped = {
+        revolve(base[::-1] + np.array([0.0, dz]), 1.0, 8, 2, kind="open").outward_sign
+        for dz in (-7, 0, 5)
+    }
+    assert flipped == {-next(iter(signs))}
+
+
+def test_welded_sharp_rim_takes_the_bisector_normal():
+    p, t = shapes.cylinder(1.0, 2.0)
+    m = revolve(p, t, 8, 3, limit=False)
+    rims = np.isclose(m.profile[:, 0], 1.0) & (
+        np.isclose(m.profile[:, 1], 0.0) | np.isclose(m.profile[:, 1], 2.0)
+    )
+    assert rims.sum() == 2
+    np.testing.assert_allclose(np.abs(m.profile_normals[rims]), np.sqrt(0.5), atol=1e-12)
+
+
+def test_profiles_the_kernel_refuses():
+    with pytest.raises(ValueError, match="x >= 0"):
+        revolve(np.array([(0.0, 0), (-1, 0), (-1, 1), (0, 1)]), 1.0, 8, 1)
+    with pytest.raises(ValueError, match="touches the axis"):
+        revolve(np.array([(0.0, 0), (1, 0), (0, 0.5), (1, 1), (0, 1)]), 1.0, 8, 1)
+    with pytest.raises(ValueError, match="touches the axis"):
+        revolve(np.array([(1.0, 0), (0, 0.5), (1, 1)]), 1.0, 8, 1, kind="closed")
+    p, t = shapes.half_circle(8)
+    with pytest.raises(ValueError, match="at least 6"):
+        revolution_cage(p, t, 4)
+    with pytest.raises(ValueError, match="even"):
+        revolution_cage(p, t, 7)
+    with pytest.raises(ValueError, match=">= 3"):
+        revolution_cage(p, t, 2, poles="interpolate")
+    with pytest.raises(ValueError, match="whole number"):
+        revolve(p, t, 8.5, 1)
+    with pytest.raises(ValueError, match="whole number"):
+        revolve(p, t, 8, 1.5)
+    # whole floats are whole numbers everywhere
+    assert revolve(p, t, 8.0, 2.0).vertices.shape == revolve(p, t, 8, 2).vertices.shape
+    assert revolve(p, t, 4, 3).vertices.shape[0] == 4 * 8 * (4 * 8 - 1) + 2  # M = 4 works here
+
+
+@pytest.mark.parametrize("name", ["cone", "ellipsoid", "sphere", "torus"])
+def test_exact_shapes_through_the_general_kernel_at_level_5(name):
+    if name == "cone":
+        p, t = shapes.cone()
+        kw, dist = dict(kind="axis"), lambda v: shapes.distance_to_cone(v, 1.0, 2.0)
+    elif name == "ellipsoid":
+        p, t = shapes.half_circle(8, 1.0, z_scale=2.5)
+        kw, dist = dict(kind="axis"), lambda v: shapes.distance_to_ellipsoid_level(v, 1.0, 2.5)
+    elif name == "sphere":
+        p, t = shapes.half_circle(8, 1.0)
+        kw, dist = dict(kind="axis"), lambda v: shapes.distance_to_sphere(v, 1.0)
+    else:
+        p, t = shapes.circle(6, 3.0, 1.0)
+        kw, dist = dict(kind="closed"), lambda v: shapes.distance_to_torus(v, 3.0, 1.0)
+    V, Q, T = revolution_cage(p, t, 8, **kw)
+    v, q, tk = subdivide_quads(V, Q, T, 5)
+    lp, _ = limit_points(v, q, tk)
+    assert dist(lp).max() <= 1e-12
+    fast = revolve(p, t, 8, 5, **kw)
+    assert dist(fast.vertices).max() <= 1e-12

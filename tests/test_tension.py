@@ -59,3 +59,10 @@ def test_product_method_agrees_with_closed_form_for_uniform_tension():
     assert np.abs(lim[:, 2] - w).max() < 5e-16
     assert np.abs(lim.sum(axis=1) - 1).max() < 1e-15
     assert np.abs(tan - np.array([-0.5, 0.0, 0.5])).max() < 1e-14 * np.abs(tan).max()
+
+
+def test_limit_weight_for_huge_tensions():
+    # w = (sinh θ − θ)/(4θ sinh²(θ/2)) = 1/(2θ) · (1 + O(θ/α)): no overflow up to the float limit
+    with np.errstate(all="raise"):
+        for a in (1e100, 1e200, 1e305, 1e306, 1.7e308):
+            assert limit_weight(a) == pytest.approx(1 / (2 * np.arccosh(a)), rel=1e-14)

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tension import check_tensions, update_tension
+from .tension import check_levels, check_tensions, update_tension
 from .topology import QuadTopology
 
 
@@ -59,6 +59,8 @@ def _check_mesh(vertices, quads, tensions):
     if not np.all(np.isfinite(v)):
         raise ValueError("vertices must be finite")
     topo = quads if isinstance(quads, QuadTopology) else QuadTopology.build(quads, v.shape[0])
+    if topo.n_vertices != v.shape[0]:
+        raise ValueError(f"the topology has {topo.n_vertices} vertices, the mesh {v.shape[0]}")
     t = check_tensions(tensions)
     if t.shape != (topo.n_faces, 2):
         raise ValueError(f"tensions must have shape ({topo.n_faces}, 2), got {t.shape}")
@@ -230,14 +232,13 @@ def subdivide_quads(vertices, quads, tensions, levels: int):
     (a, b), (a+1, b), (a+1, b+1), (a, b+1): the parent's orientation and directions.
     """
     v, topo, alpha = _check_mesh(vertices, quads, tensions)
-    if int(levels) != levels or levels < 0:
-        raise ValueError("levels must be a whole number >= 0")
+    levels = check_levels(levels)
     bh = _boundary_halfedges(topo)
     q = topo.quads
     P = np.empty((topo.n_faces, 2, v.shape[1], 2))
     for c, (ia, ib) in enumerate(_corner_index(1)):
         P[:, ia, :, ib] = v[q[:, c]]
     Vpos = v.copy()
-    for _ in range(int(levels)):
+    for _ in range(levels):
         P, Vpos, alpha = _round(P, Vpos, alpha, topo, bh)
     return _assemble(P, Vpos, alpha, topo)

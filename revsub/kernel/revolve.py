@@ -29,6 +29,7 @@ from functools import cached_property
 import numpy as np
 
 from .curve import _check_curve, limit_curve, subdivide_curve
+from .tension import check_levels
 
 KINDS = ("axis", "closed", "open")
 POLES = ("pi", "interpolate")
@@ -121,6 +122,27 @@ class RevolvedMesh:
         return np.concatenate([self.triangles, split], axis=0)
 
 
+def _sharp_end_copies(p: np.ndarray, inner: np.ndarray) -> bool:
+    """Interior points on the axis are allowed only as copies of an end point (a sharp pole)."""
+    on_axis = np.flatnonzero(inner == 0) + 1
+    return bool(
+        np.all([np.array_equal(p[i], p[0]) or np.array_equal(p[i], p[-1]) for i in on_axis])
+    )
+
+
+def check_segments(segments, *, pi_revolve: bool) -> int:
+    """Validate M, the copies around the axis: a whole number ≥ 3, even for the π-revolve."""
+    try:
+        M = int(segments)
+    except (TypeError, ValueError):
+        raise ValueError(f"segments must be a whole number >= 3, got {segments!r}") from None
+    if M != segments or M < 3:
+        raise ValueError(f"segments must be a whole number >= 3, got {segments!r}")
+    if pi_revolve and M % 2:
+        raise ValueError(f"the pi-revolve needs an even number of segments, got {M}")
+    return M
+
+
 def _profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
     """The polygon and curve rule that generate the profile direction."""
     if kind not in KINDS:
@@ -131,6 +153,13 @@ def _profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
     p, t = _check_curve(profile, tensions, closed, ends if kind == "open" else "interpolate")
     if p.shape[1] != 2:
         raise ValueError(f"a profile has shape (n, 2) of (x, z) points, got {p.shape}")
+    x = p[:, 0]
+    if np.any(x < 0):
+        raise ValueError("profile points need x >= 0 (x is the distance from the axis)")
+    inner = x if closed else x[1:-1]
+    if np.any(inner == 0) and (closed or not _sharp_end_copies(p, inner)):
+        where = "a closed profile" if closed else "the interior of a profile"
+        raise ValueError(f"{where} touches the axis (x = 0)")
     if kind == "axis":
         if p[0, 0] != 0.0 or p[-1, 0] != 0.0:
             raise ValueError("an axis profile starts and ends on the axis (x = 0)")
@@ -140,15 +169,6 @@ def _profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
             return np.concatenate([p, mirrored]), np.concatenate([t, t[::-1]]), True, "interpolate"
         return p, t, False, "interpolate"
     return p, t, closed, ends
-
-
-def _sample_count(n: int, levels: int, kind: str, poles: str, ends: str) -> int:
-    L = 2**levels
-    if kind == "closed":
-        return n * L
-    if kind == "open" and ends == "extend":
-        return (n - 3) * L + 1
-    return (n - 1) * L + 1
 
 
 def revolve(
@@ -175,13 +195,8 @@ def revolve(
     Consecutive profile samples that coincide (the middle of a sharp, triple point with
     ``limit=False``) are welded and their zero-area faces dropped.
     """
-    M = int(segments)
-    if M != segments or M < 3:
-        raise ValueError(f"segments must be a whole number >= 3, got {segments!r}")
-    if kind == "axis" and poles == "pi" and M % 2:
-        raise ValueError(f"the pi-revolve needs an even number of segments, got {M}")
-    if int(levels) != levels or levels < 0:
-        raise ValueError("levels must be a whole number >= 0")
+    M = check_segments(segments, pi_revolve=(kind == "axis" and poles == "pi"))
+    levels = check_levels(levels)
     poly, ptens, closed, rule = _profile_polygon(profile, tensions, kind, poles, ends)
     n_user = np.asarray(profile).shape[0]
 
@@ -207,14 +222,18 @@ def _build(samples, tangent, ring, pos_ring, *, closed: bool) -> RevolvedMesh:
     """Combine profile samples (T, 2) and ring points (R, 2) into the welded, oriented mesh."""
     T = samples.shape[0]
     R = ring.shape[0]
-    # Weld coinciding consecutive samples (sharp points with limit off), keep their tangent.
+    # Weld runs of coinciding consecutive samples (sharp points with limit off) into the middle
+    # one, whose tangent is the corner's bisector; a run at an end keeps the end sample.
     scale = max(float(np.abs(samples).max()), 1e-300)
-    keep = np.ones(T, dtype=bool)
     same = np.all(np.abs(np.diff(samples, axis=0)) <= 1e-13 * scale, axis=1)
-    keep[1:] = ~same
-    if closed and T > 1 and np.all(np.abs(samples[-1] - samples[0]) <= 1e-13 * scale):
-        keep[-1] = False
-    samples, tangent = samples[keep], tangent[keep]
+    starts = np.flatnonzero(np.concatenate([[True], ~same]))
+    stops = np.concatenate([starts[1:], [T]]) - 1
+    keep_idx = (starts + stops) // 2
+    if not closed:
+        keep_idx[0], keep_idx[-1] = 0, T - 1
+    if closed and keep_idx.size > 1 and np.all(np.abs(samples[-1] - samples[0]) <= 1e-13 * scale):
+        keep_idx = keep_idx[:-1]
+    samples, tangent = samples[keep_idx], tangent[keep_idx]
     T = samples.shape[0]
     # Only an end of an open profile can lie on the axis (the language checks the interior).
     first_pole = bool(not closed and samples[0, 0] == 0.0)
@@ -224,8 +243,8 @@ def _build(samples, tangent, ring, pos_ring, *, closed: bool) -> RevolvedMesh:
     x, z = samples[:, 0], samples[:, 1]
     if closed:
         area = 0.5 * np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z)
-    else:
-        area = 0.5 * np.sum(x[:-1] * z[1:] - x[1:] * z[:-1])
+    else:  # closed along the axis: from the last point to the axis, down it, out to the first
+        area = 0.5 * (np.sum(x[:-1] * z[1:] - x[1:] * z[:-1]) + x[-1] * z[-1] - x[0] * z[0])
     sign = 1.0 if area >= 0 else -1.0
     # Right-hand normal of the profile; the ring is the unit circle and the tangent a unit
     # vector, so the normals come out unit length without a pass over the big arrays.
@@ -266,12 +285,15 @@ def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", pol
     kept apart it is a Klein bottle (the mirrored half is wound the other way), which the
     scheme does not mind; `revolve` welds the poles and orients the result.
     """
-    M = int(segments)
+    pi_revolve = kind == "axis" and poles == "pi"
+    M = check_segments(segments, pi_revolve=pi_revolve)
+    if pi_revolve and M < 6:
+        # with two copies the two pole edges would join the same pair of vertices 4 times
+        raise ValueError("the pi-revolve cage needs at least 6 segments (revolve takes 4)")
     poly, ptens, closed, _ = _profile_polygon(profile, tensions, kind, poles, "interpolate")
     n = poly.shape[0]
     beta = 2.0 * np.pi / M
     c = beta / np.sin(beta)
-    pi_revolve = kind == "axis" and poles == "pi"
     copies = M // 2 if pi_revolve else M
     ang = beta * np.arange(copies)
     verts = np.empty((copies, n, 3))

@@ -68,14 +68,27 @@ def limit_weight(alpha):
     theta = np.where(one_minus >= 0, 2.0 * np.arcsin(np.minimum(half, 1.0)), 2.0 * np.arcsinh(half))
     s = np.where(one_minus >= 0, theta * theta, -theta * theta)
     small = np.abs(s) <= 1.0
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # every branch is evaluated everywhere and the unused ones discarded: silence them
+    with np.errstate(all="ignore"):
         w_series = _series(_N, s) / _series(_D, s)
         # 4θ sin²(θ/2) = 2θ(1 − α); sin θ = sqrt(1 − α) sqrt(1 + α): no overflow for large α.
         sin_or_sinh = np.sqrt(np.abs(one_minus)) * np.sqrt(1.0 + a)
         w_trig = (theta - sin_or_sinh) / (2.0 * theta * one_minus)
-        w_hyp = (sin_or_sinh - theta) / (2.0 * theta * (a - 1.0))
+        # (sinh θ − θ)/(2θ(α − 1)) with sinh θ/(α − 1) = sqrt((α + 1)/(α − 1)): no overflow.
+        w_hyp = (np.sqrt((1.0 + a) / np.abs(one_minus)) - theta / np.abs(one_minus)) / (2.0 * theta)
     w = np.where(small, w_series, np.where(one_minus > 0, w_trig, w_hyp))
     return w if w.ndim else float(w)
+
+
+def check_levels(levels) -> int:
+    """Validate a number of rounds: a whole number ≥ 0 (2.0 is accepted as 2)."""
+    try:
+        k = int(levels)
+    except (TypeError, ValueError):
+        raise ValueError(f"levels must be a whole number >= 0, got {levels!r}") from None
+    if k != levels or k < 0:
+        raise ValueError(f"levels must be a whole number >= 0, got {levels!r}")
+    return k
 
 
 def check_tensions(tensions, name: str = "tensions") -> np.ndarray:
