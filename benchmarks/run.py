@@ -53,7 +53,7 @@ def nbytes(*arrays) -> int:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=9)
     args = ap.parse_args()
     rows = []
     V, Q, T = torus_cage()

@@ -65,10 +65,9 @@ class RevolvedMesh:
         lo, hi = int(self.first_pole), self.profile.shape[0] - int(self.last_pole)
         R = self.ring.shape[0]
         out = np.empty_like(self.vertices)
-        body = out[lo : lo + (hi - lo) * R].reshape(hi - lo, R, 3)
-        np.multiply(nr[lo:hi, None], self.ring[None, :, 0], out=body[..., 0])
-        np.multiply(nr[lo:hi, None], self.ring[None, :, 1], out=body[..., 1])
-        body[..., 2] = nz[lo:hi, None]
+        _outer_rows(
+            out[lo : lo + (hi - lo) * R].reshape(hi - lo, R, 3), nr[lo:hi], self.ring, nz[lo:hi]
+        )
         # a pole's normal is the axis direction, outward
         if self.first_pole:
             out[0] = (0.0, 0.0, 1.0 if nz[0] >= 0 else -1.0)
@@ -120,6 +119,18 @@ class RevolvedMesh:
         q = self.quads
         split = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]], axis=0)
         return np.concatenate([self.triangles, split], axis=0)
+
+
+def _outer_rows(out: np.ndarray, radial: np.ndarray, ring: np.ndarray, axial: np.ndarray) -> None:
+    """out[t, φ] = (radial[t]·ring[φ, 0], radial[t]·ring[φ, 1], axial[t]): the tensor product.
+
+    out (T, R, 3) float64 view; radial, axial (T,); ring (R, 2). One contiguous broadcast over
+    whole rows, then the z column: faster here than three strided column writes.
+    """
+    ring3 = np.zeros((ring.shape[0], 3))
+    ring3[:, :2] = ring
+    np.multiply(radial[:, None, None], ring3[None], out=out)
+    out[..., 2] = axial[:, None]
 
 
 def _sharp_end_copies(p: np.ndarray, inner: np.ndarray) -> bool:
@@ -258,10 +269,7 @@ def _build(samples, tangent, ring, pos_ring, *, closed: bool) -> RevolvedMesh:
         raise ValueError("the profile has no point off the axis")
     N = lo + nb * R + int(last_pole)
     verts = np.empty((N, 3))
-    body = verts[lo : lo + nb * R].reshape(nb, R, 3)
-    np.multiply(x[lo:hi, None], pos_ring[None, :, 0], out=body[..., 0])
-    np.multiply(x[lo:hi, None], pos_ring[None, :, 1], out=body[..., 1])
-    body[..., 2] = z[lo:hi, None]
+    _outer_rows(verts[lo : lo + nb * R].reshape(nb, R, 3), x[lo:hi], pos_ring, z[lo:hi])
     if first_pole:
         verts[0] = (0.0, 0.0, z[0])
     if last_pole:
