@@ -125,7 +125,7 @@ def ring_masks(a0: np.ndarray, b0: np.ndarray):
     return lim, tan
 
 
-def _rings(topo: QuadTopology, alpha: np.ndarray, verts: np.ndarray):
+def _rings(topo: QuadTopology, alpha: np.ndarray):
     """Ordered 1-rings of interior vertices, grouped by valence.
 
     Yields (vertex ids (B,), e (B, n), f (B, n), a (B, n), b (B, n)) where quad i of the ring is
@@ -187,7 +187,7 @@ def limit_points(vertices, quads, tensions):
     for c in range(4):
         for j in range(3):
             ref[:, j] += np.bincount(q[:, c], weights=qn[:, j], minlength=v.shape[0])
-    for vid, E, Fc, A, Bt in _rings(topo, alpha, v):
+    for vid, E, Fc, A, Bt in _rings(topo, alpha):
         n = E.shape[1]
         pv, pe, pf = v[vid], v[E], v[Fc]
         lim = np.empty_like(pv)
