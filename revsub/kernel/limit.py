@@ -181,7 +181,7 @@ def limit_points(vertices, quads, tensions):
     q = topo.quads
     out = v.copy()
     normals = np.zeros_like(v)
-    # Reference orientation: the area-weighted quad normals summed at each vertex.
+    # Fallback normals (boundary, degenerate rings): the area-weighted quad normals at a vertex.
     qn = np.cross(v[q[:, 2]] - v[q[:, 0]], v[q[:, 3]] - v[q[:, 1]])
     ref = np.zeros_like(v)
     for c in range(4):
