@@ -29,7 +29,7 @@ from functools import cached_property
 import numpy as np
 
 from .curve import _check_curve, limit_curve, subdivide_curve
-from .tension import check_levels
+from .tension import check_levels, check_whole
 
 KINDS = ("axis", "closed", "open")
 POLES = ("pi", "interpolate")
@@ -143,12 +143,7 @@ def _sharp_end_copies(p: np.ndarray, inner: np.ndarray) -> bool:
 
 def check_segments(segments, *, pi_revolve: bool) -> int:
     """Validate M, the copies around the axis: a whole number ≥ 3, even for the π-revolve."""
-    try:
-        M = int(segments)
-    except (TypeError, ValueError):
-        raise ValueError(f"segments must be a whole number >= 3, got {segments!r}") from None
-    if M != segments or M < 3:
-        raise ValueError(f"segments must be a whole number >= 3, got {segments!r}")
+    M = check_whole(segments, "segments", 3)
     if pi_revolve and M % 2:
         raise ValueError(f"the pi-revolve needs an even number of segments, got {M}")
     return M

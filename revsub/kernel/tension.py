@@ -80,15 +80,20 @@ def limit_weight(alpha):
     return w if w.ndim else float(w)
 
 
-def check_levels(levels) -> int:
-    """Validate a number of rounds: a whole number ≥ 0 (2.0 is accepted as 2)."""
+def check_whole(value, name: str, minimum: int) -> int:
+    """Validate a count: a whole number ≥ minimum (2.0 is accepted as 2)."""
     try:
-        k = int(levels)
+        k = int(value)
     except (TypeError, ValueError):
-        raise ValueError(f"levels must be a whole number >= 0, got {levels!r}") from None
-    if k != levels or k < 0:
-        raise ValueError(f"levels must be a whole number >= 0, got {levels!r}")
+        k = None
+    if k is None or k != value or k < minimum:
+        raise ValueError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return k
+
+
+def check_levels(levels) -> int:
+    """Validate a number of rounds: a whole number ≥ 0."""
+    return check_whole(levels, "levels", 0)
 
 
 def check_tensions(tensions, name: str = "tensions") -> np.ndarray:
