@@ -258,7 +258,7 @@ def _boundary_limits(topo, alpha, v, bh, out):
     """Curve limit masks along the boundary polygon (a corner with one quad stays fixed)."""
     q = topo.quads
     start = q.reshape(-1)[bh]
-    end = np.roll(q, -1, axis=1).reshape(-1)[bh]
+    end = topo.head[bh]
     tens = alpha[bh // 4, (bh % 4) % 2]
     # Two boundary edges at each boundary vertex: (vertex, other end, tension).
     ends = np.concatenate([start, end])

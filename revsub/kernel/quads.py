@@ -72,7 +72,7 @@ def _boundary_halfedges(topo: QuadTopology):
     bh = np.flatnonzero(topo.twin < 0)
     if bh.size:
         q = topo.quads.reshape(-1)
-        ends = np.concatenate([q[bh], np.roll(topo.quads, -1, axis=1).reshape(-1)[bh]])
+        ends = np.concatenate([q[bh], topo.head[bh]])
         count = np.bincount(ends, minlength=topo.n_vertices)
         if np.any(count[topo.boundary_vertex] != 2):
             raise ValueError("non-manifold boundary: a vertex lies on more than two boundary edges")
@@ -154,7 +154,7 @@ def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
         A = refine_and_average(S0).reshape(F * 4, L2, d)[bh]
         W[bh] = (A[:, :-1] + A[:, 1:]) * 0.5
         start = qflat[bh]
-        end = np.roll(topo.quads, -1, axis=1).reshape(-1)[bh]
+        end = topo.head[bh]
         ends = np.concatenate([start, end])
         vals = np.concatenate([A[:, 0], A[:, -1]])
         bv = topo.boundary_vertex

@@ -28,7 +28,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .curve import _check_curve, limit_curve, subdivide_curve
+from .curve import _check_curve, curve_vertices, limit_curve, subdivide_curve
 from .tension import check_levels, check_whole
 
 KINDS = ("axis", "closed", "open")
@@ -121,6 +121,14 @@ class RevolvedMesh:
         return np.concatenate([self.triangles, split], axis=0)
 
 
+def _circle_polygon(M: int):
+    """Eq. (16)'s circle: the regular M-gon of radius c = β csc β, β = 2π/M, and its tension
+    cos β. Returns ((M, 2) float64, float)."""
+    beta = 2.0 * np.pi / M
+    ang = beta * np.arange(M)
+    return np.stack([np.cos(ang), np.sin(ang)], axis=1) * (beta / np.sin(beta)), np.cos(beta)
+
+
 def _outer_rows(out: np.ndarray, radial: np.ndarray, ring: np.ndarray, axial: np.ndarray) -> None:
     """out[t, φ] = (radial[t]·ring[φ, 0], radial[t]·ring[φ, 1], axial[t]): the tensor product.
 
@@ -206,17 +214,14 @@ def revolve(
     poly, ptens, closed, rule = _profile_polygon(profile, tensions, kind, poles, ends)
     n_user = np.asarray(profile).shape[0]
 
-    # The circle polygon of eq. (16): a regular M-gon of radius c = β csc β.
-    beta = 2.0 * np.pi / M
-    ang = beta * np.arange(M)
-    circle = np.stack([np.cos(ang), np.sin(ang)], axis=1) * (beta / np.sin(beta))
-    cK, ct = subdivide_curve(circle, np.full(M, np.cos(beta)), levels, closed=True)
+    circle, alpha = _circle_polygon(M)
+    cK, ct = subdivide_curve(circle, np.full(M, alpha), levels, closed=True)
     ring, _ = limit_curve(cK, ct, closed=True)  # the unit circle at uniform angles, to rounding
     pos_ring = ring if limit else cK
 
     pK, pt = subdivide_curve(poly, ptens, levels, closed=closed, ends=rule)
     lp, tangent = limit_curve(pK, pt, closed=closed, ends=rule)
-    samples = lp if limit else pK[1:-1] if (not closed and rule == "extend") else pK
+    samples = lp if limit else curve_vertices(pK, pt, closed=closed, ends=rule)[0]
     if kind == "axis" and poles == "pi":
         T = (n_user - 1) * 2**levels + 1  # the half from pole to pole
         samples, tangent = samples[:T], tangent[:T]
@@ -241,7 +246,7 @@ def _build(samples, tangent, ring, pos_ring, *, closed: bool) -> RevolvedMesh:
         keep_idx = keep_idx[:-1]
     samples, tangent = samples[keep_idx], tangent[keep_idx]
     T = samples.shape[0]
-    # Only an end of an open profile can lie on the axis (the language checks the interior).
+    # Only an end of an open profile can lie on the axis (_profile_polygon refuses the rest).
     first_pole = bool(not closed and samples[0, 0] == 0.0)
     last_pole = bool(not closed and T > 1 and samples[-1, 0] == 0.0)
     # Outward: the winding below is outward when the profile, closed along the axis, runs
@@ -295,14 +300,11 @@ def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", pol
         raise ValueError("the pi-revolve cage needs at least 6 segments (revolve takes 4)")
     poly, ptens, closed, _ = _profile_polygon(profile, tensions, kind, poles, "interpolate")
     n = poly.shape[0]
-    beta = 2.0 * np.pi / M
-    c = beta / np.sin(beta)
+    circle, alpha = _circle_polygon(M)
     copies = M // 2 if pi_revolve else M
-    ang = beta * np.arange(copies)
-    verts = np.empty((copies, n, 3))
-    verts[:, :, 0] = c * np.cos(ang)[:, None] * poly[None, :, 0]
-    verts[:, :, 1] = c * np.sin(ang)[:, None] * poly[None, :, 0]
-    verts[:, :, 2] = poly[None, :, 1]
+    by_point = np.empty((n, copies, 3))
+    _outer_rows(by_point, poly[:, 0], circle[:copies], poly[:, 1])
+    verts = np.ascontiguousarray(by_point.transpose(1, 0, 2))  # vertex id = copy·n + point
     vid = np.arange(copies * n).reshape(copies, n)
     n_seg = n if closed else n - 1
     j = np.arange(n_seg)
@@ -317,5 +319,5 @@ def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", pol
             b, cc = vid[0, j], vid[0, (j + 1) % n]
         quads.append(np.stack([a, b, cc, d], axis=1))
     quads = np.concatenate(quads).astype(np.int64)
-    tens = np.stack([np.full(quads.shape[0], np.cos(beta)), np.tile(ptens, copies)], axis=1)
+    tens = np.stack([np.full(quads.shape[0], alpha), np.tile(ptens, copies)], axis=1)
     return verts.reshape(-1, 3), quads, tens

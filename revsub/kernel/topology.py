@@ -21,6 +21,7 @@ class QuadTopology:
 
     Attributes (H = 4 F half-edges, E edges, V vertices):
       quads (F, 4) int64; n_vertices int.
+      head (H,) int64: the vertex each half-edge runs to (it starts at quads.reshape(-1)).
       edge_of (H,) int64: the edge of each half-edge.
       edges (E, 2) int64: the vertex pairs, lower index first.
       edge_half (E,) int64: one half-edge of each edge (the first in half-edge order).
@@ -33,6 +34,7 @@ class QuadTopology:
 
     quads: np.ndarray
     n_vertices: int
+    head: np.ndarray
     edge_of: np.ndarray
     edges: np.ndarray
     edge_half: np.ndarray
@@ -99,6 +101,7 @@ class QuadTopology:
         return cls(
             quads=q,
             n_vertices=int(n_vertices),
+            head=end,
             edge_of=inverse.astype(np.int64),
             edges=edges.astype(np.int64),
             edge_half=first.astype(np.int64),
