@@ -222,7 +222,7 @@ def _pull_back(mats: np.ndarray, start: np.ndarray, scale: float, limit0) -> np.
     return vec
 
 
-def _masks(left, right):
+def limit_masks(left, right):
     """Limit/tangent masks for many vertices: closed form where left == right, product elsewhere."""
     from .tension import limit_weight
 
@@ -256,11 +256,11 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
     if closed:
         left, right = np.roll(t, 1), t
         pm, pp = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
-        lim, tan = _masks(left, right)
+        lim, tan = limit_masks(left, right)
         lp = lim[:, :1] * pm + lim[:, 1:2] * p + lim[:, 2:] * pp
         tg = tan[:, :1] * pm + tan[:, 1:2] * p + tan[:, 2:] * pp
         return lp, _unit_tangents(tg, p, closed=True)
-    lim, tan = _masks(t[:-1], t[1:])
+    lim, tan = limit_masks(t[:-1], t[1:])
     lp = np.zeros_like(p)
     tg = np.zeros_like(p)
     lp[1:-1] = lim[:, :1] * p[:-2] + lim[:, 1:2] * p[1:-1] + lim[:, 2:] * p[2:]

@@ -26,8 +26,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .curve import PRODUCT_ROUNDS, _masks
-from .quads import _check_mesh
+from .curve import PRODUCT_ROUNDS, limit_masks
+from .quads import check_mesh
 from .tension import limit_weight, update_tension
 from .topology import QuadTopology
 
@@ -175,7 +175,7 @@ def limit_points(vertices, quads, tensions):
     normalised sum of the adjacent quads' normals, an approximation whose error falls like the
     edge length (measured in docs/limit-points.md).
     """
-    v, topo, alpha = _check_mesh(vertices, quads, tensions)
+    v, topo, alpha = check_mesh(vertices, quads, tensions)
     if v.shape[1] != 3:
         raise ValueError("limit_points needs vertices of shape (N, 3)")
     q = topo.quads
@@ -268,7 +268,7 @@ def _boundary_limits(topo, alpha, v, bh, out):
     ends, other, tt = ends[order], other[order], tt[order]
     vid = ends[0::2]
     nb0, nb1 = other[0::2], other[1::2]
-    lim, _ = _masks(tt[0::2], tt[1::2])
+    lim, _ = limit_masks(tt[0::2], tt[1::2])
     res = lim[:, :1] * v[nb0] + lim[:, 1:2] * v[vid] + lim[:, 2:] * v[nb1]
     fixed = topo.valence[vid] == 1
     res[fixed] = v[vid[fixed]]

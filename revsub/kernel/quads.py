@@ -52,7 +52,7 @@ def _corner_index(L: int):
     return [(0, 0), (L, 0), (L, L), (0, L)]
 
 
-def _check_mesh(vertices, quads, tensions):
+def check_mesh(vertices, quads, tensions):
     v = np.asarray(vertices, dtype=np.float64)
     if v.ndim != 2:
         raise ValueError(f"vertices must have shape (N, d), got {v.shape}")
@@ -231,7 +231,7 @@ def subdivide_quads(vertices, quads, tensions, levels: int):
     with a along direction 0. Child quad (a, b) of input quad f has index f·L² + a·L + b and corners
     (a, b), (a+1, b), (a+1, b+1), (a, b+1): the parent's orientation and directions.
     """
-    v, topo, alpha = _check_mesh(vertices, quads, tensions)
+    v, topo, alpha = check_mesh(vertices, quads, tensions)
     levels = check_levels(levels)
     bh = _boundary_halfedges(topo)
     q = topo.quads
