@@ -89,7 +89,7 @@ def main() -> None:
         best, med, _ = timed(lambda m=out: RevolvedMesh.normals.func(m), args.repeat)
         rows.append(("  its limit normals (on demand)", n, best, med))
         best, med, _ = timed(
-            lambda m=out: (RevolvedMesh.quads.func(m), RevolvedMesh.triangles.func(m)), args.repeat
+            lambda m=out: (RevolvedMesh.quads.func(m), RevolvedMesh.pole_fans.func(m)), args.repeat
         )
         rows.append(("  its faces: quads + pole fans, int64 (on demand)", n, best, med))
     py = platform.python_version()

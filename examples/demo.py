@@ -491,7 +491,7 @@ def fig9_shapes():
         ax = fig.add_subplot(1, 3, i + 1, projection="3d")
         nv += m.vertices.shape[0]
         # draw the quads (and the pole fans as degenerate quads) so that the grid lines show
-        faces = np.concatenate([m.quads, m.triangles[:, [0, 1, 2, 2]]])
+        faces = np.concatenate([m.quads, m.pole_fans[:, [0, 1, 2, 2]]])
         nf += m.triangulate().shape[0]
         shaded(
             ax,

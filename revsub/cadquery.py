@@ -41,9 +41,9 @@ except ImportError as exc:  # say which extra brings it
         "revsub.cadquery needs CadQuery: pip install 'revsub[cadquery]' (or revsub[cad])"
     ) from exc
 
-from .export.parts import MM_PER_UNIT
-from .export.parts import load_solid as _load_solid
-from .export.parts import occ_solid_mm as _occ_solid_mm
+from .plugin import MM_PER_UNIT
+from .plugin import load_solid as _load_solid
+from .plugin import occ_solid_mm as _occ_solid_mm
 
 __all__ = ["MM_PER_UNIT", "solid"]
 

@@ -23,6 +23,8 @@ import os
 import sys
 
 from . import __version__
+from .errors import UsageError
+from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
@@ -44,60 +46,52 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"revsub {__version__}")
     p.add_argument("--debug", action="store_true", help="show Python tracebacks of errors")
+
+    # the flags the commands share, once each
+    debug = _Parser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show Python tracebacks of errors")
+    model = _Parser(add_help=False, parents=[debug])
+    model.add_argument("file", metavar="FILE.rsub", help="the model")
+    defines = _Parser(add_help=False)
+    defines.add_argument("-D", dest="defines", action="append", default=[],
+                         metavar="NAME=VALUE", help="override a param (repeatable)")
+    build = _Parser(add_help=False, parents=[defines])
+    build.add_argument("--levels", type=_levels, metavar="K",
+                       help="override the levels of every revolve (0..12)")
+    build.add_argument("--max-triangles", type=_positive, metavar="N", default=None,
+                       help=f"triangle budget of the whole run (default {MAX_TRIANGLES:,})")
+    writes = _Parser(add_help=False)
+    writes.add_argument("--out-dir", metavar="DIR", default=None,
+                        help="write the file's exports under DIR instead of the model's folder")
+    writes.add_argument("--max-bytes", type=_positive, metavar="N", default=None,
+                        help=f"bytes the run may write (default {MAX_BYTES:,})")
+    writes.add_argument("--max-files", type=_positive, metavar="N", default=None,
+                        help=f"files the run may write (default {MAX_FILES})")
+    writes.add_argument("--max-step-points", type=_positive, metavar="N", default=None,
+                        help="profile control points a STEP export may fit (default "
+                        f"{MAX_STEP_POINTS:,})")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    def common(sp, *, build=True):
-        sp.add_argument("file", metavar="FILE.rsub", help="the model")
-        sp.add_argument(
-            "--debug",
-            action="store_true",
-            default=argparse.SUPPRESS,
-            help="show Python tracebacks of errors",
-        )
-        if build:
-            sp.add_argument(
-                "-D",
-                dest="defines",
-                action="append",
-                default=[],
-                metavar="NAME=VALUE",
-                help="override a param (repeatable)",
-            )
-            sp.add_argument(
-                "--levels",
-                type=_levels,
-                metavar="K",
-                help="override the levels of every revolve (0..12)",
-            )
-            sp.add_argument(
-                "--max-triangles",
-                type=_positive,
-                metavar="N",
-                default=None,
-                help="triangle budget of one result (default 5,000,000)",
-            )
-
     b = sub.add_parser(
-        "build",
+        "build", parents=[model, build, writes],
         help="write the model's exports, or one result with -o",
         description="Without -o, run the file's export statements; with -o, "
         "write one solid or surface (pick it with --solid) and ignore them. "
         "Formats by extension: .stl .obj .ply .3mf .glb .step/.stp",
     )
-    common(b)
     b.add_argument("-o", dest="output", metavar="OUT", help="write one result to this file")
     b.add_argument("--solid", metavar="NAME", help="the solid or surface to write with -o")
     c = sub.add_parser(
-        "check",
+        "check", parents=[model, build],
         help="check the model and report every solid and surface",
         description="Check the model, build every solid and surface and report "
         "name, kind, profile points, segments, levels, vertices, triangles, "
         "watertight, genus, volume, area and bounding box.",
     )
-    common(c)
     c.add_argument("--json", action="store_true", help="print one JSON object")
     cmp = sub.add_parser(
-        "compare",
+        "compare", parents=[debug],
         help="measure revsub and Catmull-Clark against exact sphere, cylinder and torus",
         description="Build the sphere, cylinder and torus examples at each level, with revsub "
         "and with Catmull-Clark on the same cage, and measure them against build123d's exact "
@@ -107,28 +101,21 @@ def _parser() -> argparse.ArgumentParser:
                      help="levels to measure (default 0..6)")
     cmp.add_argument("--json", action="store_true", help='print {"rows": [...]}')
     cmp.add_argument("--plot", metavar="FILE.png", help="draw the convergence picture")
-    cmp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                     help="show Python tracebacks of errors")
-    rd = sub.add_parser("render", help="a shaded picture of a solid or surface (PNG)",
+    rd = sub.add_parser("render", parents=[model, build],
+                        help="a shaded picture of a solid or surface (PNG)",
                         description="Render a solid or surface headless into a PNG.")
-    common(rd)
     rd.add_argument("-o", dest="output", metavar="FILE.png", required=True, help="the picture")
     rd.add_argument("--solid", metavar="NAME", help="the solid or surface to draw")
     rd.add_argument("--view", choices=("iso", "front", "top"), default="iso")
     rd.add_argument("--size", default="800x600", metavar="WxH", help="pixels (default 800x600)")
     rd.add_argument("--cage", action="store_true", help="draw the control cage over it")
-    pp = sub.add_parser("plot-profile", help="the profiles, their subdivision and limit curves",
+    pp = sub.add_parser("plot-profile", parents=[model, defines],
+                        help="the profiles, their subdivision and limit curves",
                         description="Plot every profile (or one) of a model: control polygon, "
                         "subdivided polygons and limit curve (needs matplotlib).")
-    pp.add_argument("file", metavar="FILE.rsub", help="the model")
     pp.add_argument("-o", dest="output", metavar="FILE.png", required=True, help="the picture")
     pp.add_argument("--profile", metavar="NAME", help="only this profile")
-    pp.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE",
-                    help="override a param (repeatable)")
-    pp.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                    help="show Python tracebacks of errors")
-    pr = sub.add_parser("params", help="list the params and their default values")
-    common(pr, build=False)
+    pr = sub.add_parser("params", parents=[model], help="list the params and their default values")
     pr.add_argument("--json", action="store_true", help='print {"NAME": value, ...}')
     return p
 
@@ -153,17 +140,14 @@ def _positive(text: str) -> int:
     return k
 
 
-class UsageError(Exception):
-    """A problem with the arguments or the output path (exit status 2), not located in a file."""
-
-
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command is None:
         _parser().print_help(sys.stderr)
         return EXIT_INPUT
     debug = getattr(args, "debug", False)
-    from .lang.source import RsubError
+    from .errors import RevsubError
+    from .lang.source import RsubError, printable
 
     _terminate_as_interrupt()
     try:
@@ -171,32 +155,49 @@ def main(argv: list[str] | None = None) -> int:
     except RsubError as exc:
         if debug:
             raise
-        print(exc.render(), file=sys.stderr)
+        _err(exc.render())
         return EXIT_INPUT
-    except UsageError as exc:
+    except RevsubError as exc:  # usage, environment, missing extras, internal
         if debug:
             raise
-        print(f"revsub: error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
-    except InternalError as exc:
-        if debug:
-            raise
-        print(f"revsub: internal error: {exc}\n(please report it with the model)", file=sys.stderr)
-        return EXIT_INTERNAL
+        if exc.exit_status == EXIT_INTERNAL:
+            _err(f"revsub: internal error: {printable(str(exc))}\n(please report it with the "
+                 "model)")
+        else:
+            _err(f"revsub: error: {printable(str(exc))}")
+        return exc.exit_status
     except KeyboardInterrupt:
-        print("revsub: interrupted", file=sys.stderr)
+        _err("revsub: interrupted")
         return 130
     except BrokenPipeError:
         return EXIT_OK
+    except OSError as exc:  # the environment: stdout on a full disk, a deleted working folder
+        if debug:
+            raise
+        _err(f"revsub: error: {printable(str(exc.strerror or exc))} ({_where(exc)})")
+        return EXIT_INPUT
     except Exception as exc:  # an internal error: a bug in revsub
         if debug:
             raise
-        print(
-            f"revsub: internal error: {type(exc).__name__}: {exc}\n"
-            "(run again with --debug for the traceback, and please report it)",
-            file=sys.stderr,
-        )
+        _err(f"revsub: internal error: {type(exc).__name__}: {printable(str(exc))}\n"
+             "(run again with --debug for the traceback, and please report it)")
         return EXIT_INTERNAL
+
+
+def _err(text: str) -> None:
+    """Print to standard error, never failing on a closed or full stream."""
+    try:
+        print(text, file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+def _where(exc: OSError) -> str:
+    if exc.filename:
+        from .lang.source import printable
+
+        return f"at {printable(str(exc.filename))}"
+    return "writing the output"
 
 
 def _terminate_as_interrupt() -> None:
@@ -215,29 +216,35 @@ def _terminate_as_interrupt() -> None:
                 pass
 
 
-def _overrides(args) -> dict[str, float]:
+def _options(args):
+    """The run's `revsub.build.Options` from the shared flags."""
+    from .build import Options
     from .lang.compile import parse_override
 
-    out = {}
+    overrides, origins = {}, {}
     for text in getattr(args, "defines", []):
         try:
             name, value = parse_override(text)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
-        out[name] = value
-    return out
+        overrides[name] = value
+        origins[name] = f"-D {text.strip()}"
+    budgets = {k: getattr(args, k) for k in ("max_triangles", "max_bytes", "max_files",
+                                             "max_step_points") if getattr(args, k, None)}
+    out_dir = getattr(args, "out_dir", None)
+    if out_dir is not None and not os.path.isdir(out_dir):
+        raise UsageError(f"--out-dir {out_dir}: no such folder")
+    return Options(overrides=overrides, origins=origins, levels=getattr(args, "levels", None),
+                   out_dir=out_dir, **budgets)
 
 
-def _compile(args, *, only=None):
+def _load(args, *, only=None):
+    """The checked Model of the file named on the command line, and the run's Options."""
+    from .build import load
     from .lang.source import Source
-    from .model import MAX_TRIANGLES, load
 
-    overrides = _overrides(args)
-    source = Source.from_file(args.file)
-    budget = getattr(args, "max_triangles", None) or MAX_TRIANGLES
-    return load(
-        source, overrides, levels=getattr(args, "levels", None), max_triangles=budget, only=only
-    )
+    options = _options(args)
+    return load(Source.from_file(args.file), options, only=only), options
 
 
 def _cmd_params(args) -> int:
@@ -257,8 +264,8 @@ def _num(v: float) -> str:
     return f"{v:.12g}"
 
 
-def _result(shape, mesh_report, profile_points: int) -> dict:
-    rep = mesh_report
+def _row(result) -> dict:
+    shape, rep = result.shape, result.report
     return {
         "name": shape.name,
         "kind": shape.profile.kind,
@@ -269,178 +276,102 @@ def _result(shape, mesh_report, profile_points: int) -> dict:
         "volume": rep.volume if shape.kind == "solid" else None,
         "area": rep.area,
         "bbox": [list(rep.bbox[0]), list(rep.bbox[1])],
-        "_profile_points": profile_points,
     }
 
 
-def verified(shape, mesh, *, manifold: bool):
-    """revsub's own checks of a result, and with ``manifold`` also manifold3d's for a solid.
-
-    ``build`` runs revsub's checks only: they establish what manifold3d would (every edge paired
-    once, the genus, no zero-area or non-finite triangle) in about 0.4 s per million triangles,
-    where building the Manifold adds another 0.9 s (benchmarks/run.py). ``check`` and the tests
-    run both.
-    """
-    from .solid import InvalidMesh, check_result, to_manifold
-
-    solid = shape.kind == "solid"
-    genus = (1 if shape.profile.kind == "closed" else 0) if solid else None
-    try:
-        report = check_result(mesh, solid=solid, genus=genus, size=shape.size)
-        if solid and manifold:
-            to_manifold(mesh, genus=genus)
-    except InvalidMesh as exc:
-        what = f"{shape.kind} {shape.name}"
-        raise InternalError(f"{what}: the mesh failed its checks: {exc}") from None
-    return report
-
-
-class InternalError(Exception):
-    """revsub produced something it must not hand on (exit status 1)."""
-
-
 def _cmd_check(args) -> int:
-    from .solid import TriMesh
+    from .build import Run
 
-    model = _compile(args)
-    out = {"solids": [], "surfaces": []}
-    for shape in model.shapes.values():
-        mesh = TriMesh.from_revolved(shape.mesh())
-        rep = verified(shape, mesh, manifold=True)  # the checks measure what check reports
-        row = _result(shape, rep, shape.profile.points.shape[0])
-        row["_segments"], row["_levels"] = shape.segments, shape.levels
-        out["solids" if shape.kind == "solid" else "surfaces"].append(row)
+    model, options = _load(args)
+    run = Run(model, options, manifold=True)  # the checks measure what check reports
+    results = [run.result(name) for name in model.shapes]
+    out = {
+        "solids": [_row(r) for r in results if r.shape.kind == "solid"],
+        "surfaces": [_row(r) for r in results if r.shape.kind == "surface"],
+    }
     if args.json:
-        clean = {
-            k: [{f: v for f, v in r.items() if not f.startswith("_")} for r in rows]
-            for k, rows in out.items()
-        }
-        print(json.dumps(clean))
+        print(json.dumps(out))
         return EXIT_OK
-    for kind in ("solids", "surfaces"):
-        for r in out[kind]:
-            lo, hi = r["bbox"]
-            lines = [
-                ("kind", f"{kind[:-1]} ({r['kind']} profile)"),
-                ("profile points", f"{r['_profile_points']}"),
-                ("segments", f"{r['_segments']}"),
-                ("levels", f"{r['_levels']}"),
-                ("vertices", f"{r['vertices']:,}"),
-                ("triangles", f"{r['triangles']:,}"),
-                ("watertight", "yes" if r["watertight"] else "no"),
-                ("genus", "-" if r["genus"] is None else str(r["genus"])),
-                ("volume", "-" if r["volume"] is None else _num(r["volume"])),
-                ("area", _num(r["area"])),
-                (
-                    "bounding box",
-                    f"({', '.join(_num(x) for x in lo)}) .. ({', '.join(_num(x) for x in hi)})",
-                ),
-            ]
-            print(f"{r['name']}:")
-            for k, v in lines:
-                print(f"  {k:<15} {v}")
+    for r in [r for r in results if r.shape.kind == "solid"] + [
+        r for r in results if r.shape.kind == "surface"
+    ]:
+        row, shape = _row(r), r.shape
+        lo, hi = row["bbox"]
+        lines = [
+            ("kind", f"{shape.kind} ({row['kind']} profile)"),
+            ("profile points", f"{shape.profile.points.shape[0]}"),
+            ("segments", f"{shape.segments}"),
+            ("levels", f"{shape.levels}"),
+            ("vertices", f"{row['vertices']:,}"),
+            ("triangles", f"{row['triangles']:,}"),
+            ("watertight", "yes" if row["watertight"] else "no"),
+            ("genus", "-" if row["genus"] is None else str(row["genus"])),
+            ("volume", "-" if row["volume"] is None else _num(row["volume"])),
+            ("area", _num(row["area"])),
+            ("bounding box",
+             f"({', '.join(_num(x) for x in lo)}) .. ({', '.join(_num(x) for x in hi)})"),
+        ]
+        print(f"{row['name']}:")
+        for k, v in lines:
+            print(f"  {k:<15} {v}")
     if not model.shapes:
-        print(f"{args.file}: no solids or surfaces")
+        print(f"{_shown(args.file)}: no solids or surfaces")
     return EXIT_OK
 
 
 def _shown(path: str) -> str:
-    """A written file as the user would name it: relative to the working folder when it lies
-    inside it, else absolute."""
+    """A path as the user would name it: relative to the working folder when it lies inside
+    it, else absolute; control characters escaped."""
+    from .lang.source import printable
+
     full = os.path.abspath(path)
     rel = os.path.relpath(full)
-    return full if rel.startswith(os.pardir) else rel
-
-
-def _same_file(a: str, b: str) -> bool:
-    from .lang.compile import same_file
-
-    return same_file(a, b)
+    return printable(full if rel.startswith(os.pardir) else rel)
 
 
 def _cmd_build(args) -> int:
-    from .lang.compile import FORMATS, suggest
+    from dataclasses import replace
+
+    from .build import Run
+    from .model import output_target, pick_name
 
     if args.output is not None:
-        ext = os.path.splitext(args.output)[1].lower()
-        if _same_file(args.output, args.file):
-            raise UsageError(f"-o {args.output}: this would overwrite the model file itself")
-        base = os.path.basename(args.output)
-        if base.startswith(".") and base.count(".") == 1:
-            raise UsageError(f"-o {args.output}: the path has no file name before its extension")
-        if ext not in FORMATS:
-            raise UsageError(
-                f"-o {args.output}: unknown format '{ext or args.output}': use one "
-                f"of {', '.join(sorted(FORMATS))}"
-            )
-
-        def pick(desc):
-            names = list(desc.shapes)
-            if args.solid is not None:
-                if args.solid not in desc.shapes:
-                    raise UsageError(
-                        f"--solid {args.solid}: no solid or surface of that name"
-                        f"{suggest(args.solid, names)}; the model has "
-                        f"{', '.join(names) or 'none'}"
-                    )
-                return {args.solid}
-            if len(names) != 1:
-                raise UsageError(
-                    "the model defines "
-                    + (
-                        f"several solids and surfaces ({', '.join(names)}); pick one with --solid"
-                        if names
-                        else "no solid or surface"
-                    )
-                )
-            return set(names)
-
-        model = _compile(args, only=pick)
-        name = args.solid or next(iter(model.shapes))
-        jobs = [(model.shapes[name], args.output, FORMATS[ext])]
+        target = output_target(args.output, args.file)
+        model, options = _load(args, only=lambda desc: {pick_name(desc, args.solid)})
+        targets = [replace(target, shape=pick_name(model.description, args.solid))]
     else:
         if args.solid is not None:
             raise UsageError(
                 "--solid picks the result written with -o; without -o the file's "
                 "export statements are run"
             )
-        model = _compile(args, only=lambda desc: {e.shape for e in desc.exports})
+        model, options = _load(args, only=lambda desc: {e.shape for e in desc.exports})
         if not model.exports:
-            raise UsageError(f"{args.file} has no export statements; write one result with -o OUT")
-        jobs = [(model.shapes[e.shape], e.target, e.format) for e in model.exports]
-    from .export import MissingDependency, write_result
-    from .solid import TriMesh
-
-    # build and check every result before writing any, so a failure writes nothing
-    built = {}
-    for shape, _, _ in jobs:
-        if shape.name not in built:
-            built[shape.name] = shape.mesh()
-            verified(shape, TriMesh.from_revolved(built[shape.name]), manifold=False)
-    for shape, path, fmt in jobs:
-        try:
-            n = write_result(path, shape, built[shape.name], fmt, units=model.units)
-        except OSError as exc:
-            raise UsageError(f"cannot write {path}: {exc.strerror or exc}") from None
-        except MissingDependency as exc:
-            raise UsageError(f"cannot write {path}: {exc}") from None
-        what = f"{n:,} triangles" if fmt != "step" else "smooth B-rep"
-        print(f"wrote {_shown(path)} ({shape.kind} {shape.name}, {what})")
+            raise UsageError(f"{_shown(args.file)} has no export statements; write one result "
+                             "with -o OUT")
+        targets = model.exports
+    for w in Run(model, options).write(targets):
+        (shape,) = w.shapes
+        what = f"{w.triangles:,} triangles" if w.target.format != "step" else "smooth B-rep"
+        print(f"wrote {_shown(w.target.path)} ({shape.kind} {shape.name}, {what})")
     return EXIT_OK
 
 
-def _output_ok(output: str, model_file: str, ext: str) -> None:
-    if _same_file(output, model_file):
+def _picture_target(output: str, model_file: str) -> None:
+    from .model import same_file
+
+    if same_file(output, model_file):
         raise UsageError(f"-o {output}: this would overwrite the model file itself")
-    if os.path.splitext(output)[1].lower() != ext:
-        raise UsageError(f"-o {output}: the picture is written as {ext}")
+    if os.path.splitext(output)[1].lower() != ".png":
+        raise UsageError(f"-o {output}: the picture is written as .png")
 
 
 def _cmd_render(args) -> int:
-    from .lang.compile import suggest
+    from .build import Run
+    from .model import pick_name
     from .render import check_size, render
 
-    _output_ok(args.output, args.file, ".png")
+    _picture_target(args.output, args.file)
     w, sep, h = args.size.lower().partition("x")
     if not (sep and w.strip().isdigit() and h.strip().isdigit()):
         raise UsageError(f"--size {args.size}: expected WxH in pixels, e.g. 800x600")
@@ -448,26 +379,12 @@ def _cmd_render(args) -> int:
         size = check_size((int(w), int(h)))
     except ValueError as exc:
         raise UsageError(f"--size {args.size}: {exc}") from None
-
-    def pick(desc):
-        names = list(desc.shapes)
-        if args.solid is not None:
-            if args.solid not in desc.shapes:
-                raise UsageError(f"--solid {args.solid}: no solid or surface of that name"
-                                 f"{suggest(args.solid, names)}")
-            return {args.solid}
-        if not names:
-            raise UsageError("the model defines no solid or surface")
-        if len(names) > 1:
-            raise UsageError(f"the model defines several solids and surfaces "
-                             f"({', '.join(names)}); pick one with --solid")
-        return set(names)
-
-    model = _compile(args, only=pick)
-    name = args.solid or next(iter(model.shapes))
-    shape = model.shapes[name]
+    model, options = _load(args, only=lambda desc: {pick_name(desc, args.solid)})
+    shape = model.pick(args.solid)
+    result = Run(model, options).result(shape.name)
     try:
-        render(shape, args.output, view=args.view, size=size, cage=args.cage)
+        render(shape, args.output, view=args.view, size=size, cage=args.cage,
+               mesh=result.revolved)
     except OSError as exc:
         raise UsageError(f"cannot write {args.output}: {exc.strerror or exc}") from None
     print(f"wrote {_shown(args.output)} ({shape.kind} {shape.name}, {args.view} view)")
@@ -475,15 +392,12 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_plot_profile(args) -> int:
-    from .export import MissingDependency
     from .render import plot_profile
 
-    _output_ok(args.output, args.file, ".png")
-    model = _compile(args, only=set())
+    _picture_target(args.output, args.file)
+    model, _ = _load(args, only=set())
     try:
         plot_profile(model, args.output, profile=args.profile)
-    except MissingDependency as exc:
-        raise UsageError(str(exc)) from None
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     except OSError as exc:
@@ -494,16 +408,12 @@ def _cmd_plot_profile(args) -> int:
 
 def _cmd_compare(args) -> int:
     from .compare import compare, format_table, parse_levels, plot
-    from .export import MissingDependency
 
     try:
         levels = parse_levels(args.range)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    try:
-        rows, gap = compare(levels)
-    except MissingDependency as exc:
-        raise UsageError(str(exc)) from None
+    rows, gap = compare(levels)
     if args.plot:
         try:
             plot(rows, args.plot)

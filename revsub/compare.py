@@ -25,7 +25,7 @@ import numpy as np
 from .kernel import revolve
 from .lang.source import Source
 from .model import load
-from .solid import TriMesh, inspect
+from .solid import TriMesh, measure
 
 SHAPES = ("sphere", "cylinder", "torus")
 SCHEMES = ("revsub", "catmull-clark")
@@ -72,7 +72,7 @@ def _dims(kind: str, values: dict) -> dict:
 
 def _row(kind, scheme, level, rm, exact, dims):
     tri = TriMesh.from_revolved(rm)
-    rep = inspect(tri)
+    rep = measure(tri)
     d = analytic_distance(kind, dims, rm.vertices)
     return {
         "shape": kind,
@@ -246,7 +246,7 @@ def extra_rows(levels=range(7), sample: int = 400):
         for level in levels:
             shape = next(iter(load(source, levels=level).shapes.values()))
             rm = shape.mesh()
-            rep = inspect(TriMesh.from_revolved(rm))
+            rep = measure(TriMesh.from_revolved(rm))
             pick = np.unique(np.linspace(0, rm.vertices.shape[0] - 1, sample).astype(np.int64))
             d = distances(exact, rm.vertices[pick])
             rows.append({

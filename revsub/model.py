@@ -3,24 +3,33 @@
 `build_model` turns the evaluated `Description` of revsub.lang into arrays for the kernel and runs
 the geometric checks (every diagnostic collected, each at the offending text): points on the
 wrong side of the axis, axis profiles touching the axis between their ends, closed profiles with
-too few points, self-crossing control polygons, options that do not fit the profile, and the
-triangle budget, estimated from topology before any geometry is computed.
+too few points, self-crossing control polygons, options that do not fit the profile, the export
+targets (known formats, inside the model's folder, never the model itself) and the triangle
+budget of the whole run, estimated from topology before any geometry is computed.
+
+The rules that more than one command needs live here once: which shape a command picks
+(`Model.pick`), the genus a solid must have (`Shape.genus`), where an export may write
+(`export_target`).
 """
 
 from __future__ import annotations
 
+import os
+import stat
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Literal
 
 import numpy as np
 
-from .kernel import revolve
-from .kernel.revolve import revolve_size
-from .lang.compile import MAX_POINTS, Description, ExportSpec, ProfileSpec, ShapeSpec, _Diagnostics
+from .errors import UsageError
+from .kernel import revolve, revolve_size
+from .lang.compile import Description, ExportSpec, ProfileSpec, ShapeSpec, override_origins
 from .lang.evaluate import cos_deg
+from .lang.source import Diagnostics, Source, Span, suggest
+from .lang.vocabulary import FORMATS, MAX_POINTS, MAX_TRIANGLES
 
-#: default triangle budget of one result (contract section 4)
-MAX_TRIANGLES = 5_000_000
+ProfileKind = Literal["axis", "closed", "open"]
 #: coordinates are bounded so that every output format (float32 STL and GLB included) holds them
 MAX_COORDINATE = 1e12
 #: the smallest profile, and the closest two distinct consecutive points may come relative to the
@@ -30,13 +39,14 @@ MIN_GAP = 1e-5
 
 
 @dataclass(frozen=True)
-class Profile:
-    """A control polygon: ``points`` (n, 2) float64 (x, z), sharp points repeated three times;
-    ``tensions`` (n_seg,) float64 initial tensions (n_seg = n closed, n − 1 open); ``kind`` is
-    "axis" (both ends on the axis), "closed" or "open"."""
+class ProfileCurve:
+    """A profile as the kernel takes it: the control polygon ``points`` (n, 2) float64 (x, z),
+    sharp points repeated three times; ``tensions`` (n_seg,) float64 initial tensions
+    (n_seg = n closed, n − 1 open); ``kind`` "axis" (both ends on the axis), "closed" or
+    "open"."""
 
     name: str
-    kind: str
+    kind: ProfileKind
     points: np.ndarray
     tensions: np.ndarray
     spec: ProfileSpec
@@ -47,14 +57,22 @@ class Shape:
     """A ``solid`` or ``surface``: a profile revolved with its options."""
 
     name: str
-    kind: str  # "solid" | "surface"
-    profile: Profile
+    kind: Literal["solid", "surface"]
+    profile: ProfileCurve
     segments: int
     levels: int
-    poles: str
-    ends: str
+    poles: Literal["pi", "interpolate"]
+    ends: Literal["interpolate", "extend"]
     limit: bool
     spec: ShapeSpec
+
+    @property
+    def genus(self) -> int | None:
+        """The genus its mesh must have: 1 for the solid of a closed profile, 0 for an axis
+        profile's; None for a surface (an open sheet)."""
+        if self.kind != "solid":
+            return None
+        return 1 if self.profile.kind == "closed" else 0
 
     def _args(self):
         return dict(kind=self.profile.kind, poles=self.poles, ends=self.ends, limit=self.limit)
@@ -72,19 +90,31 @@ class Shape:
 
 
 @dataclass(frozen=True)
+class ExportTarget:
+    """One file a run writes: the shape, the absolute path, the format, and where it was asked
+    for (``span`` of the export statement; None for ``-o``)."""
+
+    shape: str
+    path: str
+    format: str
+    span: Span | None = None
+
+
+@dataclass(frozen=True)
 class Model:
     description: Description
-    profiles: dict[str, Profile]
+    profiles: dict[str, ProfileCurve]
     shapes: dict[str, Shape]
-    exports: tuple[ExportSpec, ...]
+    exports: tuple[ExportTarget, ...]
 
     @property
     def units(self) -> str:
         return self.description.units
 
-    @property
-    def source(self):
-        return self.description.source
+    def pick(self, name: str | None, *, flag: str = "--solid", solids_only: bool = False) -> Shape:
+        """The shape a command works on: ``name``, or the only one (the only solid with
+        ``solids_only``). Raises UsageError naming ``flag`` (how the user picks one)."""
+        return self.shapes[pick_name(self.description, name, flag=flag, solids_only=solids_only)]
 
 
 def _fmt(v: float) -> str:
@@ -105,8 +135,10 @@ def _circle_points(c, axis: bool) -> np.ndarray:
     return pts
 
 
-def _profile(spec: ProfileSpec, d: _Diagnostics) -> tuple[Profile | None, str | None]:
-    """The Profile (None if it has a problem) and its kind (None if not even that is known)."""
+def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, str | None]:
+    """The ProfileCurve (None if it has a problem) and its kind (None if not even that is
+    known). One cause gives one diagnostic: a point on the wrong side of the axis is not
+    reported again by the checks of the polygon it breaks."""
     if spec.circle is not None:
         p = _circle_profile(spec, d)
         return p, (p.kind if p is not None else None)
@@ -114,29 +146,42 @@ def _profile(spec: ProfileSpec, d: _Diagnostics) -> tuple[Profile | None, str | 
     if not pts:
         return None, None
     ok = spec.complete
+    negative = False
     for p in pts:
         if p.x < 0:
             d.add(
                 p.coords_span,
                 f"x must not be negative (got {_fmt(p.x)}): x is the distance from "
                 "the axis, so a profile stays on one side of it",
+                p.causes,
             )
-            ok = False
+            negative = True
     if not spec.coords_complete:
         return None, None
     for p in pts:
         if max(abs(p.x), abs(p.z)) > MAX_COORDINATE:
             d.add(p.coords_span, f"coordinates are limited to {MAX_COORDINATE:g} in magnitude "
-                                 f"(got ({_fmt(p.x)}, {_fmt(p.z)}))")
+                                 f"(got ({_fmt(p.x)}, {_fmt(p.z)}))", p.causes)
             return None, None
-    if not _scale_ok(spec, [(p.x, p.z) for p in pts], [p.coords_span for p in pts], d):
+    if not spec.closed and pts[-1].explicit:
+        d.add(pts[-1].tension_span,
+              "the last point of an open profile starts no segment, so it takes no tension")
         ok = False
-    on_axis = [p.x == 0 for p in pts]
+    if negative:  # the axis and crossing checks would report the same points again
+        ends = pts[0].x <= 0 and pts[-1].x <= 0 and len(pts) > 1
+        return None, ("closed" if spec.closed else "axis" if ends else "open")
+    if not _scale_ok(spec, [(p.x, p.z) for p in pts], pts, d):
+        ok = False
+    # points closer to the axis than MIN_GAP of the profile's size count as on it
+    xz = np.array([(p.x, p.z) for p in pts], dtype=np.float64)
+    near = MIN_GAP * float(np.linalg.norm(xz.max(axis=0) - xz.min(axis=0)))
+    on_axis = [p.x <= near for p in pts]
     if spec.closed:
         kind = "closed"
         for p, a in zip(pts, on_axis, strict=True):
             if a:
-                d.add(p.coords_span, "a closed profile must not touch the axis (x = 0)")
+                d.add(p.coords_span, "a closed profile must not touch the axis (x = 0)"
+                      + _near_note(p.x), p.causes)
                 ok = False
         distinct = {(p.x, p.z) for p in pts}
         if len(distinct) < 3:
@@ -150,20 +195,14 @@ def _profile(spec: ProfileSpec, d: _Diagnostics) -> tuple[Profile | None, str | 
         kind = "axis" if on_axis[0] and on_axis[-1] and len(pts) > 1 else "open"
         for p, a in zip(pts[1:-1], on_axis[1:-1], strict=True):
             if a:
-                d.add(p.coords_span, "a profile touches the axis (x = 0) only at its ends")
+                d.add(p.coords_span, "a profile touches the axis (x = 0) only at its ends"
+                      + _near_note(p.x), p.causes)
                 ok = False
         if len(pts) < 2:
             d.add(spec.name_span, f"profile '{spec.name}' needs at least 2 points")
             ok = False
         elif kind == "axis" and len({(p.x, p.z) for p in pts}) < 3 and ok:
             d.add(spec.name_span, f"profile '{spec.name}' has no point off the axis")
-            ok = False
-        last = pts[-1]
-        if last.explicit:
-            d.add(
-                last.tension_span,
-                "the last point of an open profile starts no segment, so it takes no tension",
-            )
             ok = False
     reps = [3 if p.sharp else 1 for p in pts]
     if sum(reps) > MAX_POINTS:
@@ -185,24 +224,35 @@ def _profile(spec: ProfileSpec, d: _Diagnostics) -> tuple[Profile | None, str | 
             f"the control polygon of '{spec.name}' crosses itself: the segment from "
             f"this point meets the segment from line {a.span.line}, column "
             f"{a.span.column}",
+            a.causes | b.causes,
         )
         ok = False
     if not ok:
         return None, kind
-    xz = np.repeat(np.array([(p.x, p.z) for p in pts], dtype=np.float64), reps, axis=0)
+    if kind == "axis":  # ends within MIN_GAP of the axis lie on it
+        xz[0, 0] = xz[-1, 0] = 0.0
+    xz = np.repeat(xz, reps, axis=0)
     tens = np.repeat(np.array([p.tension for p in pts], dtype=np.float64), reps)
     if kind != "closed":
         tens = tens[:-1]
-    return Profile(spec.name, kind, xz, tens, spec), kind
+    return ProfileCurve(spec.name, kind, xz, tens, spec), kind
 
 
-def _scale_ok(spec: ProfileSpec, xz, spans, d: _Diagnostics) -> bool:
+def _near_note(x: float) -> str:
+    if x == 0:
+        return ""
+    return (f" (x = {_fmt(x)} is closer to the axis than {MIN_GAP:g} of the profile's size, "
+            "so it counts as on it)")
+
+
+def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
     """The profile is not too small, and distinct consecutive points are not too close."""
     a = np.asarray(xz, dtype=np.float64)
     size = float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
     if size < MIN_SIZE:
         d.add(spec.name_span, f"profile '{spec.name}' is {size:.3g} units across, below the "
-                              f"smallest size revsub builds ({MIN_SIZE:g}); use other units")
+                              f"smallest size revsub builds ({MIN_SIZE:g}); use other units",
+              frozenset().union(*(p.causes for p in pts)))
         return False
     n = a.shape[0]
     pairs = range(n) if spec.closed else range(n - 1)
@@ -210,33 +260,37 @@ def _scale_ok(spec: ProfileSpec, xz, spans, d: _Diagnostics) -> bool:
         j = (i + 1) % n
         gap = float(np.linalg.norm(a[j] - a[i]))
         if 0 < gap < MIN_GAP * size:
-            d.add(spans[j], f"this point is {gap:.3g} from the previous one, closer than "
-                            f"{MIN_GAP:g} of the profile's size: make them the same point "
-                            "(sharp) or move them apart")
+            d.add(pts[j].coords_span, f"this point is {gap:.3g} from the previous one, closer "
+                  f"than {MIN_GAP:g} of the profile's size: make them the same point (sharp) or "
+                  "move them apart", pts[i].causes | pts[j].causes)
             return False
     return True
 
 
-def _circle_profile(spec: ProfileSpec, d: _Diagnostics) -> Profile | None:
+def _circle_profile(spec: ProfileSpec, d: Diagnostics) -> ProfileCurve | None:
     c = spec.circle
+
+    def add(span, message):
+        d.add(span, message, c.causes)
+
     if max(abs(c.cx), abs(c.cz), c.radius) > MAX_COORDINATE or c.radius < MIN_SIZE:
-        d.add(c.span, f"a circle's centre and radius must lie within {MAX_COORDINATE:g} and "
+        add(c.span, f"a circle's centre and radius must lie within {MAX_COORDINATE:g} and "
                       f"its radius be at least {MIN_SIZE:g}")
         return None
     if c.cx < 0:
-        d.add(
+        add(
             c.span, f"the circle's center has x = {_fmt(c.cx)} < 0: x is the distance from the axis"
         )
         return None
     if c.cx == 0:
         if spec.closed:
-            d.add(
+            add(
                 c.span,
                 "a circle centred on the axis makes an open profile (a sphere); remove 'closed'",
             )
             return None
         if c.points % 2 or c.points < 4:
-            d.add(
+            add(
                 c.span,
                 f"a circle centred on the axis needs an even number of points, at "
                 f"least 4 (got {c.points}), so that two of them are the poles",
@@ -246,7 +300,7 @@ def _circle_profile(spec: ProfileSpec, d: _Diagnostics) -> Profile | None:
         kind = "axis"
     else:
         if not spec.closed:
-            d.add(
+            add(
                 c.span, "a circle off the axis revolves into a torus: declare the profile 'closed'"
             )
             return None
@@ -258,7 +312,7 @@ def _circle_profile(spec: ProfileSpec, d: _Diagnostics) -> Profile | None:
                 / (beta / np.sin(beta))
                 / np.abs(np.cos(-np.pi / 2 + beta * np.arange(c.points))).max()
             )
-            d.add(
+            add(
                 c.span,
                 f"the circle's control polygon reaches the axis: with center x = "
                 f"{_fmt(c.cx)} and {c.points} points the radius must be below "
@@ -268,7 +322,7 @@ def _circle_profile(spec: ProfileSpec, d: _Diagnostics) -> Profile | None:
         kind = "closed"
     n_seg = pts.shape[0] if kind == "closed" else pts.shape[0] - 1
     alpha = cos_deg(360.0 / c.points)
-    return Profile(spec.name, kind, pts, np.full(n_seg, alpha), spec)
+    return ProfileCurve(spec.name, kind, pts, np.full(n_seg, alpha), spec)
 
 
 def _distinct(p: np.ndarray, closed: bool) -> np.ndarray:
@@ -369,45 +423,42 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
 _OPTION_FOR = {"poles": "axis", "ends": "open"}
 
 
-def _shape(
-    spec: ShapeSpec, prof: Profile | None, kind: str, d: _Diagnostics, budget: int
-) -> Shape | None:
-    """Check a shape against its profile's kind; with the Profile, also its size."""
+def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics) -> Shape | None:
+    """Check a shape against its profile's kind; with the ProfileCurve, also its size."""
+    causes = spec.causes
+
+    def add(span, message):
+        d.add(span, message, causes)
+
     if spec.kind == "solid" and kind == "open":
-        d.add(
-            spec.span,
-            f"solid '{spec.name}' needs a closed profile or one that starts and "
-            f"ends on the axis; profile '{spec.profile}' is open (use surface)",
-        )
+        add(spec.span, f"solid '{spec.name}' needs a closed profile or one that starts and "
+                       f"ends on the axis; profile '{spec.profile}' is open (use surface)")
         return None
     if spec.kind == "surface" and kind != "open":
-        d.add(spec.span, f"surface '{spec.name}' needs an open profile (ends off the axis); "
-                         f"profile '{spec.profile}' is {'an' if kind == 'axis' else 'a'} {kind} "
-                         "profile, which revolves into a closed solid (use solid)")
+        add(spec.span, f"surface '{spec.name}' needs an open profile (ends off the axis); "
+                       f"profile '{spec.profile}' is {'an' if kind == 'axis' else 'a'} {kind} "
+                       "profile, which revolves into a closed solid (use solid)")
         return None
     ok = True
     for opt, needs in _OPTION_FOR.items():
         if opt in spec.spans and kind != needs:
             what = "axis profiles (both ends on the axis)" if needs == "axis" else "open profiles"
-            d.add(
-                spec.spans[opt],
-                f"'{opt}' applies to {what} only; profile '{spec.profile}' is "
-                f"{'an' if kind in ('axis', 'open') else 'a'} {kind} profile",
-            )
+            add(spec.spans[opt], f"'{opt}' applies to {what} only; profile '{spec.profile}' is "
+                                 f"{'an' if kind in ('axis', 'open') else 'a'} {kind} profile")
             ok = False
     M = spec.segments
     if kind == "axis" and (M % 2 or M < 4):
         where = spec.spans.get("segments", spec.span)
-        d.add(where, f"segments must be even and at least 4 for an axis profile (got {M})")
+        add(where, f"segments must be even and at least 4 for an axis profile (got {M})")
         ok = False
     if prof is not None and kind == "open" and spec.ends == "extend":
         for end in (prof.spec.points[0], prof.spec.points[-1]) if prof.spec.points else ():
             if end.sharp:
-                d.add(end.span, "with ends extend an end point only extends the polygon (the "
-                                "surface does not reach it), so it cannot be sharp")
+                add(end.span, "with ends extend an end point only extends the polygon (the "
+                              "surface does not reach it), so it cannot be sharp")
                 ok = False
     if prof is not None and kind == "open" and spec.ends == "extend" and prof.points.shape[0] < 4:
-        d.add(spec.spans.get("ends", spec.span), "ends extend needs at least 4 control points")
+        add(spec.spans.get("ends", spec.span), "ends extend needs at least 4 control points")
         ok = False
     if not ok or prof is None:
         return None
@@ -415,35 +466,54 @@ def _shape(
         spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec
     )
     try:
-        _, tris = shape.size
+        shape.size  # noqa: B018 (computed from topology; cached)
     except ValueError as exc:  # what the kernel refuses that the checks above do not name
-        d.add(spec.span, str(exc))
-        return None
-    if tris > budget:
-        d.add(
-            spec.span,
-            f"{spec.kind} '{spec.name}' would have {tris:,} triangles, over the "
-            f"budget of {budget:,} (lower its levels or segments, or raise "
-            f"--max-triangles)",
-        )
+        add(spec.span, str(exc))
         return None
     return shape
+
+
+def _check_budget(shapes: dict[str, Shape], names, budget: int, d: Diagnostics) -> None:
+    """The triangles of every result the run builds, summed, against the budget: a shape over
+    it alone is named; otherwise the shape where the total crosses it, with the total."""
+    total, parts = 0, []
+    for name in names:
+        shape = shapes.get(name)
+        if shape is None:
+            continue
+        tris = shape.size[1]
+        total += tris
+        parts.append(f"{shape.kind} {name}: {tris:,}")
+        if tris > budget:
+            d.add(shape.spec.span, f"{shape.kind} '{name}' would have {tris:,} triangles, over "
+                                   f"the budget of {budget:,} (lower its levels or segments, or "
+                                   "raise --max-triangles)", shape.spec.causes)
+            return
+        if total > budget:
+            d.add(shape.spec.span, f"this run would build {total:,} triangles in all "
+                                   f"({'; '.join(parts)}), over the budget of {budget:,} "
+                                   "(build fewer results, lower their levels or segments, or "
+                                   "raise --max-triangles)", shape.spec.causes)
+            return
 
 
 def build_model(
     desc: Description,
     *,
     max_triangles: int = MAX_TRIANGLES,
-    only: set[str] | None = None,
-    diagnostics: _Diagnostics | None = None,
+    only=None,
+    diagnostics: Diagnostics | None = None,
+    out_dir: str | None = None,
 ) -> Model:
     """Arrays and geometric checks for a Description; raises RsubError with every problem
     (those already in ``diagnostics``, from the language's passes, included).
 
-    ``only``: the shapes that will be built (others are checked but not budgeted).
+    ``only``: the names of the shapes the run builds (None: every shape), whose triangles
+    together must stay within ``max_triangles``; the others are checked but not budgeted.
+    ``out_dir``: the folder exports write into instead of the model's (``--out-dir``).
     """
-    d = diagnostics if diagnostics is not None else _Diagnostics(desc.source)
-    profiles: dict[str, Profile] = {}
+    d = diagnostics if diagnostics is not None else Diagnostics(desc.source)
+    profiles: dict[str, ProfileCurve] = {}
     kinds: dict[str, str] = {}
     for name, spec in desc.profiles.items():
         try:
@@ -461,27 +531,210 @@ def build_model(
     shapes: dict[str, Shape] = {}
     for name, spec in desc.shapes.items():
         if spec.profile not in kinds:
-            if spec.profile in desc.profiles and not d.items:
+            if spec.profile in desc.profiles and not d:
                 d.add(spec.span, f"profile '{spec.profile}' cannot be revolved")
             continue  # its profile's problem is reported already
-        budget = max_triangles if only is None or name in only else 2**62
-        s = _shape(spec, profiles.get(spec.profile), kinds[spec.profile], d, budget)
+        s = _shape(spec, profiles.get(spec.profile), kinds[spec.profile], d)
         if s is not None:
             shapes[name] = s
+    exports = export_targets(desc, d, out_dir=out_dir)
+    _check_budget(shapes, desc.shapes if only is None else only, max_triangles, d)
     d.raise_if_any()
-    return Model(desc, profiles, shapes, desc.exports)
+    return Model(desc, profiles, shapes, exports)
+
+
+# -- picking a shape ---------------------------------------------------------------------------
+
+
+class PickError(UsageError):
+    """A shape cannot be picked; ``span``: the statement it is about, if there is one."""
+
+    def __init__(self, message: str, span: Span | None = None):
+        super().__init__(message)
+        self.span = span
+
+
+def _flagged(flag: str, name: str) -> str:
+    return f"{flag}{name!r}" if flag.endswith("=") else f"{flag} {name}"
+
+
+def pick_name(
+    desc: Description, name: str | None, *, flag: str = "--solid", solids_only: bool = False
+) -> str:
+    """The shape a command works on: ``name`` (which must be declared), or the only shape (the
+    only solid with ``solids_only``) of the file. Works from the statements, so a shape whose
+    values failed is still picked and its own diagnostics are what the user sees.
+
+    Raises UsageError naming ``flag``, the way the user picks one (``--solid``, ``solid=``).
+    """
+    declared = desc.declared
+    solids = [n for n, s in declared.items() if s.kind == "solid"]
+    if name is not None:
+        if name not in declared:
+            names = solids if solids_only else list(declared)
+            what = "solid" if solids_only else "solid or surface"
+            raise PickError(f"{_flagged(flag, name)}: no {what} of that name"
+                             f"{suggest(name, names)}; the model has {', '.join(names) or 'none'}")
+        if solids_only and declared[name].kind != "solid":
+            raise PickError(f"{_flagged(flag, name)}: '{name}' is a surface (an open sheet), "
+                            "not a solid; a part must be a closed solid", declared[name].span)
+        return name
+    names = solids if solids_only else list(declared)
+    if len(names) == 1:
+        return names[0]
+    if names:
+        kind = "solids" if solids_only else "solids and surfaces"
+        raise PickError(f"the model defines several {kind} ({', '.join(names)}); pick one "
+                         f"with {_flagged(flag, names[0]) if flag.endswith('=') else flag}")
+    if solids_only:
+        surfaces = [n for n, s in declared.items() if s.kind == "surface"]
+        only = (f" (only the surface{'s' if len(surfaces) > 1 else ''} {', '.join(surfaces)}; "
+                "a part must be a closed solid)") if surfaces else ""
+        raise PickError(f"the model defines no solid{only}")
+    raise PickError("the model defines no solid or surface")
+
+
+# -- export targets ----------------------------------------------------------------------------
+
+
+def same_file(a: str, b: str) -> bool:
+    """Whether two paths name one file: the same real path (links and ``..`` resolved) or the
+    same inode (hard links)."""
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def target_problem(path: str, shown: str, model_path: str | None, *,
+                   disk: bool = True) -> str | None:
+    """What is wrong with writing a result to ``path`` (absolute), or None; ``shown``: the path
+    as the user wrote it. The rules of every output, ``-o`` included: a known extension, a file
+    name, an existing folder, not the model itself, and never anything but a regular file that
+    revsub may replace (no device, FIFO or folder; nothing read-only). ``disk`` False: only the
+    rules of the path's text (a model given as text, which writes nothing)."""
+    base = os.path.basename(shown)
+    ext = os.path.splitext(shown)[1].lower()
+    if not shown or shown.endswith(("/", os.sep)) or (disk and os.path.isdir(path)):
+        return "an export path names a file, not a folder"
+    if base.startswith(".") and base.count(".") == 1:
+        return f"'{shown}' has no file name before its extension"
+    if disk and not os.path.isdir(os.path.dirname(path)):
+        return f"the folder of '{shown}' does not exist"
+    if disk and model_path and same_file(path, model_path):
+        return "this export would overwrite the model file itself"
+    if ext not in FORMATS:
+        return f"unknown export format '{ext or shown}': use one of {', '.join(sorted(FORMATS))}"
+    if not disk:
+        return None
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"'{shown}' cannot be examined ({exc.strerror})"
+    if not stat.S_ISREG(st.st_mode):
+        return f"'{shown}' exists and is not a regular file (revsub writes only regular files)"
+    if not os.access(path, os.W_OK) or not st.st_mode & 0o222:
+        return f"'{shown}' exists and is read-only: revsub does not replace it"
+    return None
+
+
+def export_root(source: Source, out_dir: str | None) -> tuple[str | None, str | None]:
+    """The folder a model's exports write into, and the reason there is none: ``out_dir`` if
+    given, else the model file's folder (the working folder for a model with no file). A model
+    read from something other than a regular file (standard input, a pipe) has no folder."""
+    if out_dir is not None:
+        return os.path.realpath(out_dir), None
+    if source.path is None:
+        return os.path.realpath(os.getcwd()), None
+    try:
+        regular = stat.S_ISREG(os.stat(source.path).st_mode)
+    except OSError:
+        regular = False
+    if not regular:
+        return None, ("the model is not read from a regular file, so it has no folder to "
+                      "export into: give --out-dir DIR")
+    return os.path.realpath(os.path.dirname(os.path.abspath(source.path))), None
+
+
+def confined_target(root: str, written: str) -> tuple[str | None, str | None]:
+    """(absolute path, None), or (None, problem) for an export path that is absolute or that
+    leaves ``root`` (by ``..`` or through a symbolic link): contract section 7.6."""
+    if os.path.isabs(written) or (os.sep != "/" and os.path.splitdrive(written)[0]):
+        return None, ("an export path must be relative to the model's folder: a model writes "
+                      "only inside its own folder (use -o or --out-dir to write elsewhere)")
+    target = os.path.normpath(os.path.join(root, written))
+    real = os.path.realpath(target)
+    for p, what in ((target, "leaves the model's folder"),
+                    (real, "leads out of the model's folder through a symbolic link")):
+        if os.path.commonpath([root, p]) != root:
+            return None, f"'{written}' {what}: a model writes only inside its own folder"
+    return target, None
+
+
+def export_targets(desc: Description, d: Diagnostics, *, out_dir=None) -> tuple:
+    """The files of the model's ``export`` statements, each checked (`confined_target`,
+    `target_problem`, and no two exports to one file); problems are diagnostics at the path."""
+    out: list[ExportTarget] = []
+    if not desc.exports:
+        return ()
+    root, why = export_root(desc.source, out_dir)
+    seen: dict[str, ExportSpec] = {}
+    for e in desc.exports:
+        if root is None:
+            d.add(e.path_span, why)
+            continue
+        target, problem = confined_target(root, e.path)
+        if problem is None:
+            problem = target_problem(target, e.path, desc.source.path,
+                                     disk=desc.source.path is not None)
+        if problem is not None:
+            d.add(e.path_span, problem)
+            continue
+        key = os.path.realpath(target)
+        if key in seen:
+            d.add(e.path_span, f"'{e.path}' is already written by the export on line "
+                               f"{seen[key].span.line}")
+            continue
+        seen[key] = e
+        ext = os.path.splitext(e.path)[1].lower()
+        out.append(ExportTarget(e.shape, target, FORMATS[ext], e.span))
+    return tuple(out)
+
+
+def output_target(path: str, model_path: str | None) -> ExportTarget:
+    """The ``-o`` file (the user's own choice: it may be anywhere), checked by
+    `target_problem`; raises UsageError."""
+    full = os.path.abspath(path)
+    problem = target_problem(full, path, model_path)
+    if problem is not None:
+        raise UsageError(f"-o {path}: {problem}")
+    return ExportTarget("", full, FORMATS[os.path.splitext(path)[1].lower()], None)
 
 
 def load(
-    source, overrides=None, *, levels=None, max_triangles: int = MAX_TRIANGLES, only=None
+    source: Source,
+    overrides=None,
+    *,
+    levels=None,
+    max_triangles: int = MAX_TRIANGLES,
+    only=None,
+    out_dir: str | None = None,
+    origins: dict[str, str] | None = None,
 ) -> Model:
     """Source → Model: the language's passes and the model's checks, every diagnostic of both
-    raised together as one RsubError. ``only``: names to budget, or a function of the
-    Description returning them."""
+    raised together as one RsubError. ``only``: the names of the shapes the run builds (None:
+    all), or a function of the Description returning them (it may raise UsageError).
+    ``origins``: how each override is named in messages (default ``-D NAME=VALUE``)."""
     from .lang.compile import compile_source
 
-    d = _Diagnostics(source)
+    overrides = dict(overrides or {})
+    d = Diagnostics(source, origins if origins is not None else override_origins(overrides))
     desc = compile_source(source, overrides, levels=levels, diagnostics=d)
     if callable(only):
         only = only(desc)
-    return build_model(desc, max_triangles=max_triangles, only=only, diagnostics=d)
+    return build_model(desc, max_triangles=max_triangles, only=only, diagnostics=d,
+                       out_dir=out_dir)

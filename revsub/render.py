@@ -151,7 +151,7 @@ def _mesh_arrays(shape, mesh):
     if mesh is None:
         mesh = shape.mesh()
     v = np.asarray(mesh.vertices, dtype=np.float64)
-    f = mesh.triangulate() if hasattr(mesh, "triangulate") else mesh.triangles
+    f = mesh.triangulate() if hasattr(mesh, "triangulate") else mesh.triangles  # a TriMesh
     f = np.asarray(f, dtype=np.int64)
     n = getattr(mesh, "normals", None)
     if n is None:  # area-weighted vertex normals
@@ -464,9 +464,9 @@ def profile_curves(profile, *, poles: str = "pi", ends: str = "interpolate", lev
     pole to pole is returned; closed polygons are returned without repeating the first point.
     """
     from .kernel import limit_curve, subdivide_curve
-    from .kernel.revolve import _profile_polygon
+    from .kernel.revolve import profile_polygon
 
-    poly, tens, closed, rule = _profile_polygon(
+    poly, tens, closed, rule = profile_polygon(
         profile.points, profile.tensions, profile.kind, poles, ends
     )
     half = profile.kind == "axis" and poles == "pi"

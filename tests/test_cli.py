@@ -184,7 +184,7 @@ def test_internal_error_exits_1(two, monkeypatch):
     def boom(mesh):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(revsub.solid, "inspect", boom)
+    monkeypatch.setattr(revsub.solid, "measure", boom)
     status, _, err = run("check", str(two))
     assert status == 1 and "internal error" in err and "Traceback" not in err
     with pytest.raises(RuntimeError):
@@ -251,9 +251,9 @@ def test_profile_either_way_round_gives_the_same_solid(tmp_path):
         model = load(Source("t.rsub", f"profile p {{ {body} }}\nsolid s = revolve p levels 3\n"))
         m = model.shapes["s"].mesh()
         meshes.append(m)
-    from revsub.solid import TriMesh, inspect
+    from revsub.solid import TriMesh, measure
 
-    reports = [inspect(TriMesh.from_revolved(m)) for m in meshes]
+    reports = [measure(TriMesh.from_revolved(m)) for m in meshes]
     assert reports[0].volume > 0 and reports[1].volume > 0
     assert reports[0].volume == pytest.approx(reports[1].volume, rel=1e-12)
     a = np.unique(np.round(meshes[0].vertices, 9), axis=0)
@@ -306,27 +306,44 @@ def test_the_contract_example_builds_with_its_exports(tmp_path):
     assert stats["volume"] == pytest.approx(mesh.volume, rel=2e-3)  # mesh inscribed, level 4
 
 
-def test_a_failing_result_writes_nothing(tmp_path):
+def test_a_failing_result_writes_nothing(tmp_path, monkeypatch):
     """Every result is built and checked before the first file is written."""
-    import revsub.cli
+    import revsub.solid
 
     model = tmp_path / "m.rsub"
     model.write_text('profile p { (0,0) (5,0) (0,5) }\nprofile q { (0,0) (3,0) (0,3) }\n'
                      'solid a = revolve p\nsolid b = revolve q\n'
                      'export a "a.stl"\nexport b "b.stl"\n')
-    real = revsub.cli.verified
+    real = revsub.solid.check_result
     calls = []
 
-    def failing(shape, mesh, *, manifold):
-        calls.append(shape.name)
-        if shape.name == "b":
-            raise revsub.cli.InternalError("b: the mesh failed its checks: (simulated)")
-        return real(shape, mesh, manifold=manifold)
+    def failing(mesh, **kw):
+        calls.append(mesh.vertices.shape[0])
+        if len(calls) == 2:
+            raise revsub.solid.InvalidMesh("(simulated)")
+        return real(mesh, **kw)
 
-    revsub.cli.verified = failing
-    try:
-        status, _, err = run("build", str(model))
-    finally:
-        revsub.cli.verified = real
-    assert status == 1 and "simulated" in err and calls == ["a", "b"]
+    monkeypatch.setattr(revsub.solid, "check_result", failing)
+    status, _, err = run("build", str(model))
+    assert status == 1 and "simulated" in err and len(calls) == 2
     assert not (tmp_path / "a.stl").exists() and not (tmp_path / "b.stl").exists()
+    assert not list(tmp_path.glob(".revsub-*"))
+
+
+def test_a_failing_step_after_a_mesh_writes_nothing(tmp_path, monkeypatch):
+    """The B-rep is built and validated before any file is written: a STEP export that fails
+    after an STL export of the same run leaves neither (it used to leave the STL)."""
+    import revsub.export.brep as brep
+
+    model = tmp_path / "m.rsub"
+    model.write_text('profile p { (0,0) (5,0) (0,5) }\nsolid a = revolve p\n'
+                     'export a "a.stl"\nexport a "a.step"\n')
+
+    def refuse(shape, **kw):
+        raise brep.BrepError("OCC could not make the profile's face (simulated)")
+
+    monkeypatch.setattr(brep, "occ_shape", refuse)
+    status, _, err = run("build", str(model))
+    assert status == 2 and "simulated" in err and "Traceback" not in err
+    assert not (tmp_path / "a.stl").exists() and not (tmp_path / "a.step").exists()
+    assert not list(tmp_path.glob(".revsub-*"))

@@ -7,6 +7,7 @@ import contextlib
 import io
 import json
 import math
+import os
 import re
 from pathlib import Path
 
@@ -206,7 +207,7 @@ def test_application_example_is_documented(stem):
             assert "#" in line, line
     assert re.search(r"^units mm$", text, re.M)
     model = load_example(stem)
-    exports = {(e.shape, e.path) for e in model.exports}
+    exports = {(e.shape, os.path.basename(e.path)) for e in model.exports}
     for name in model.shapes:
         assert {(name, f"{name}.stl"), (name, f"{name}.step")} <= exports
 

@@ -17,7 +17,7 @@ import trimesh
 from revsub.export import write_result
 from revsub.lang.source import Source
 from revsub.model import load
-from revsub.solid import TriMesh, check_result, inspect, to_manifold
+from revsub.solid import TriMesh, check_result, measure, to_manifold
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.rsub"))
@@ -68,7 +68,7 @@ def test_volume_is_the_ring_factor_times_the_revolved_profile(stem, model, shape
     M = rm.ring.shape[0]
     exact = abs(revolved_polyline_volume(rm.profile))
     factor = M * np.sin(2 * np.pi / M) / (2 * np.pi)
-    vol = inspect(TriMesh.from_revolved(rm)).volume
+    vol = measure(TriMesh.from_revolved(rm)).volume
     assert vol == pytest.approx(factor * exact, rel=1e-9)
 
 
@@ -94,7 +94,7 @@ def test_mesh_formats_read_back(results, fmt, rel):
     out, cases = results
     for stem, model, shape in cases:
         rm = shape.mesh()
-        mine = inspect(TriMesh.from_revolved(rm))
+        mine = measure(TriMesh.from_revolved(rm))
         path = out / f"{stem}-{shape.name}.{fmt}"
         n = write_result(str(path), shape, rm, fmt, units=model.units)
         assert n == mine.triangles

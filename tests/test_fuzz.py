@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from revsub.lang.source import RsubError, Source
 from revsub.model import load
-from revsub.solid import TriMesh, inspect, to_manifold
+from revsub.solid import TriMesh, measure, to_manifold
 
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = [p.read_text() for p in sorted((ROOT / "examples").glob("*.rsub"))] + [
@@ -124,7 +124,7 @@ def _answer(src: Source) -> None:
         mesh = shape.mesh()
         tri = TriMesh.from_revolved(mesh)
         assert (tri.vertices.shape[0], tri.triangles.shape[0]) == shape.size
-        rep = inspect(tri)
+        rep = measure(tri)
         assert rep.finite
         if shape.kind == "solid":
             genus = 1 if shape.profile.kind == "closed" else 0

@@ -135,7 +135,7 @@ export vase "sub dir/vase \\"q\\".obj"
     model = load(Source("all.rsub", text))
     assert model.units == "cm"
     assert set(model.shapes) == {"vase", "vase2", "torus", "sphere", "shade", "shade2", "box"}
-    assert [e.path for e in model.exports] == ["vase.stl", 'sub dir/vase "q".obj']
+    assert [e.path for e in model.description.exports] == ["vase.stl", 'sub dir/vase "q".obj']
     body = model.profiles["body"]
     assert body.points.shape == (1 + 3 + 1 + 3 + 3 + 1, 2)
     # the tension after a point belongs to that point's segment, sharp copies included
@@ -151,7 +151,7 @@ def test_name_then_parenthesis_is_not_a_call():
     text = "let k = 2\nprofile p {\n (0, 0) tension k\n (5, 0)\n (0, 5)\n}\n"
     prog = parse(Source("t.rsub", text))
     prof = prog.statements[1]
-    assert isinstance(prof, ast.Profile) and len(prof.items) == 3
+    assert isinstance(prof, ast.ProfileDef) and len(prof.items) == 3
 
 
 def test_names_that_start_like_keywords():

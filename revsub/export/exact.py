@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import MissingDependency
+from ..errors import MissingDependency
 
 _MISSING = "revsub compare needs build123d: pip install 'revsub[cad]' (or revsub[build123d])"
 

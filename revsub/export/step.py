@@ -13,22 +13,21 @@ from __future__ import annotations
 
 import os
 
-from . import MissingDependency, write_atomic_file
+from ..errors import EnvironmentFailure, MissingDependency
 from .brep import VOLUME_TOLERANCE
-
-#: revsub units → OCC's unit names (xstep.cascade.unit, write.step.unit)
-OCC_UNITS = {"mm": "MM", "cm": "CM", "m": "M", "in": "INCH"}
+from .files import write_atomic_file
+from .formats import UNITS
 
 _MISSING = (
     "writing .step needs OCP: pip install 'revsub[cad]' (or revsub[build123d] / revsub[cadquery])"
 )
 
 
-class StepError(RuntimeError):
+class StepError(EnvironmentFailure):
     """OCC's STEP translator failed."""
 
 
-def _occ():
+def check_occ():
     """Import OCP (or raise MissingDependency) and silence OCC's console messages."""
     try:
         from OCP.Message import Message, Message_Gravity
@@ -45,10 +44,10 @@ def _set_units(units: str) -> None:
     from OCP.Interface import Interface_Static
     from OCP.STEPControl import STEPControl_Controller
 
-    if units not in OCC_UNITS:
-        raise ValueError(f"units must be one of {tuple(OCC_UNITS)}, got {units!r}")
+    if units not in UNITS:
+        raise ValueError(f"units must be one of {tuple(UNITS)}, got {units!r}")
     STEPControl_Controller.Init_s()
-    unit = OCC_UNITS[units]
+    unit = UNITS[units].occ
     Interface_Static.SetCVal_s("xstep.cascade.unit", unit)
     Interface_Static.SetCVal_s("write.step.unit", unit)
 
@@ -63,7 +62,7 @@ def write_step(
     accurate; None: the fewest faces). Raises MissingDependency without OCP, StepError if OCC's
     translator fails.
     """
-    _occ()
+    check_occ()
     from .brep import occ_shape
 
     occ, info = occ_shape(shape, volume_tolerance=volume_tolerance)
@@ -71,10 +70,12 @@ def write_step(
     return info
 
 
-def write_occ_step(path: str, occ, *, units: str = "mm", name: str = "revsub") -> None:
-    """Write a TopoDS_Shape, whose lengths are in ``units``, to ``path`` atomically; ``name``
-    becomes the STEP product's name."""
-    _occ()
+def write_occ_step(path: str, occ, *, units: str = "mm", name: str = "revsub",
+                   file_name: str | None = None, atomic: bool = True) -> None:
+    """Write a TopoDS_Shape, whose lengths are in ``units``, to ``path`` (atomically, unless
+    ``atomic`` is False: then ``path`` is a temporary file of the caller's); ``name`` becomes
+    the STEP product's name, ``file_name`` the name in the file's header (default: ``path``'s)."""
+    check_occ()
     from OCP.APIHeaderSection import APIHeaderSection_MakeHeader
     from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.STEPControl import STEPControl_StepModelType, STEPControl_Writer
@@ -90,13 +91,16 @@ def write_occ_step(path: str, occ, *, units: str = "mm", name: str = "revsub") -
         model = writer.Model()
         _name_products(model, name)
         header = APIHeaderSection_MakeHeader(model)
-        header.SetName(_text(os.path.basename(path)))
+        header.SetName(_text(file_name or os.path.basename(path)))
         header.SetOriginatingSystem(_text(f"revsub {__version__}"))
         status = writer.Write(tmp)
         if status != IFSelect_ReturnStatus.IFSelect_RetDone:
             raise StepError(f"OCC could not write the STEP file ({status.name})")
 
-    write_atomic_file(path, produce)
+    if atomic:
+        write_atomic_file(path, produce)
+    else:
+        produce(path)
 
 
 def _text(s: str):
@@ -119,7 +123,7 @@ def _name_products(model, name: str) -> None:
 
 def read_step(path: str, units: str = "mm"):
     """Read a STEP file into one TopoDS_Shape, in ``units``. Raises StepError if OCC cannot."""
-    _occ()
+    check_occ()
     from OCP.IFSelect import IFSelect_ReturnStatus
     from OCP.STEPControl import STEPControl_Reader
 
@@ -147,7 +151,7 @@ def _count(s, kind) -> int:
 def step_stats(s) -> dict:
     """solids, shells, faces, valid (BRepCheck_Analyzer), volume (Gauss–Kronrod, 1e-9) and area
     of a TopoDS_Shape."""
-    _occ()
+    check_occ()
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps

@@ -46,8 +46,8 @@ class RevolvedMesh:
     samples (cos φ, sin φ). ``normals`` (N, 3) float64, the limit surface's unit outward normals,
     is computed from these when first asked for.
     Vertex layout: [first pole] + T_body rows of R points (row-major: profile sample, then angle)
-    + [last pole]. ``quads`` (Q, 4) int64 and ``triangles`` (T, 3) int64 (the fans around the
-    poles) are counter-clockwise seen from outside; they are integer topology only, computed
+    + [last pole]. ``quads`` (Q, 4) int64 and ``pole_fans`` (P, 3) int64 (the triangles around
+    the poles) are counter-clockwise seen from outside; they are integer topology only, computed
     from the layout when first asked for (OpenSubdiv's split of topology from evaluation).
     """
 
@@ -110,7 +110,8 @@ class RevolvedMesh:
         return quads[:, ::-1].copy() if self.outward_sign < 0 else quads
 
     @cached_property
-    def triangles(self) -> np.ndarray:
+    def pole_fans(self) -> np.ndarray:
+        """The triangles around the poles (P, 3) int64; `triangulate` gives every face."""
         R, nb, lo = self.ring.shape[0], self.rows, int(self.first_pole)
         N = self.vertices.shape[0]
         phi = np.arange(R, dtype=np.int64)
@@ -136,7 +137,7 @@ class RevolvedMesh:
     @cached_property
     def _triangulated(self) -> np.ndarray:
         R, nb, lo = self.ring.shape[0], self.rows, int(self.first_pole)
-        fans = self.triangles
+        fans = self.pole_fans
         n_rows = nb if self.closed_profile else nb - 1
         Q = n_rows * R
         out = np.empty((fans.shape[0] + 2 * Q, 3), dtype=np.int64)
@@ -194,8 +195,14 @@ def check_segments(segments, *, pi_revolve: bool) -> int:
     return M
 
 
-def _profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
-    """The polygon and curve rule that generate the profile direction."""
+def profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
+    """The polygon and curve rule that generate the profile direction (validated).
+
+    profile (n, 2) float64 (x, z), tensions (n_seg,) float64 or a scalar. Returns (polygon
+    (m, 2) float64, tensions (m_seg,) float64, closed: bool, rule: "interpolate" | "extend"):
+    for ``kind="axis"`` with ``poles="pi"`` the profile mirrored about the axis into a closed
+    polygon (m = 2n − 2), otherwise the profile itself.
+    """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if poles not in POLES:
@@ -253,8 +260,8 @@ def revolve(
     """
     M = check_segments(segments, pi_revolve=(kind == "axis" and poles == "pi"))
     levels = check_levels(levels)
-    poly, ptens, closed, rule = _profile_polygon(profile, tensions, kind, poles, ends)
-    layout = _sample_layout(poly, closed, rule, levels, limit, kind, poles)
+    poly, ptens, closed, rule = profile_polygon(profile, tensions, kind, poles, ends)
+    layout = sample_layout(poly, closed, rule, levels, limit, kind, poles)
 
     circle, alpha = _circle_polygon(M)
     if ring_tension is not None:
@@ -276,7 +283,7 @@ def revolve(
 
 
 @dataclass(frozen=True)
-class _Layout:
+class SampleLayout:
     """The profile samples' structure, from topology alone: ``samples`` T, ``runs`` of welded
     samples [(start, length)] (closed: may wrap), which ends are poles, whether it is closed."""
 
@@ -285,18 +292,44 @@ class _Layout:
     closed: bool
     first_pole: bool
     last_pole: bool
+    #: sample indices (before welding) of the sharp corners: runs of three or more equal control
+    #: points at the finest level, whose middle limit point is the corner itself
+    corners: tuple[int, ...] = ()
 
     @property
     def kept(self) -> int:
+        """Samples left after welding."""
         return self.samples - sum(L - 1 for _, L in self.runs)
 
+    @cached_property
+    def keep(self) -> np.ndarray:
+        """The weld mask (T,) bool: of each run of coinciding samples (sharp points) the middle
+        one is kept, whose tangent is the corner's bisector, or the end one for a run at an
+        end of an open profile."""
+        T, closed = self.samples, self.closed
+        keep = np.ones(T, dtype=bool)
+        for a, L in self.runs:
+            idx = np.arange(a, a + L) % T
+            keep[idx] = False
+            if not closed and a == 0:
+                keep[0] = True
+            elif not closed and a + L == T:
+                keep[T - 1] = True
+            else:
+                keep[idx[(L - 1) // 2]] = True
+        return keep
 
-def _sample_layout(poly, closed, rule, levels, limit, kind, poles) -> _Layout:
+
+def sample_layout(poly, closed: bool, rule: str, levels: int, limit: bool, kind: str,
+                  poles: str) -> SampleLayout:
+    """The layout of the level-``levels`` profile samples of `profile_polygon`'s output
+    (``limit``: of its limit points, else of its control points), from topology alone."""
     n = poly.shape[0]
-    runs, nK = refine_runs(polygon_runs(poly, closed=closed), n, levels, closed=closed, ends=rule)
-    if limit:
-        runs = limit_runs(runs, nK, closed=closed, ends=rule)
-    if not closed and rule == "extend":  # the samples drop the trimmed end points
+    control, nK = refine_runs(polygon_runs(poly, closed=closed), n, levels, closed=closed,
+                              ends=rule)
+    runs = limit_runs(control, nK, closed=closed, ends=rule) if limit else control
+    extend = not closed and rule == "extend"
+    if extend:  # the samples drop the trimmed end points
         T = nK - 2
         runs = _clip(runs, T, offset=-1)
     elif kind == "axis" and poles == "pi":  # the half of the mirrored polygon, pole to pole
@@ -304,9 +337,18 @@ def _sample_layout(poly, closed, rule, levels, limit, kind, poles) -> _Layout:
         runs = _clip(runs, T, period=nK)
     else:
         T = nK
+    corners = set()
+    for a, L in control:
+        if L < 3 or (not closed and rule == "interpolate" and (a == 0 or a + L == nK)):
+            continue  # a run holding an end point is the end itself
+        keep = a + 1 + (L - 3) // 2 - int(extend)  # the middle of its limit run, which is kept
+        keep = keep % nK if closed else keep
+        if 0 <= keep < T:  # not on the mirrored half of a pi-revolve
+            corners.add(keep)
     first_pole = kind == "axis" or (kind == "open" and rule == "interpolate" and poly[0, 0] == 0)
     last_pole = kind == "axis" or (kind == "open" and rule == "interpolate" and poly[-1, 0] == 0)
-    return _Layout(T, tuple(runs), kind == "closed", bool(first_pole), bool(last_pole))
+    return SampleLayout(T, tuple(runs), kind == "closed", bool(first_pole), bool(last_pole),
+                        tuple(sorted(corners)))
 
 
 def _clip(runs, T, *, offset=0, period=None):
@@ -343,8 +385,8 @@ def revolve_size(
     levels = check_levels(levels)
     p = np.asarray(profile, dtype=np.float64)
     n_seg = p.shape[0] if kind == "closed" else p.shape[0] - 1
-    poly, _, closed, rule = _profile_polygon(p, np.ones(max(n_seg, 0)), kind, poles, ends)
-    lay = _sample_layout(poly, closed, rule, levels, limit, kind, poles)
+    poly, _, closed, rule = profile_polygon(p, np.ones(max(n_seg, 0)), kind, poles, ends)
+    lay = sample_layout(poly, closed, rule, levels, limit, kind, poles)
     R = M * 2**levels
     T = lay.kept
     if lay.closed:
@@ -360,30 +402,24 @@ def revolve_size(
     )
 
 
-def _build(samples, tangent, ring, pos_ring, layout: _Layout) -> RevolvedMesh:
+def weld_profile(samples, tangent, layout: SampleLayout):
+    """Profile samples (T, 2) float64 and their unit tangents (T, 2) welded by ``layout``
+    (`SampleLayout.keep`), with the x of each pole exactly 0: two new (T_kept, 2) arrays."""
+    samples, tangent = samples[layout.keep], tangent[layout.keep]
+    if layout.first_pole:
+        samples[0, 0] = 0.0
+    if layout.last_pole:
+        samples[-1, 0] = 0.0
+    return samples, tangent
+
+
+def _build(samples, tangent, ring, pos_ring, layout: SampleLayout) -> RevolvedMesh:
     """Combine profile samples (T, 2) and ring points (R, 2) into the welded, oriented mesh."""
-    T = samples.shape[0]
     R = ring.shape[0]
     closed = layout.closed
-    # Weld each run of coinciding samples (sharp points) into one: its middle sample, whose
-    # tangent is the corner's bisector, or the end sample for a run at an end.
-    keep = np.ones(T, dtype=bool)
-    for a, L in layout.runs:
-        idx = np.arange(a, a + L) % T
-        keep[idx] = False
-        if not closed and a == 0:
-            keep[0] = True
-        elif not closed and a + L == T:
-            keep[T - 1] = True
-        else:
-            keep[idx[(L - 1) // 2]] = True
-    samples, tangent = samples[keep], tangent[keep]
+    samples, tangent = weld_profile(samples, tangent, layout)
     T = samples.shape[0]
     first_pole, last_pole = layout.first_pole, layout.last_pole
-    if first_pole:
-        samples[0, 0] = 0.0
-    if last_pole:
-        samples[-1, 0] = 0.0
     # Outward: the winding below is outward when the profile, closed along the axis, runs
     # counter-clockwise in the (x, z) plane (positive shoelace area); otherwise flip it.
     x, z = samples[:, 0], samples[:, 1]
@@ -435,7 +471,7 @@ def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", pol
     if pi_revolve and M < 6:
         # with two copies the two pole edges would join the same pair of vertices 4 times
         raise ValueError("the pi-revolve cage needs at least 6 segments (revolve takes 4)")
-    poly, ptens, closed, _ = _profile_polygon(profile, tensions, kind, poles, "interpolate")
+    poly, ptens, closed, _ = profile_polygon(profile, tensions, kind, poles, "interpolate")
     n = poly.shape[0]
     circle, alpha = _circle_polygon(M)
     copies = M // 2 if pi_revolve else M

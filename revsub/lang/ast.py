@@ -126,7 +126,7 @@ Item = Point | DefaultTension | Circle
 
 
 @dataclass(frozen=True, slots=True)
-class Profile:
+class ProfileDef:
     name: str
     name_span: Span
     closed: bool
@@ -147,7 +147,7 @@ class Option:
 
 
 @dataclass(frozen=True, slots=True)
-class Shape:
+class ShapeDef:
     """``solid NAME = revolve PROFILE OPTIONS`` (kind "solid") or the ``surface`` form."""
 
     kind: str
@@ -168,7 +168,7 @@ class Export:
     span: Span
 
 
-Statement = Units | Param | Profile | Shape | Export
+Statement = Units | Param | ProfileDef | ShapeDef | Export
 
 
 @dataclass(frozen=True, slots=True)

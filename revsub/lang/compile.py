@@ -8,48 +8,39 @@ order, so a user sees every problem of a file at once. Passes:
 - ``check_units``: at most one ``units``, before any geometry, one of mm cm m in;
 - ``check_items``: repeated point modifiers, a ``circle`` that is not alone in its profile;
 - ``check_options``: repeated or misspelt revolve options and values;
-- ``check_exports``: known extensions, two exports to one file, an export onto the model itself;
-- ``evaluate_all``: params (with ``-D`` overrides), lets, every item and option, with the value
+- evaluation: params (with ``-D`` overrides), lets, every item and option, with the value
   checks (finite numbers, tension ≥ −1, whole numbers and their ranges).
 
-The result is plain Python data (no numpy): revsub.model turns it into geometry.
+Every value remembers the overridden params it depends on (``causes``), so that a diagnostic
+about it names the ``-D`` that caused it. Export paths are checked by revsub.model, which owns
+the rules about files. The result is plain Python data (no numpy): revsub.model turns it into
+geometry.
 """
 
 from __future__ import annotations
 
-import difflib
 import math
-import os
 import re
 from dataclasses import dataclass, field
+from typing import Literal
 
 from . import ast
 from .evaluate import EvalError, evaluate
-from .parser import FUNCTIONS, KEYWORDS, parse
-from .parser import MAX_POINTS as _PARSER_MAX_POINTS
-from .source import Diagnostic, RsubError, Source, Span
+from .parser import parse
+from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
+from .vocabulary import (
+    FUNCTIONS,
+    KEYWORDS,
+    MAX_CIRCLE_POINTS,
+    MAX_LEVELS,
+    MAX_SEGMENTS,
+    OPTION_WORDS,
+    UNITS,
+)
 
-UNITS = ("mm", "cm", "m", "in")
-#: file extensions revsub writes, and the format behind each
-FORMATS = {
-    ".stl": "stl",
-    ".obj": "obj",
-    ".ply": "ply",
-    ".3mf": "3mf",
-    ".glb": "glb",
-    ".step": "step",
-    ".stp": "step",
-}
-OPTION_WORDS = {
-    "poles": ("pi", "interpolate"),
-    "ends": ("interpolate", "extend"),
-    "limit": ("on", "off"),
-}
-MAX_LEVELS = 12
-MAX_SEGMENTS = 100_000
-MAX_CIRCLE_POINTS = 100_000
-#: most control points of one file, counting sharp points three times
-MAX_POINTS = _PARSER_MAX_POINTS
+ShapeKind = Literal["solid", "surface"]
+Poles = Literal["pi", "interpolate"]
+Ends = Literal["interpolate", "extend"]
 
 
 @dataclass(frozen=True)
@@ -62,6 +53,7 @@ class PointSpec:
     tension_span: Span | None = None  # where that tension was written (None: the default 1)
     explicit: bool = False  # the tension was written after this point (not a default)
     coords_span: Span | None = None  # "(X, Z)"
+    causes: frozenset = frozenset()  # overridden params its coordinates depend on
 
 
 @dataclass(frozen=True)
@@ -71,6 +63,7 @@ class CircleSpec:
     radius: float
     points: int
     span: Span
+    causes: frozenset = frozenset()
 
 
 @dataclass(frozen=True)
@@ -87,24 +80,35 @@ class ProfileSpec:
 
 @dataclass(frozen=True)
 class ShapeSpec:
-    kind: str  # "solid" | "surface"
+    kind: ShapeKind
     name: str
     profile: str
     segments: int
     levels: int
-    poles: str
-    ends: str
+    poles: Poles
+    ends: Ends
     limit: bool
     span: Span
     spans: dict = field(default_factory=dict, compare=False)  # option name → value span
+    causes: frozenset = frozenset()  # overridden params its options depend on
 
 
 @dataclass(frozen=True)
 class ExportSpec:
+    """An ``export`` statement: the shape's name and the path as written."""
+
     shape: str
-    path: str  # as written
-    target: str  # absolute path, relative ones taken from the model's folder
-    format: str
+    path: str
+    path_span: Span
+    span: Span
+
+
+@dataclass(frozen=True)
+class Declared:
+    """A ``solid`` or ``surface`` statement, whatever became of its values."""
+
+    kind: ShapeKind
+    name: str
     span: Span
 
 
@@ -117,28 +121,9 @@ class Description:
     params: dict[str, float]  # every param's value (after -D overrides), in file order
     values: dict[str, float]  # every param and let after -D overrides
     profiles: dict[str, ProfileSpec]
-    shapes: dict[str, ShapeSpec]
+    shapes: dict[str, ShapeSpec]  # the shapes whose values all evaluated
     exports: tuple[ExportSpec, ...]
-
-
-class _Diagnostics:
-    def __init__(self, source: Source):
-        self.source = source
-        self.items: list[Diagnostic] = []
-
-    def add(self, span: Span | None, message: str) -> None:
-        self.items.append(Diagnostic(message, self.source, span))
-
-    def raise_if_any(self) -> None:
-        if self.items:
-            key = lambda d: (d.span.line, d.span.column) if d.span else (0, 0)  # noqa: E731
-            raise RsubError(sorted(self.items, key=key))
-
-
-def suggest(name: str, candidates) -> str:
-    """A " (did you mean 'x'?)" suffix, or ""."""
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    declared: dict[str, Declared] = field(default_factory=dict)  # every shape statement
 
 
 def _names_in(expr: ast.Expr):
@@ -175,10 +160,10 @@ def _item_exprs(item):
 def _statement_exprs(st):
     if isinstance(st, ast.Param):
         yield st.expr
-    elif isinstance(st, ast.Profile):
+    elif isinstance(st, ast.ProfileDef):
         for it in st.items:
             yield from _item_exprs(it)
-    elif isinstance(st, ast.Shape):
+    elif isinstance(st, ast.ShapeDef):
         for o in st.options:
             if o.expr is not None:
                 yield o.expr
@@ -187,7 +172,7 @@ def _statement_exprs(st):
 def _what(st) -> str:
     if isinstance(st, ast.Param):
         return "a param" if st.overridable else "a let"
-    if isinstance(st, ast.Profile):
+    if isinstance(st, ast.ProfileDef):
         return "a profile"
     if isinstance(st, ast.Export):
         return "an export"
@@ -202,15 +187,15 @@ def _space(st) -> str:
     solid may share its profile's name."""
     if isinstance(st, ast.Param):
         return "number"
-    return "profile" if isinstance(st, ast.Profile) else "shape"
+    return "profile" if isinstance(st, ast.ProfileDef) else "shape"
 
 
-def check_names(prog: ast.Program, d: _Diagnostics) -> None:
+def check_names(prog: ast.Program, d: Diagnostics) -> None:
     spaces = ("number", "profile", "shape")
     defined: dict[str, dict[str, object]] = {k: {} for k in spaces}
     everything: dict[str, dict[str, object]] = {k: {} for k in spaces}
     for st in prog.statements:
-        if isinstance(st, ast.Param | ast.Profile | ast.Shape):
+        if isinstance(st, ast.Param | ast.ProfileDef | ast.ShapeDef):
             everything[_space(st)].setdefault(st.name, st)
 
     def other(name, space):
@@ -237,7 +222,7 @@ def check_names(prog: ast.Program, d: _Diagnostics) -> None:
         for e in _statement_exprs(st):
             for n in _names_in(e):
                 use(n.id, n.span, "number", "name")
-        if isinstance(st, ast.Shape):
+        if isinstance(st, ast.ShapeDef):
             use(st.profile, st.profile_span, "profile", "profile")
         if isinstance(st, ast.Export):
             # an export may name a shape defined anywhere in the file
@@ -249,7 +234,7 @@ def check_names(prog: ast.Program, d: _Diagnostics) -> None:
                     d.add(st.name_span, f"unknown solid or surface '{st.name}'"
                           f"{suggest(st.name, everything['shape'])}")
         # then the definition
-        if isinstance(st, ast.Param | ast.Profile | ast.Shape):
+        if isinstance(st, ast.Param | ast.ProfileDef | ast.ShapeDef):
             space = defined[_space(st)]
             if st.name in KEYWORDS or st.name in FUNCTIONS:
                 d.add(st.name_span, f"'{st.name}' is a reserved word and cannot be used as a name")
@@ -264,7 +249,7 @@ def check_names(prog: ast.Program, d: _Diagnostics) -> None:
 _A = {"number": "a number", "profile": "a profile", "shape": "a solid or surface"}
 
 
-def check_units(prog: ast.Program, d: _Diagnostics) -> None:
+def check_units(prog: ast.Program, d: Diagnostics) -> None:
     seen = None
     geometry = None
     for st in prog.statements:
@@ -283,13 +268,13 @@ def check_units(prog: ast.Program, d: _Diagnostics) -> None:
                     f"unknown unit '{st.unit}': use mm, cm, m or in{suggest(st.unit, UNITS)}",
                 )
             seen = seen or st
-        elif isinstance(st, ast.Profile | ast.Shape | ast.Export) and geometry is None:
+        elif isinstance(st, ast.ProfileDef | ast.ShapeDef | ast.Export) and geometry is None:
             geometry = st
 
 
-def check_items(prog: ast.Program, d: _Diagnostics) -> None:
+def check_items(prog: ast.Program, d: Diagnostics) -> None:
     for st in prog.statements:
-        if not isinstance(st, ast.Profile):
+        if not isinstance(st, ast.ProfileDef):
             continue
         circles = [it for it in st.items if isinstance(it, ast.Circle)]
         if circles and len(st.items) > 1:
@@ -305,9 +290,9 @@ def check_items(prog: ast.Program, d: _Diagnostics) -> None:
                     seen.setdefault(m.kind, m)
 
 
-def check_options(prog: ast.Program, d: _Diagnostics) -> None:
+def check_options(prog: ast.Program, d: Diagnostics) -> None:
     for st in prog.statements:
-        if not isinstance(st, ast.Shape):
+        if not isinstance(st, ast.ShapeDef):
             continue
         seen: dict[str, ast.Option] = {}
         for o in st.options:
@@ -324,70 +309,36 @@ def check_options(prog: ast.Program, d: _Diagnostics) -> None:
                     )
 
 
-def same_file(a: str, b: str) -> bool:
-    """Whether two paths name one file: the same real path (links and ``..`` resolved) or the
-    same inode (hard links)."""
-    if os.path.realpath(a) == os.path.realpath(b):
-        return True
-    try:
-        return os.path.samefile(a, b)
-    except OSError:
-        return False
-
-
-def check_exports(prog: ast.Program, d: _Diagnostics, source: Source) -> list[ExportSpec]:
-    out = []
-    folder = os.path.dirname(os.path.abspath(source.path)) if source.path else os.getcwd()
-    targets: dict[str, ast.Export] = {}
-    for st in prog.statements:
-        if not isinstance(st, ast.Export):
-            continue
-        ext = os.path.splitext(st.path)[1].lower()
-        target = os.path.normpath(os.path.join(folder, st.path))
-        base = os.path.basename(st.path)
-        if not st.path or st.path.endswith(("/", os.sep)) or os.path.isdir(target):
-            d.add(st.path_span, "an export path names a file, not a folder")
-            continue
-        if base.startswith(".") and base.count(".") == 1:
-            d.add(st.path_span, f"'{st.path}' has no file name before its extension")
-            continue
-        if source.path and not os.path.isdir(os.path.dirname(target)):
-            d.add(st.path_span, f"the folder of '{st.path}' does not exist")
-            continue
-        if source.path and same_file(target, source.path):
-            d.add(st.path_span, "this export would overwrite the model file itself")
-            continue
-        if ext not in FORMATS:
-            known = ", ".join(sorted(FORMATS))
-            d.add(st.path_span, f"unknown export format '{ext or st.path}': use one of {known}")
-            continue
-        key = os.path.realpath(target)
-        if key in targets:
-            d.add(
-                st.path_span,
-                f"'{st.path}' is already written by the export on line {targets[key].span.line}",
-            )
-            continue
-        targets[key] = st
-        out.append(ExportSpec(st.name, st.path, target, FORMATS[ext], st.span))
-    return out
-
-
 # -- evaluation --------------------------------------------------------------------------------
 
 
-class _Poisoned(Exception):
-    """An expression depends on a name that failed already (reported once, where it failed)."""
+class _Env:
+    """Values of the names defined so far, and for each the overridden params it depends on."""
+
+    def __init__(self):
+        self.values: dict[str, float] = {}
+        self.causes: dict[str, frozenset] = {}
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.values
+
+    def causes_of(self, *exprs) -> frozenset:
+        out: set = set()
+        for e in exprs:
+            if e is not None:
+                for n in _names_in(e):
+                    out |= self.causes.get(n.id, frozenset())
+        return frozenset(out)
 
 
-def _value(expr: ast.Expr, env: dict, d: _Diagnostics) -> float | None:
+def _value(expr: ast.Expr, env: _Env, d: Diagnostics) -> float | None:
     for n in _names_in(expr):
         if n.id not in env:
             return None  # unknown or failed: already reported
     try:
-        return evaluate(expr, env)
+        return evaluate(expr, env.values)
     except EvalError as exc:
-        d.add(exc.span, exc.message)
+        d.add(exc.span, exc.message, env.causes_of(expr))
         return None
 
 
@@ -396,7 +347,8 @@ def _whole(expr, env, d, what: str, lo: int, hi: int) -> int | None:
     if v is None:
         return None
     if not float(v).is_integer() or not lo <= v <= hi:
-        d.add(expr.span, f"{what} must be a whole number from {lo} to {hi} (got {_fmt(v)})")
+        d.add(expr.span, f"{what} must be a whole number from {lo} to {hi} (got {_fmt(v)})",
+              env.causes_of(expr))
         return None
     return int(v)
 
@@ -408,7 +360,7 @@ def _fmt(v: float) -> str:
 def _tension(expr, env, d, span) -> float | None:
     v = _value(expr, env, d)
     if v is not None and v < -1:
-        d.add(span, f"tension must be at least -1 (got {_fmt(v)})")
+        d.add(span, f"tension must be at least -1 (got {_fmt(v)})", env.causes_of(expr))
         return None
     return v
 
@@ -431,52 +383,68 @@ def parse_override(text: str) -> tuple[str, float]:
     return name, v
 
 
+def override_origins(overrides: dict[str, float]) -> dict[str, str]:
+    """How each override is named in messages when the caller has no text of its own:
+    ``{"r": "-D r=-5"}``."""
+    return {k: f"-D {k}={_fmt(v)}" for k, v in overrides.items()}
+
+
 def compile_source(
     source: Source,
     overrides: dict[str, float] | None = None,
     *,
     levels: int | None = None,
-    diagnostics: _Diagnostics | None = None,
+    diagnostics: Diagnostics | None = None,
 ) -> Description:
     """Parse, check and evaluate a model. ``overrides``: ``-D`` values for params; ``levels``:
     the ``--levels`` override of every revolve. Raises RsubError with every diagnostic, unless
     ``diagnostics`` is given: then they are added to it (for the model's checks to follow) and
     the Description holds what could be evaluated."""
     prog = parse(source)
-    d = diagnostics if diagnostics is not None else _Diagnostics(source)
+    overrides = dict(overrides or {})
+    d = diagnostics
+    if d is None:
+        d = Diagnostics(source, override_origins(overrides))
     check_names(prog, d)
     check_units(prog, d)
     check_items(prog, d)
     check_options(prog, d)
-    exports = check_exports(prog, d, source)
-    overrides = dict(overrides or {})
     _check_overrides(prog, overrides, source)
     units = next((st.unit for st in prog.statements if isinstance(st, ast.Units)), "mm")
 
-    env: dict[str, float] = {}
+    env = _Env()
     params: dict[str, float] = {}
     profiles: dict[str, ProfileSpec] = {}
     shapes: dict[str, ShapeSpec] = {}
+    declared: dict[str, Declared] = {}
+    exports = []
     for st in prog.statements:
         if isinstance(st, ast.Param):
             v = _value(st.expr, env, d)  # evaluated even when overridden: it must be valid
+            causes = env.causes_of(st.expr)
             if st.overridable and st.name in overrides:
-                v = overrides[st.name]
+                v, causes = overrides[st.name], frozenset([st.name])
             if st.overridable and v is not None:
                 params.setdefault(st.name, v)
             if v is not None and st.name not in env:
-                env[st.name] = v
-        elif isinstance(st, ast.Profile):
+                env.values[st.name] = v
+                env.causes[st.name] = causes
+        elif isinstance(st, ast.ProfileDef):
             p = _profile(st, env, d)
             if p is not None:
                 profiles.setdefault(st.name, p)
-        elif isinstance(st, ast.Shape):
+        elif isinstance(st, ast.ShapeDef):
+            declared.setdefault(st.name, Declared(st.kind, st.name, st.span))
             s = _shape(st, env, d, levels)
             if s is not None:
                 shapes.setdefault(st.name, s)
+        elif isinstance(st, ast.Export):
+            exports.append(ExportSpec(st.name, st.path, st.path_span, st.span))
     if diagnostics is None:
         d.raise_if_any()
-    return Description(source, units, params, env, profiles, shapes, tuple(exports))
+    return Description(
+        source, units, params, dict(env.values), profiles, shapes, tuple(exports), declared
+    )
 
 
 def _check_overrides(prog, overrides, source):
@@ -497,7 +465,7 @@ def _check_overrides(prog, overrides, source):
         raise RsubError([Diagnostic(m, Source(source.name, "", source.path)) for m in problems])
 
 
-def _profile(st: ast.Profile, env, d) -> ProfileSpec | None:
+def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | None:
     default, default_span = 1.0, None
     points: list[PointSpec] = []
     circle = None
@@ -522,25 +490,30 @@ def _profile(st: ast.Profile, env, d) -> ProfileSpec | None:
                 continue
             if t is None:
                 ok, t = False, 1.0  # reported; the point still takes part in the checks
-            points.append(PointSpec(x, z, sharp, t, it.span, t_span, explicit, it.coords_span))
+            causes = env.causes_of(it.x, it.z)
+            points.append(
+                PointSpec(x, z, sharp, t, it.span, t_span, explicit, it.coords_span, causes)
+            )
         elif isinstance(it, ast.Circle):
             cx, cz = _value(it.cx, env, d), _value(it.cz, env, d)
             r = _value(it.radius, env, d)
             n = _whole(it.points, env, d, "the number of circle points", 3, MAX_CIRCLE_POINTS)
+            causes = env.causes_of(it.cx, it.cz, it.radius, it.points)
             if r is not None and r <= 0:
-                d.add(it.radius.span, f"a circle's radius must be positive (got {_fmt(r)})")
+                d.add(it.radius.span, f"a circle's radius must be positive (got {_fmt(r)})",
+                      causes)
                 r = None
             if None in (cx, cz, r, n):
                 return ProfileSpec(
                     st.name, st.closed, (), None, st.span, st.name_span, False, False
                 )
-            circle = CircleSpec(cx, cz, r, n, it.span)
+            circle = CircleSpec(cx, cz, r, n, it.span, causes)
     return ProfileSpec(
         st.name, st.closed, tuple(points), circle, st.span, st.name_span, ok, coords_ok
     )
 
 
-def _shape(st: ast.Shape, env, d, levels_override) -> ShapeSpec | None:
+def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> ShapeSpec | None:
     opts = {o.name: o for o in reversed(st.options)}  # the first of a repeated one (reported)
     spans = {o.name: o.value_span for o in st.options}
     segments, levels = 8, 4
@@ -556,6 +529,7 @@ def _shape(st: ast.Shape, env, d, levels_override) -> ShapeSpec | None:
     words = {k: opts[k].word if k in opts else OPTION_WORDS[k][0] for k in OPTION_WORDS}
     if not ok or any(w not in OPTION_WORDS[k] for k, w in words.items()):
         return None
+    causes = env.causes_of(*(o.expr for o in st.options))
     return ShapeSpec(
         st.kind,
         st.name,
@@ -567,6 +541,7 @@ def _shape(st: ast.Shape, env, d, levels_override) -> ShapeSpec | None:
         words["limit"] == "on",
         st.span,
         spans,
+        causes,
     )
 
 

@@ -20,20 +20,8 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from . import ast
-from .source import RsubError, Source, Span
-
-#: deepest nesting of parentheses accepted (the tree is only as deep as the parentheses)
-MAX_NESTING = 200
-#: most control points of one file, sharp points counted three times
-MAX_POINTS = 100_000
-
-KEYWORDS = frozenset(
-    "units param let profile closed default tension sharp circle center radius points solid "
-    "surface revolve segments levels poles ends limit export pi".split()
-)
-FUNCTIONS = frozenset(
-    "sin cos tan asin acos atan atan2 sqrt abs min max floor ceil round exp log arc_tension".split()
-)
+from .source import RsubError, Source, Span, suggest
+from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS, OPTIONS, STATEMENTS
 
 
 def grammar_text() -> str:
@@ -83,10 +71,6 @@ def _join(first, last) -> Span:
     return _start(first).join(_start(last))
 
 
-def _words(c):
-    return [x for x in c if not isinstance(x, Token) or x.type in ("NAME", "STRING", "PI")]
-
-
 class _Build(Transformer):
     """Rule callbacks, run by the LALR parser as it reduces (lark's inline transformer, with
     every token kept so that spans include punctuation): children → ast node."""
@@ -107,11 +91,11 @@ class _Build(Transformer):
         name = c[1]
         closed = isinstance(c[2], Token) and c[2].type == "CLOSED"
         items = tuple(x for x in c[3:-1] if not isinstance(x, Token))
-        return ast.Profile(str(name), _tok(name), closed, items, _join(c[0], c[-1]))
+        return ast.ProfileDef(str(name), _tok(name), closed, items, _join(c[0], c[-1]))
 
     def shape_stmt(self, c):
         kind, name, _eq, _rev, prof, *opts = c
-        return ast.Shape(
+        return ast.ShapeDef(
             str(kind), str(name), _tok(name), str(prof), _tok(prof), tuple(opts), _join(kind, c[-1])
         )
 
@@ -294,15 +278,15 @@ _DESCRIBE = {
     "$END": "the end of the file",
 }
 _EXPRESSION_START = {"NUMBER", "NAME", "PI", "FUNC", "LPAR", "MINUS"}
-_STATEMENT_START = {"UNITS", "PARAM", "LET", "PROFILE", "SOLID", "SURFACE", "EXPORT"}
-_OPTIONS = {"SEGMENTS", "LEVELS", "POLES", "ENDS", "LIMIT"}
+_STATEMENT_START = {w.upper() for w in STATEMENTS}
+_OPTIONS = {w.upper() for w in OPTIONS}
 _ITEM_START = {"LPAR", "DEFAULT", "CIRCLE"}
 _OPERATORS = {"PLUS", "MINUS", "MULOP", "CIRCUMFLEX"}
 _GROUPS = (
-    (_STATEMENT_START, "a statement (units, param, let, profile, solid, surface, export)"),
+    (_STATEMENT_START, f"a statement ({', '.join(STATEMENTS)})"),
     (_ITEM_START, "a point '(x, z)', 'default tension' or 'circle'"),
     (_EXPRESSION_START, "an expression"),
-    (_OPTIONS, "a revolve option (segments, levels, poles, ends, limit)"),
+    (_OPTIONS, f"a revolve option ({', '.join(OPTIONS)})"),
     (_OPERATORS, "an operator"),
 )
 
@@ -368,14 +352,12 @@ def _translate(exc: UnexpectedInput, source: Source, parser: Lark) -> RsubError:
         span = _tok(tok)
         word = str(tok)
         if tok.type == "NAME" and _OPTIONS <= expected:
-            from .compile import suggest
-
-            options = sorted(o.lower() for o in _OPTIONS)
+            options = sorted(OPTIONS)
             return RsubError.at(
                 source,
                 span,
                 f"unknown revolve option '{word}'{suggest(word, options)}; the options are "
-                "segments, levels, poles, ends and limit",
+                f"{', '.join(OPTIONS[:-1])} and {OPTIONS[-1]}",
             )
         if "NAME" in expected and (word in KEYWORDS or word in FUNCTIONS):
             return RsubError.at(

@@ -8,10 +8,16 @@ display expands tabs to 8-column stops so it lines up with the printed line.
 from __future__ import annotations
 
 import os
+import unicodedata
 from dataclasses import dataclass, field
 
-#: files larger than this are refused before they are read
-MAX_FILE_BYTES = 8 * 1024 * 1024
+from ..errors import RevsubError
+from .vocabulary import MAX_FILE_BYTES
+
+#: most diagnostics reported for one file: past it, one line says how many more there are
+MAX_DIAGNOSTICS = 100
+#: characters of a source line shown around the column of a diagnostic
+ECHO_WIDTH = 100
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,35 +118,72 @@ class Diagnostic:
     span: Span | None = None
 
     def render(self) -> str:
-        """``FILE:LINE:COL: error: MESSAGE``, the source line and a caret under the span."""
+        """``FILE:LINE:COL: error: MESSAGE``, the source line and a caret under the span.
+
+        Everything that came from the model (the file name, names and paths quoted in the
+        message, the source line) is shown with control and bidi characters escaped, so a model
+        cannot drive the terminal; a long line is cut to a window around the column.
+        """
+        message = printable(self.message)
         if self.source is None:
-            return f"error: {self.message}"
+            return f"error: {message}"
+        name = printable(self.source.name)
         if self.span is None:
-            return f"{self.source.name}: error: {self.message}"
+            return f"{name}: error: {message}"
         s = self.span
-        head = f"{self.source.name}:{s.line}:{s.column}: error: {self.message}"
+        head = f"{name}:{s.line}:{s.column}: error: {message}"
         if not 1 <= s.line <= len(self.source.lines):
             return head
-        # control characters (a NUL, a stray CR) are shown as '?' so the caret stays aligned
-        raw = "".join(
-            ch if ch == "\t" or ch.isprintable() else "?" for ch in self.source.lines[s.line - 1]
-        )
-        shown = raw.expandtabs(8)
-        start = len(raw[: s.column - 1].expandtabs(8))
-        stop_col = s.end_column if s.end_line == s.line else len(raw) + 1
-        stop = len(raw[: max(stop_col, s.column + 1) - 1].expandtabs(8))
+        line = self.source.lines[s.line - 1]
+        stop_col = s.end_column if s.end_line == s.line else len(line) + 1
+        stop_col = max(stop_col, s.column + 1)
+        # a window of the line around the span (an 80 KB line must not be echoed whole)
+        lo = max(0, s.column - 1 - ECHO_WIDTH // 2)
+        hi = min(len(line), max(stop_col - 1, s.column) + ECHO_WIDTH // 2)
+        # control characters (a NUL, a stray CR, bidi overrides) are shown as '?' so the caret
+        # stays aligned and the terminal is not driven by the model
+        raw = "".join(ch if ch == "\t" or _shows(ch) else "?" for ch in line[lo:hi])
+        pre, post = ("..." if lo > 0 else ""), ("..." if hi < len(line) else "")
+        shown = pre + raw.expandtabs(8) + post
+        start = len(pre) + len(raw[: s.column - 1 - lo].expandtabs(8))
+        stop = len(pre) + len(raw[: min(stop_col - 1, hi) - lo].expandtabs(8))
         width = max(stop - start, 1)
         return f"{head}\n{shown}\n{' ' * start}^{'~' * (width - 1)}"
 
 
-class RsubError(Exception):
-    """The one error type of revsub: one or more located diagnostics.
+def _shows(ch: str) -> bool:
+    """Whether a character is shown as itself: printable and not a format (bidi) character."""
+    return ch.isprintable() and unicodedata.category(ch) != "Cf"
 
-    ``diagnostics`` keeps them in source order; ``str()`` renders them all, one block each.
+
+def printable(text: str) -> str:
+    """``text`` with every control, format (bidi override, zero-width) and separator character
+    other than a space escaped as ``\\xNN`` or ``\\uNNNN``: safe to print on a terminal."""
+    if text.isascii() and text.isprintable():
+        return text
+    out = []
+    for ch in text:
+        if ch == " " or _shows(ch):
+            out.append(ch)
+        elif ord(ch) < 0x100:
+            out.append(f"\\x{ord(ch):02x}")
+        elif ord(ch) < 0x10000:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(f"\\U{ord(ch):08x}")
+    return "".join(out)
+
+
+class RsubError(RevsubError):
+    """A problem with a model: one or more located diagnostics.
+
+    ``diagnostics`` keeps them in source order; ``str()`` renders them all, one block each
+    (at most MAX_DIAGNOSTICS, then a line saying how many more there are).
     """
 
-    def __init__(self, diagnostics):
+    def __init__(self, diagnostics, *, more: int = 0):
         self.diagnostics: tuple[Diagnostic, ...] = tuple(diagnostics)
+        self.more = more
         super().__init__(self.render())
 
     @classmethod
@@ -156,4 +199,81 @@ class RsubError(Exception):
         return self.diagnostics[0].span
 
     def render(self) -> str:
-        return "\n".join(d.render() for d in self.diagnostics)
+        text = "\n".join(d.render() for d in self.diagnostics)
+        if self.more:
+            text += f"\n... and {self.more:,} more error{'s' if self.more > 1 else ''}"
+        return text
+
+
+class Diagnostics:
+    """The collector of one run's diagnostics: every pass adds to it, `raise_if_any` raises
+    them together in source order (at most MAX_DIAGNOSTICS of them rendered).
+
+    ``origins``: for each overridden param, how the user gave its value (``"-D r=-5"``); a
+    diagnostic added with ``causes`` (the overridden params its value depends on) starts with
+    those origins, so that the user sees which override caused it.
+    """
+
+    def __init__(self, source: Source, origins: dict[str, str] | None = None):
+        self.source = source
+        self.items: list[Diagnostic] = []
+        self.origins = dict(origins or {})
+        self._seen: set[tuple] = set()
+
+    def add(self, span: Span | None, message: str, causes=()) -> None:
+        named = [self.origins[c] for c in sorted(causes) if c in self.origins]
+        if named:
+            message = f"{', '.join(named)}: {message}"
+        key = (span, message)
+        if key in self._seen:  # one cause, one diagnostic
+            return
+        self._seen.add(key)
+        self.items.append(Diagnostic(message, self.source, span))
+
+    def __bool__(self) -> bool:
+        return bool(self.items)
+
+    def raise_if_any(self) -> None:
+        if self.items:
+            key = lambda d: (d.span.line, d.span.column) if d.span else (0, 0)  # noqa: E731
+            ordered = sorted(self.items, key=key)
+            shown = ordered[:MAX_DIAGNOSTICS]
+            raise RsubError(shown, more=len(ordered) - len(shown))
+
+
+#: longest name for which "did you mean" looks for a close match
+_SUGGEST_LENGTH = 64
+#: most candidates compared in full for one suggestion
+_SUGGEST_CANDIDATES = 2000
+
+
+def suggest(name: str, candidates) -> str:
+    """A `` (did you mean 'x'?)`` suffix, or "".
+
+    The same choice as ``difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)``, at
+    O(number of candidates) for a name of bounded length: difflib's O(1) and O(length) upper
+    bounds discard most candidates before its ratio, and at most _SUGGEST_CANDIDATES are
+    compared in full.
+    """
+    import difflib
+
+    if not name or len(name) > _SUGGEST_LENGTH:
+        return ""
+    best = None  # (score, candidate): the highest score, ties to the larger name, as difflib
+    matcher = difflib.SequenceMatcher()
+    matcher.set_seq2(name)
+    compared = 0
+    for cand in candidates:
+        if not isinstance(cand, str):
+            continue
+        matcher.set_seq1(cand)
+        floor = 0.6 if best is None else best[0]
+        if matcher.real_quick_ratio() < floor or matcher.quick_ratio() < floor:
+            continue
+        score = matcher.ratio()
+        if score >= 0.6 and (best is None or (score, cand) > best):
+            best = (score, cand)
+        compared += 1
+        if compared >= _SUGGEST_CANDIDATES:
+            break
+    return f" (did you mean '{printable(best[1])}'?)" if best else ""

@@ -1,7 +1,7 @@
 """Triangle meshes of the results and revsub's own checks of them.
 
 A `TriMesh` is vertices (N, 3) float64 and triangles (F, 3) int64, counter-clockwise seen from
-outside. `inspect` measures what `revsub check` reports: watertightness (every directed edge
+outside. `measure` measures what `revsub check` reports: watertightness (every directed edge
 paired with exactly one opposite edge), genus from the Euler characteristic, volume, area,
 bounding box, plus the defects that would make a slicer or CAD system refuse the mesh
 (boundary or non-manifold edges, zero-area triangles, non-finite coordinates).
@@ -50,22 +50,6 @@ def _blocks(t: np.ndarray):
         yield s, t[s : s + _BLOCK]
 
 
-def triangle_areas(v: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """(F,) float64 areas."""
-    out = np.empty(t.shape[0])
-    for s, tt in _blocks(t):
-        a = v[tt[:, 0]]
-        out[s : s + tt.shape[0]] = 0.5 * np.linalg.norm(
-            np.cross(v[tt[:, 1]] - a, v[tt[:, 2]] - a), axis=1
-        )
-    return out
-
-
-def signed_volume(v: np.ndarray, t: np.ndarray) -> float:
-    """Σ (a · (b × c)) / 6 over the triangles, about the bounding-box centre (fewer digits lost)."""
-    return _area_volume(v, t)[1]
-
-
 def _area_volume(v: np.ndarray, t: np.ndarray) -> tuple[float, float, int]:
     """(area, signed volume, zero-area triangles) in one blocked pass."""
     c = 0.5 * (v.min(axis=0) + v.max(axis=0)) if v.size else np.zeros(3)
@@ -111,7 +95,8 @@ def edge_report(t: np.ndarray, n: int) -> tuple[int, int, int]:
     return unpaired, repeated, n_edges
 
 
-def inspect(mesh: TriMesh) -> MeshReport:
+def measure(mesh: TriMesh) -> MeshReport:
+    """What `revsub check` reports of a triangle mesh, and the defects it looks for."""
     v, t = mesh.vertices, mesh.triangles
     n = v.shape[0]
     unpaired, repeated, n_edges = edge_report(t, n)
@@ -151,7 +136,7 @@ def check_result(mesh: TriMesh, *, solid: bool, genus: int | None, size: tuple[i
     non-finite coordinate, vertex and triangle counts equal to ``size``, the prediction made
     from topology before any geometry. Returns the MeshReport.
     """
-    rep = inspect(mesh)
+    rep = measure(mesh)
     problems = []
     if (rep.vertices, rep.triangles) != tuple(size):
         problems.append(f"{rep.vertices} vertices and {rep.triangles} triangles, predicted "

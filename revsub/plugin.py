@@ -1,7 +1,8 @@
 """What both CAD plugins share: from a source to an OCC solid in millimetres.
 
 `revsub.build123d` and `revsub.cadquery` each import only their own CAD package; this module
-needs only OCP (which both bring), imported when a solid is made.
+needs only OCP (which both bring), imported when a solid is made. Both go through the one
+pipeline (`revsub.build`), so a plugin's solid is checked exactly as a STEP export's is.
 """
 
 from __future__ import annotations
@@ -11,10 +12,11 @@ import numbers
 import os
 from collections.abc import Mapping
 
-from ..lang.source import Diagnostic, RsubError, Source
+from .export.formats import UNITS
+from .lang.source import Diagnostic, RsubError, Source
 
 #: millimetres per model unit: the scale applied to a model's B-rep
-MM_PER_UNIT = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4}
+MM_PER_UNIT = {name: unit.mm for name, unit in UNITS.items()}
 
 def read_source(source) -> Source:
     """A path (os.PathLike, or a one-line str ending in .rsub or naming a file) or model text."""
@@ -52,69 +54,24 @@ def param_overrides(params, source: Source) -> dict[str, float]:
     return out
 
 
-def suggest_name(name: str, names) -> str:
-    from ..lang.compile import suggest
-
-    return suggest(name, names)
-
-
 def load_solid(source, solid: str | None, params):
-    """(Source, Model, Shape): the model loaded with ``params`` and the solid picked."""
-    from ..model import load
+    """(Source, Model, Shape): the model loaded with ``params`` and the solid picked
+    (`revsub.model.pick_name`, with ``solid=`` as the way to pick one)."""
+    from .model import PickError, load, pick_name
 
     src = read_source(source)
     overrides = param_overrides(params, src)
     if solid is not None and not isinstance(solid, str):
         raise TypeError(f"solid must be the name of a solid (a str), not {solid!r}")
-
-    def budget(desc):  # the triangle budget applies to the solid that is built
-        if solid is not None:
-            return {solid}
-        return {n for n, s in desc.shapes.items() if s.kind == "solid"}
-
-    model = load(src, overrides, only=budget)
-    where = Source(src.name, "", src.path)
-    solids = [n for n, s in model.shapes.items() if s.kind == "solid"]
-    surfaces = [n for n, s in model.shapes.items() if s.kind == "surface"]
-    if solid is None:
-        if len(solids) == 1:
-            return src, model, model.shapes[solids[0]]
-        if solids:
-            msg = (
-                f"the model defines several solids ({', '.join(solids)}); pick one with "
-                f"solid={solids[0]!r}"
-            )
-        else:
-            msg = "the model defines no solid" + (
-                f" (only the surface{'s' if len(surfaces) > 1 else ''} {', '.join(surfaces)}; "
-                "a part must be a closed solid)"
-                if surfaces
-                else ""
-            )
-        raise RsubError([Diagnostic(msg, where)])
-    shape = model.shapes.get(solid)
-    if shape is None:
-        raise RsubError(
-            [
-                Diagnostic(
-                    f"solid={solid!r}: no solid of that name{suggest_name(solid, solids)}; "
-                    f"the model has {', '.join(solids) or 'none'}",
-                    where,
-                )
-            ]
-        )
-    if shape.kind != "solid":
-        raise RsubError(
-            [
-                Diagnostic(
-                    f"solid={solid!r}: '{solid}' is a surface (an open sheet), not a solid; a "
-                    "part must be a closed solid",
-                    src,
-                    shape.spec.span,
-                )
-            ]
-        )
-    return src, model, shape
+    origins = {k: f"params[{k!r}]={v!r}" for k, v in overrides.items()}
+    try:
+        model = load(src, overrides, origins=origins,
+                     only=lambda desc: {pick_name(desc, solid, flag="solid=", solids_only=True)})
+    except PickError as exc:
+        where = src if exc.span is not None else Source(src.name, "", src.path)
+        raise RsubError([Diagnostic(str(exc), where, exc.span)]) from None
+    return src, model, model.shapes[pick_name(model.description, solid, flag="solid=",
+                                              solids_only=True)]
 
 
 def occ_solid_mm(shape, units: str, *, fewest_faces: bool = False):
@@ -128,7 +85,7 @@ def occ_solid_mm(shape, units: str, *, fewest_faces: bool = False):
     from OCP.gp import gp_Pnt, gp_Trsf
     from OCP.TopoDS import TopoDS
 
-    from .brep import VOLUME_TOLERANCE, occ_shape
+    from .export.brep import VOLUME_TOLERANCE, occ_shape
 
     occ, info = occ_shape(shape, volume_tolerance=None if fewest_faces else VOLUME_TOLERANCE)
     factor = MM_PER_UNIT[units]

@@ -1,0 +1,247 @@
+"""The one build pipeline: compile → plan → build and check → write, atomically.
+
+    from revsub.build import Options, load, Run
+
+    model = load(Source.from_file("vase.rsub"), Options(overrides={"r": 25}))
+    run = Run(model)
+    written = run.write(model.exports)        # or [output_target("out.stl", ...)]
+
+1. `load`: the language's passes and the model's checks (`revsub.model.load`), every
+   diagnostic at once; the triangle budget of the whole run is checked there, from topology.
+2. `Run.plan`: the files a run writes, checked against the budgets of bytes, files and STEP
+   work before any geometry (each refusal says its estimate and the flag that raises it).
+3. `Run.result` / `Run.brep`: every mesh a run needs is built and checked (revsub's own checks,
+   and manifold3d's with ``manifold=True``), every B-rep built and validated (OCC), before any
+   file is written.
+4. `Run.write`: every file is written into a temporary file beside its target, and only when
+   all of them are complete are they renamed over their targets (`revsub.export.Staging`):
+   nothing is written if anything fails.
+
+The command line, the plugins, ``compare`` and ``render`` call this module; it is the only
+place that decides what gets built and written.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+from dataclasses import dataclass, field
+
+from .errors import EnvironmentFailure, InternalError, MissingDependency, UsageError
+from .lang.source import Diagnostic, RsubError, Source
+from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
+from .model import ExportTarget, Model, Shape
+
+
+@dataclass(frozen=True)
+class Options:
+    """What a run may change in a model and how much it may do.
+
+    overrides: ``-D`` values by param name; origins: how each is named in messages (default
+    ``-D NAME=VALUE``); levels: ``--levels``; out_dir: ``--out-dir``; the budgets.
+    """
+
+    overrides: dict = field(default_factory=dict)
+    origins: dict | None = None
+    levels: int | None = None
+    out_dir: str | None = None
+    max_triangles: int = MAX_TRIANGLES
+    max_bytes: int = MAX_BYTES
+    max_files: int = MAX_FILES
+    max_step_points: int = MAX_STEP_POINTS
+
+
+def load(source: Source, options: Options | None = None, *, only=None) -> Model:
+    """The checked Model of ``source`` (`revsub.model.load` with the options). ``only``: the
+    shapes the run builds, or a function of the Description returning them."""
+    from .model import load as load_model
+
+    o = options or Options()
+    return load_model(source, o.overrides, levels=o.levels, max_triangles=o.max_triangles,
+                      only=only, out_dir=o.out_dir, origins=o.origins)
+
+
+@dataclass(frozen=True)
+class Result:
+    """A built shape: the kernel's `RevolvedMesh`, its triangles and revsub's report of them."""
+
+    shape: Shape
+    revolved: object  # revsub.kernel.RevolvedMesh
+    mesh: object  # revsub.solid.TriMesh
+    report: object  # revsub.solid.MeshReport
+
+
+@dataclass(frozen=True)
+class Written:
+    """A file a run wrote: the target, and the triangles it holds (0 for STEP)."""
+
+    target: ExportTarget
+    shapes: tuple[Shape, ...]
+    triangles: int
+
+
+def estimate_bytes(fmt: str, vertices: int, triangles: int, step_points: int = 0) -> int:
+    """An upper estimate of the bytes of a file, from the counts alone (before any geometry).
+
+    Per vertex and triangle: STL 50 B a triangle; PLY 24 B a vertex, 13 B a triangle; GLB 24 B
+    a vertex (positions, normals), 12 B a triangle; OBJ and 3MF text, at most 76 and 96 B a
+    vertex and 36 and 48 B a triangle (3MF is then compressed, by a factor that depends on the
+    data, so the text is what is budgeted). STEP: 16 KB a control point (a bound on the fitted
+    knots and OCC's entities per point).
+    """
+    per = {
+        "stl": (0, 50),
+        "ply": (24, 13),
+        "glb": (24, 12),
+        "obj": (76, 36),
+        "3mf": (96, 48),
+    }
+    if fmt == "step":
+        return 4096 + 16384 * step_points
+    pv, pt = per[fmt]
+    return 1024 + pv * vertices + pt * triangles
+
+
+class Run:
+    """Builds the results of one Model and writes them. Results and B-reps are built once each
+    and kept (a solid exported twice is built once)."""
+
+    def __init__(self, model: Model, options: Options | None = None, *, manifold: bool = False):
+        self.model = model
+        self.options = options or Options()
+        self.manifold = manifold
+        self._results: dict[str, Result] = {}
+        self._breps: dict[str, tuple] = {}
+
+    # -- planning -------------------------------------------------------------------------
+
+    def plan(self, targets) -> list[ExportTarget]:
+        """Check the targets against the budgets of files, bytes and STEP work, from topology
+        alone. Raises RsubError at the export that crosses a budget (UsageError for ``-o``)."""
+        o = self.options
+        targets = list(targets)
+        if len(targets) > o.max_files:
+            self._refuse(targets[o.max_files], f"this run would write {len(targets)} files, over "
+                         f"the budget of {o.max_files} (raise --max-files)")
+        total = 0
+        for t in targets:
+            shape = self.model.shapes[t.shape]
+            v, tris = shape.size
+            points = shape.profile.points.shape[0]
+            if t.format == "step" and points > o.max_step_points:
+                self._refuse(t, f"the smooth B-rep of {shape.kind} '{shape.name}' would be fitted "
+                             f"to {points:,} control points, over the STEP budget of "
+                             f"{o.max_step_points:,} (raise --max-step-points)")
+            total += estimate_bytes(t.format, v, tris, points)
+            if total > o.max_bytes:
+                self._refuse(t, f"this run would write about {total:,} bytes by this file, over "
+                             f"the budget of {o.max_bytes:,} (raise --max-bytes)")
+        return targets
+
+    def _refuse(self, target: ExportTarget, message: str):
+        src = self.model.description.source
+        if target.span is None:
+            raise UsageError(message)
+        raise RsubError([Diagnostic(message, src, target.span)])
+
+    # -- building -------------------------------------------------------------------------
+
+    def result(self, name: str) -> Result:
+        """The built and checked mesh of shape ``name``. Raises InternalError when a check
+        fails (a bug in revsub: the model's checks should have refused the shape)."""
+        if name not in self._results:
+            from .solid import InvalidMesh, TriMesh, check_result, to_manifold
+
+            shape = self.model.shapes[name]
+            revolved = shape.mesh()
+            mesh = TriMesh.from_revolved(revolved)
+            try:
+                report = check_result(mesh, solid=shape.kind == "solid", genus=shape.genus,
+                                      size=shape.size)
+                if self.manifold and shape.kind == "solid":
+                    to_manifold(mesh, genus=shape.genus)
+            except InvalidMesh as exc:
+                raise InternalError(f"{shape.kind} {name}: the mesh failed its checks: "
+                                    f"{exc}") from None
+            self._results[name] = Result(shape, revolved, mesh, report)
+        return self._results[name]
+
+    def brep(self, name: str):
+        """(TopoDS_Shape, info) of shape ``name``, validated by OCC (`occ_shape`)."""
+        if name not in self._breps:
+            from .export.brep import occ_shape
+
+            self._breps[name] = occ_shape(self.model.shapes[name])
+        return self._breps[name]
+
+    # -- writing --------------------------------------------------------------------------
+
+    def write(self, targets) -> list[Written]:
+        """Plan, build and check everything the targets need, then write every file; nothing
+        is written if anything fails. Returns what was written, in order."""
+        from .export import MeshItem, Staging
+        from .export.formats import FORMATS, mesh_writer
+
+        targets = self.plan(targets)
+        for t in targets:  # build and check everything first
+            if FORMATS[t.format].smooth:
+                self._step_ready()
+                self.brep(t.shape)
+            else:
+                self.result(t.shape)
+        written = []
+        units = self.model.units
+        try:
+            with Staging() as stage:
+                for t in targets:
+                    shape = self.model.shapes[t.shape]
+                    tmp = stage.temporary(t.path)
+                    if FORMATS[t.format].smooth:
+                        from .export.step import write_occ_step
+
+                        write_occ_step(tmp, self.brep(t.shape)[0], units=units, name=shape.name,
+                                       file_name=os.path.basename(t.path), atomic=False)
+                        written.append(Written(t, (shape,), 0))
+                        continue
+                    r = self.result(t.shape)
+                    item = MeshItem(shape.name, r.mesh, shape.kind == "solid", r.revolved.normals)
+                    with open(tmp, "wb") as fh:
+                        mesh_writer(t.format)([item], units)(fh)
+                    written.append(Written(t, (shape,), int(r.mesh.triangles.shape[0])))
+                stage.commit()
+        except OSError as exc:
+            raise _environment(exc, t.path) from None
+        return written
+
+    def _step_ready(self) -> None:
+        from .export.step import check_occ
+
+        check_occ()
+
+
+def _environment(exc: OSError, path: str) -> EnvironmentFailure:
+    """A clear message for a failure of the file system while writing."""
+    hint = {
+        errno.ENOSPC: "free some space or write elsewhere",
+        errno.EDQUOT: "the disk quota is used up: free some space or write elsewhere",
+        errno.EACCES: "check the folder's permissions",
+        errno.EPERM: "check the folder's permissions",
+        errno.EROFS: "the file system is read-only: write elsewhere",
+        errno.ENOENT: "the folder was removed while revsub was writing",
+    }.get(exc.errno, "check the disk and the folder")
+    return EnvironmentFailure(f"cannot write {path}: {exc.strerror or exc} ({hint}); nothing "
+                              "was written")
+
+
+__all__ = [
+    "MAX_BYTES",
+    "MAX_FILES",
+    "MAX_STEP_POINTS",
+    "MissingDependency",
+    "Options",
+    "Result",
+    "Run",
+    "Written",
+    "estimate_bytes",
+    "load",
+]

@@ -1,0 +1,125 @@
+"""Atomic files: every output is written into a temporary file in its folder, flushed, fsynced
+and renamed over the target (``os.replace``), so an interrupted or failed run leaves the
+previous file intact and no partial file behind.
+
+`Staging` prepares several files at once and renames them only when every one of them has
+been written, so a run that fails anywhere writes nothing. Temporary files are named
+``.revsub-*.part``; ones older than `STALE_SECONDS` (left by a process killed without warning)
+are removed the next time revsub writes into their folder.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+import time
+from collections.abc import Callable
+
+PREFIX, SUFFIX = ".revsub-", ".part"
+#: age after which a temporary file of revsub's in a target folder is taken for a leftover
+STALE_SECONDS = 3600
+
+
+def _mode_for(path: str) -> int:
+    """The mode a plain open() would give ``path`` (or the mode it has): mkstemp makes 0600."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
+def remove_stale(folder: str, now: float | None = None) -> int:
+    """Remove revsub's temporary files older than STALE_SECONDS in ``folder``; returns how many
+    (only regular files of revsub's own naming are touched)."""
+    now = time.time() if now is None else now
+    removed = 0
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return 0
+    for e in entries:
+        if not (e.name.startswith(PREFIX) and e.name.endswith(SUFFIX)):
+            continue
+        with contextlib.suppress(OSError):
+            st = e.stat(follow_symlinks=False)
+            if e.is_file(follow_symlinks=False) and now - st.st_mtime > STALE_SECONDS:
+                os.unlink(e.path)
+                removed += 1
+    return removed
+
+
+def _fsync_folder(folder: str) -> None:
+    with contextlib.suppress(OSError):  # make the rename itself durable
+        dfd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+
+
+class Staging:
+    """Temporary files for several targets, renamed over them together by `commit`.
+
+        with Staging() as stage:
+            fill(stage.temporary("a.stl"))      # write each temporary file
+            ...
+            stage.commit()                      # then rename all of them
+
+    Leaving the block without `commit` (an error, an interrupt) removes every temporary file,
+    so the targets stay as they were.
+    """
+
+    def __init__(self):
+        self._files: list[tuple[str, str]] = []  # (temporary, target)
+
+    def __enter__(self) -> Staging:
+        return self
+
+    def temporary(self, path: str) -> str:
+        """A new empty temporary file in ``path``'s folder, to be renamed to ``path``."""
+        folder = os.path.dirname(os.path.abspath(path))
+        remove_stale(folder)
+        fd, tmp = tempfile.mkstemp(prefix=PREFIX, suffix=SUFFIX, dir=folder)
+        os.close(fd)
+        self._files.append((tmp, path))
+        return tmp
+
+    def commit(self) -> None:
+        """fsync every temporary file, give it the target's mode, and rename it over its
+        target; then fsync the folders."""
+        for tmp, path in self._files:
+            os.chmod(tmp, _mode_for(path))
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+        folders = set()
+        for tmp, path in self._files:
+            os.replace(tmp, path)
+            folders.add(os.path.dirname(os.path.abspath(path)))
+        self._files = []
+        for folder in folders:
+            _fsync_folder(folder)
+
+    def __exit__(self, *exc) -> None:
+        for tmp, _ in self._files:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        self._files = []
+
+
+def write_atomic(path: str, fill: Callable) -> None:
+    """Create ``path`` through ``fill(fh)`` (a binary file) atomically."""
+    with Staging() as stage:
+        with open(stage.temporary(path), "wb") as fh:
+            fill(fh)
+        stage.commit()
+
+
+def write_atomic_file(path: str, produce: Callable[[str], None]) -> None:
+    """Like `write_atomic` for writers that take a file name (OCC's STEP writer):
+    ``produce(tmp)`` writes the temporary file, which then replaces ``path``."""
+    with Staging() as stage:
+        produce(stage.temporary(path))
+        stage.commit()

@@ -1,0 +1,247 @@
+"""Mesh writers: STL, OBJ, PLY, 3MF and GLB from float64 triangle meshes (numpy only).
+
+Each writer takes the shapes of one export as a list of `MeshItem` and returns ``fill(fh)``,
+which writes the file into a binary file object (`revsub.export.files` makes that atomic).
+Formats that hold one mesh (STL, OBJ, PLY) join the items into one; 3MF keeps one named object
+per item and GLB one named node per item. Lossless formats (OBJ, PLY, 3MF) keep every float64
+bit; STL and GLB store float32, the formats' only precision.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..solid import TriMesh
+from .formats import UNITS
+
+
+@dataclass(frozen=True)
+class MeshItem:
+    """One shape of an export: its name, its triangles, whether it is a closed solid, and the
+    limit surface's unit normals (N, 3) float64 at its vertices (None: not known)."""
+
+    name: str
+    mesh: TriMesh
+    solid: bool = True
+    normals: np.ndarray | None = None
+
+
+def joined(items: list[MeshItem]) -> TriMesh:
+    """The items' triangles as one mesh (vertex indices offset)."""
+    if len(items) == 1:
+        return items[0].mesh
+    vs, ts, offset = [], [], 0
+    for it in items:
+        vs.append(it.mesh.vertices)
+        ts.append(it.mesh.triangles + offset)
+        offset += it.mesh.vertices.shape[0]
+    return TriMesh(np.concatenate(vs), np.concatenate(ts))
+
+
+def _title(items: list[MeshItem]) -> str:
+    return ", ".join(it.name for it in items)
+
+
+def _unit_normals(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return n / np.where(length > 0, length, 1.0)
+
+
+def stl_writer(items: list[MeshItem], units: str = "mm"):
+    """Binary STL: an 80-byte header, the count, then per triangle a unit normal and 3 vertices
+    as float32 (the format's only precision) and a zero attribute word. STL has no units."""
+    mesh, name = joined(items), _title(items)
+
+    def fill(fh):
+        v, t = mesh.vertices, mesh.triangles
+        header = f"binary STL from revsub: {name}".encode("ascii", "replace")[:80]
+        fh.write(header.ljust(80, b" "))
+        fh.write(struct.pack("<I", t.shape[0]))
+        rec = np.zeros(t.shape[0], dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+        step = 1 << 16  # blocks small enough to stay in the cache
+        for s in range(0, t.shape[0], step):
+            tt = t[s : s + step]
+            r = rec[s : s + step]
+            r["n"] = _unit_normals(v, tt)
+            r["v"] = v[tt]
+        fh.write(rec.tobytes())
+
+    return fill
+
+
+def obj_writer(items: list[MeshItem], units: str = "mm"):
+    """Wavefront OBJ, lossless: coordinates with 17 significant digits, 1-based faces."""
+    mesh, name = joined(items), _title(items)
+
+    def fill(fh):
+        fh.write(f"# revsub {name}\no {name}\n".encode())
+        v, t = mesh.vertices, mesh.triangles
+        step = 1 << 18
+        for s in range(0, v.shape[0], step):
+            block = v[s : s + step]
+            fh.write(
+                "".join(f"v {a:.17g} {b:.17g} {c:.17g}\n" for a, b, c in block.tolist()).encode()
+            )
+        for s in range(0, t.shape[0], step):
+            block = t[s : s + step] + 1
+            fh.write("".join(f"f {a} {b} {c}\n" for a, b, c in block.tolist()).encode())
+
+    return fill
+
+
+def ply_writer(items: list[MeshItem], units: str = "mm"):
+    """Binary little-endian PLY with float64 ("double") vertices, lossless."""
+    mesh, name = joined(items), _title(items)
+
+    def fill(fh):
+        v, t = mesh.vertices, mesh.triangles
+        head = (
+            "ply\nformat binary_little_endian 1.0\n"
+            f"comment revsub {name}\n"
+            f"element vertex {v.shape[0]}\n"
+            "property double x\nproperty double y\nproperty double z\n"
+            f"element face {t.shape[0]}\n"
+            "property list uchar int vertex_indices\nend_header\n"
+        )
+        fh.write(head.encode("ascii"))
+        fh.write(np.ascontiguousarray(v, dtype="<f8").tobytes())
+        face = np.zeros(t.shape[0], dtype=[("n", "u1"), ("i", "<i4", 3)])
+        face["n"] = 3
+        face["i"] = t
+        fh.write(face.tobytes())
+
+    return fill
+
+
+def _format_rows(fmt: str, rows: np.ndarray) -> str:
+    return "".join(fmt % tuple(r) for r in rows.tolist())
+
+
+def threemf_writer(items: list[MeshItem], units: str = "mm"):
+    """3MF (a zip of XML parts) with the model's units, one named object per item (each a
+    build item); coordinates in 17 significant digits, so the file is lossless. A surface (not
+    closed) is an object of type "surface" (3MF core 1.3)."""
+    import zipfile
+    from xml.sax.saxutils import quoteattr
+
+    content_types = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
+        '<Default Extension="rels" '
+        'ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
+        '<Default Extension="model" '
+        'ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/></Types>'
+    )
+    rels = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<Relationships xmlns="http://schemas.openxmlformats.org/package/2006/relationships">'
+        '<Relationship Target="/3D/3dmodel.model" Id="rel0" '
+        'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/></Relationships>'
+    )
+
+    def fill(fh):
+        with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
+            z.writestr("[Content_Types].xml", content_types)
+            z.writestr("_rels/.rels", rels)
+            with z.open("3D/3dmodel.model", "w", force_zip64=True) as m:
+                m.write(
+                    (
+                        '<?xml version="1.0" encoding="UTF-8"?>\n'
+                        f'<model unit="{UNITS[units].name_3mf}" xml:lang="en-US" '
+                        'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
+                        '<metadata name="Application">revsub</metadata><resources>'
+                    ).encode()
+                )
+                for i, it in enumerate(items, start=1):
+                    kind = "model" if it.solid else "surface"
+                    m.write(f'<object id="{i}" type="{kind}" name={quoteattr(it.name)}>'
+                            "<mesh><vertices>\n".encode())
+                    v, t = it.mesh.vertices, it.mesh.triangles
+                    step = 1 << 16
+                    for s in range(0, v.shape[0], step):
+                        m.write(_format_rows('<vertex x="%.17g" y="%.17g" z="%.17g"/>\n',
+                                             v[s : s + step]).encode())
+                    m.write(b"</vertices><triangles>\n")
+                    for s in range(0, t.shape[0], step):
+                        m.write(_format_rows('<triangle v1="%d" v2="%d" v3="%d"/>\n',
+                                             t[s : s + step]).encode())
+                    m.write(b"</triangles></mesh></object>")
+                build = "".join(f'<item objectid="{i}"/>' for i in range(1, len(items) + 1))
+                m.write(f"</resources><build>{build}</build></model>\n".encode())
+
+    return fill
+
+
+def glb_writer(items: list[MeshItem], units: str = "mm"):
+    """Binary glTF 2.0, one named node and mesh per item: float32 positions (and the limit
+    surface's unit normals when known), uint32 indices. Coordinates stay in model units; a root
+    node scales them to metres (glTF's unit) and turns the model's +Z up into glTF's +Y up."""
+    import json
+
+    def fill(fh):
+        parts, views, accessors, meshes = [], [], [], []
+        offset = 0
+
+        def add(data: bytes, target: int) -> int:
+            nonlocal offset
+            parts.append(data)
+            views.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data),
+                          "target": target})
+            offset += (len(data) + 3) // 4 * 4
+            return len(views) - 1
+
+        for it in items:
+            v = np.ascontiguousarray(it.mesh.vertices, dtype="<f4")
+            t = np.ascontiguousarray(it.mesh.triangles, dtype="<u4")
+            ti = add(t.tobytes(), 34963)
+            vi = add(v.tobytes(), 34962)
+            indices = len(accessors)
+            accessors.append({"bufferView": ti, "componentType": 5125, "count": int(t.size),
+                              "type": "SCALAR"})
+            accessors.append({"bufferView": vi, "componentType": 5126,
+                              "count": int(v.shape[0]), "type": "VEC3",
+                              "min": [float(x) for x in v.min(axis=0)],
+                              "max": [float(x) for x in v.max(axis=0)]})
+            attributes = {"POSITION": len(accessors) - 1}
+            if it.normals is not None:
+                ni = add(np.ascontiguousarray(it.normals, dtype="<f4").tobytes(), 34962)
+                accessors.append({"bufferView": ni, "componentType": 5126,
+                                  "count": int(v.shape[0]), "type": "VEC3"})
+                attributes["NORMAL"] = len(accessors) - 1
+            meshes.append({"name": it.name, "primitives": [
+                {"attributes": attributes, "indices": indices, "mode": 4}]})
+        s = float(UNITS[units].metres)
+        half = float(np.sqrt(0.5))
+        if len(items) == 1:
+            nodes = [{"mesh": 0, "name": items[0].name, "scale": [s, s, s],
+                      "rotation": [-half, 0.0, 0.0, half]}]
+        else:
+            nodes = [{"name": "revsub", "scale": [s, s, s], "rotation": [-half, 0.0, 0.0, half],
+                      "children": list(range(1, len(items) + 1))}]
+            nodes += [{"mesh": i, "name": it.name} for i, it in enumerate(items)]
+        doc = {
+            "asset": {"version": "2.0", "generator": "revsub"},
+            "scene": 0,
+            "scenes": [{"nodes": [0]}],
+            "nodes": nodes,
+            "meshes": meshes,
+            "buffers": [{"byteLength": offset}],
+            "bufferViews": views,
+            "accessors": accessors,
+        }
+        js = json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+        js += b" " * (-len(js) % 4)
+        total = 12 + 8 + len(js) + 8 + offset
+        fh.write(struct.pack("<III", 0x46546C67, 2, total))
+        fh.write(struct.pack("<II", len(js), 0x4E4F534A))
+        fh.write(js)
+        fh.write(struct.pack("<II", offset, 0x004E4942))
+        for data in parts:
+            fh.write(data)
+            fh.write(b"\0" * (-len(data) % 4))
+
+    return fill

@@ -1,0 +1,62 @@
+"""The vocabulary of the `.rsub` language, named once: keywords, functions, revolve options and
+their words, units, export formats and the limits of section 4 of the contract.
+
+The grammar (grammar/revsub.lark) spells the same words; tests/test_lang.py checks that the two
+agree. This module imports nothing.
+"""
+
+from __future__ import annotations
+
+#: reserved words of version 1: never a name (contract section 2)
+KEYWORDS = frozenset(
+    "units param let profile closed default tension sharp circle center radius points solid "
+    "surface revolve segments levels poles ends limit export pi".split()
+)
+#: the callable functions, reserved too (contract section 3, "Expressions")
+FUNCTIONS = frozenset(
+    "sin cos tan asin acos atan atan2 sqrt abs min max floor ceil round exp log arc_tension".split()
+)
+#: statements, as a user writes them
+STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
+#: revolve options that take a number
+NUMBER_OPTIONS = ("segments", "levels")
+#: revolve options that take a word, with their words (the first is the default)
+OPTION_WORDS = {
+    "poles": ("pi", "interpolate"),
+    "ends": ("interpolate", "extend"),
+    "limit": ("on", "off"),
+}
+#: every revolve option, in the order the docs list them
+OPTIONS = (*NUMBER_OPTIONS, *OPTION_WORDS)
+UNITS = ("mm", "cm", "m", "in")
+#: export file extensions and the format behind each
+FORMATS = {
+    ".stl": "stl",
+    ".obj": "obj",
+    ".ply": "ply",
+    ".3mf": "3mf",
+    ".glb": "glb",
+    ".step": "step",
+    ".stp": "step",
+}
+
+# -- limits (contract section 4) ---------------------------------------------------------------
+
+#: files larger than this are refused before they are read
+MAX_FILE_BYTES = 8 * 1024 * 1024
+#: deepest nesting of parentheses accepted (the tree is only as deep as the parentheses)
+MAX_NESTING = 200
+#: most control points of one file, sharp points counted three times
+MAX_POINTS = 100_000
+MAX_LEVELS = 12
+MAX_SEGMENTS = 100_000
+MAX_CIRCLE_POINTS = 100_000
+#: default triangle budget of a whole run (every result of the file together)
+MAX_TRIANGLES = 5_000_000
+#: default budget of bytes written by one run (``--max-bytes``)
+MAX_BYTES = 2 * 1024**3
+#: default budget of files written by one run (``--max-files``)
+MAX_FILES = 64
+#: default budget of profile control points exported as smooth B-reps (``--max-step-points``):
+#: the B-rep's fit and OCC's work grow with them
+MAX_STEP_POINTS = 5_000
