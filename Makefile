@@ -4,17 +4,27 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo test bench lint clean
+.PHONY: demo docs test bench lint clean vsix
 
 $(STAMP): pyproject.toml constraints.txt
-	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -c constraints.txt -e ".[test,cad]"
-	touch $(STAMP)
+	@echo "revsub: creating $(VENV) with $$($(PYTHON) --version)"
+	@$(PYTHON) -m venv $(VENV)
+	@echo "revsub: installing pip and the build tools"
+	@$(PIP) install --upgrade pip
+	@echo "revsub: installing revsub with the pinned dependencies of constraints.txt (a few minutes the first time)"
+	@$(PIP) install -c constraints.txt -e ".[test,cad]"
+	@touch $(STAMP)
+	@echo "revsub: $(VENV) is ready"
 
+# Everything goes into out/: a fresh clone stays clean.
 demo: $(STAMP)
 	$(PY) examples/demo.py out
+
+# Refresh the pictures and the accuracy report that the README and docs/ show.
+docs: $(STAMP)
+	$(PY) examples/demo.py out --docs
 
 test: $(STAMP)
 	$(PY) -m ruff check .
@@ -27,6 +37,10 @@ bench: $(STAMP)
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
+
+# The VS Code extension (editors/vscode) as out/revsub-0.1.0.vsix; needs Node.js >= 20 and npm.
+vsix:
+	cd editors/vscode && npm ci --no-audit --no-fund && npm run package
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

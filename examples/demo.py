@@ -1,6 +1,8 @@
 """Demo of the revsub kernel: exact shapes as OBJ files and the paper's figures as PNG pictures.
 
-Usage: ``python examples/demo.py OUTDIR`` (``make demo`` writes into ``out``).
+Usage: ``python examples/demo.py OUTDIR [--docs]`` (``make demo`` writes into ``out`` and
+nothing else; ``make docs`` adds ``--docs``, which also copies the README's pictures and the
+accuracy report into ``docs/``).
 
 Uses only the public kernel API (``revsub.kernel``). Figures follow Morin, Warren and Weimer,
 "Subdivision surfaces of revolution" (2001): Fig. 1–5 (curves), 7 (cube), 8 (vase), 9 (sphere,
@@ -565,10 +567,13 @@ FIGURES = [
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 2:
-        print(f"usage: {argv[0]} OUTDIR", file=sys.stderr)
+    args = argv[1:]
+    docs_too = "--docs" in args
+    args = [a for a in args if a != "--docs"]
+    if len(args) != 1:
+        print(f"usage: {argv[0]} OUTDIR [--docs]", file=sys.stderr)
         return 2
-    out = Path(argv[1])
+    out = Path(args[0])
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
 
@@ -597,16 +602,19 @@ def main(argv: list[str]) -> int:
 
     from revsub.compare import write_report
 
-    docs = Path(__file__).resolve().parents[1] / "docs"
-    images = docs / "images"
-    images.mkdir(exist_ok=True)
-    for name in ("vase.png", "wineglass.png", "pawn.png", "ring.png", "lampshade.png",
-                 "fig2_circle.png", "fig9_shapes.png"):
-        if (out / name).exists():
-            shutil.copyfile(out / name, images / name)
-    secs = write_report(str(docs / "accuracy.md"), str(docs / "accuracy.png"))
-    shutil.copyfile(docs / "accuracy.png", out / "accuracy.png")
-    print(f"accuracy report: docs/accuracy.md and docs/accuracy.png ({secs:.0f} s)")
+    secs = write_report(str(out / "accuracy.md"), str(out / "accuracy.png"))
+    print(f"accuracy report: {out}/accuracy.md and {out}/accuracy.png ({secs:.0f} s)")
+    if docs_too:
+        docs = Path(__file__).resolve().parents[1] / "docs"
+        images = docs / "images"
+        images.mkdir(exist_ok=True)
+        for name in ("vase.png", "wineglass.png", "pawn.png", "ring.png", "lampshade.png",
+                     "fig2_circle.png", "fig9_shapes.png"):
+            if (out / name).exists():
+                shutil.copyfile(out / name, images / name)
+        for name in ("accuracy.md", "accuracy.png"):
+            shutil.copyfile(out / name, docs / name)
+        print("copied the pictures and the accuracy report into docs/")
     n = len(list(out.iterdir()))
     print(f"{n} files in {out}/, {time.perf_counter() - start:.1f} s")
     return 0

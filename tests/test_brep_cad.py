@@ -5,21 +5,23 @@ integration) for every example solid."""
 import math
 import pathlib
 
-import build123d as bd
 import numpy as np
 import pytest
+from cad_extra import need
 from example_models import example, example_solids
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.BRepClass3d import BRepClass3d_SolidClassifier
-from OCP.BRepGProp import BRepGProp
-from OCP.gp import gp_Pnt
-from OCP.GProp import GProp_GProps
-from OCP.TopAbs import TopAbs_IN
 
-import revsub.build123d as rb
-import revsub.cadquery as rc
-from revsub.export.brep import occ_shape
-from revsub.kernel.profile import limit_profile
+bd = need("build123d")
+from OCP.BRepCheck import BRepCheck_Analyzer  # noqa: E402
+from OCP.BRepClass3d import BRepClass3d_SolidClassifier  # noqa: E402
+from OCP.BRepGProp import BRepGProp  # noqa: E402
+from OCP.gp import gp_Pnt  # noqa: E402
+from OCP.GProp import GProp_GProps  # noqa: E402
+from OCP.TopAbs import TopAbs_IN  # noqa: E402
+
+import revsub.build123d as rb  # noqa: E402
+import revsub.cadquery as rc  # noqa: E402
+from revsub.export.brep import occ_shape  # noqa: E402
+from revsub.kernel.profile import limit_profile  # noqa: E402
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
 RADIUS = 0.5

@@ -5,7 +5,8 @@ Regenerate the golden files, after reading every difference, with
 
     REVSUB_REGEN_GOLDEN=1 .venv/bin/python -m pytest tests/test_errors_golden.py
 
-A case without its golden file fails. NAME.args holds extra command-line arguments.
+A case without its golden file fails. NAME.args holds extra command-line arguments; when they
+start with a command (``build ...``), that command runs instead of ``check``.
 """
 
 import contextlib
@@ -21,6 +22,7 @@ from revsub.cli import main
 HERE = Path(__file__).parent / "errors"
 CASES = sorted(p.stem for p in HERE.glob("*.rsub"))
 REGEN = os.environ.get("REVSUB_REGEN_GOLDEN") == "1"
+COMMANDS = ("check", "build", "params", "render")
 
 #: the errors that section 4 of the contract lists, and the cases that hold them
 CONTRACT = {
@@ -43,16 +45,18 @@ CONTRACT = {
 
 
 def run_case(name: str) -> str:
-    args = []
+    command, args = "check", []
     extra = HERE / f"{name}.args"
     if extra.exists():
         args = shlex.split(extra.read_text())
+        if args and args[0] in COMMANDS:
+            command, args = args[0], args[1:]
     err, out = io.StringIO(), io.StringIO()
     cwd = os.getcwd()
     os.chdir(HERE)
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
-            status = main(["check", f"{name}.rsub", *args])
+            status = main([command, f"{name}.rsub", *args])
     finally:
         os.chdir(cwd)
     return f"{err.getvalue()}exit status {status}\n"
@@ -67,6 +71,7 @@ def test_golden(name):
     assert golden.exists(), f"no golden file {golden.name}; run with REVSUB_REGEN_GOLDEN=1"
     assert got == golden.read_text(encoding="utf-8")
     assert got.endswith("exit status 2\n")
+    assert not list(HERE.glob("*never*")), "a refused run wrote a file"
     for internal in ("__ANON", "RPAR", "LPAR", "$END", "Traceback", "Token(", "NAME"):
         assert internal not in got
 

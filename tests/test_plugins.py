@@ -10,13 +10,14 @@ import sys
 import textwrap
 from pathlib import Path
 
-import build123d as bd
-import cadquery as cq
 import pytest
+from cad_extra import need
 
-import revsub.build123d as rb
-import revsub.cadquery as rc
-from revsub.lang.source import RsubError
+bd = need("build123d")
+cq = need("cadquery")
+import revsub.build123d as rb  # noqa: E402
+import revsub.cadquery as rc  # noqa: E402
+from revsub.lang.source import RsubError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -6,8 +6,8 @@ import pathlib
 import sys
 
 import numpy as np
-import OCP  # noqa: F401  (the [cad] extra; make test installs it)
 import pytest
+from cad_extra import need
 from example_models import example, example_solids
 
 from revsub.export import MissingDependency
@@ -16,6 +16,8 @@ from revsub.export.step import read_step, step_stats, write_occ_step, write_step
 from revsub.kernel.profile import limit_profile
 from revsub.lang.source import Source
 from revsub.model import load
+
+need("OCP")
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[1] / "examples"
 

@@ -34,7 +34,7 @@ from .tension import check_levels, check_tensions, update_tension
 ENDS = ("interpolate", "extend")
 
 
-def _check_curve(points, tensions, closed: bool, ends: str):
+def check_curve(points, tensions, closed: bool, ends: str):
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2:
         raise ValueError(f"points must have shape (n, d), got {p.shape}")
@@ -97,7 +97,7 @@ def round_steps(points, tensions):
     old vertex (middle factor), and their midpoints (left factor), which equal `subdivide_once`.
     Closed polygons only; tensions are the current ones and are updated first, by eq. (8).
     """
-    p, t = _check_curve(points, tensions, True, "interpolate")
+    p, t = check_curve(points, tensions, True, "interpolate")
     a = update_tension(t)
     n, d = p.shape
     nxt = np.roll(p, -1, axis=0)
@@ -121,7 +121,7 @@ def subdivide_curve(
     broadcast). Returns (points (n_K, d) float64, tensions (n_seg_K,) float64 = α_K), where
     n_K = 2^K n (closed), 2^K (n − 1) + 1 (interpolate), 2^K (n − 3) + 3 (extend).
     """
-    p, t = _check_curve(points, tensions, closed, ends)
+    p, t = check_curve(points, tensions, closed, ends)
     for _ in range(check_levels(levels)):
         p, t = subdivide_once(p, t, closed=closed, ends=ends)
     return p, t
@@ -133,7 +133,7 @@ def curve_vertices(points, tensions, *, closed: bool = False, ends: str = "inter
     For ``ends="extend"`` the two end points (ends of the trimmed extension) are dropped; otherwise
     everything is kept. Returns (points (m, d), tensions (m_seg,)).
     """
-    p, t = _check_curve(points, tensions, closed, ends)
+    p, t = check_curve(points, tensions, closed, ends)
     if not closed and ends == "extend":
         return p[1:-1], t[1:-1]
     return p, t
@@ -252,7 +252,7 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
     method of `vertex_limit_masks` at vertices between segments of different tension. A zero
     tangent (at a sharp, triple point) is replaced by the bisector of the chords next to it.
     """
-    p, t = _check_curve(points, tensions, closed, ends)
+    p, t = check_curve(points, tensions, closed, ends)
     if closed:
         left, right = np.roll(t, 1), t
         pm, pp = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)

@@ -28,7 +28,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .curve import _check_curve, curve_vertices, limit_curve, subdivide_curve
+from .curve import check_curve, curve_vertices, limit_curve, subdivide_curve
 from .runs import limit_runs, polygon_runs, refine_runs
 from .tension import check_levels, check_whole
 
@@ -208,7 +208,7 @@ def profile_polygon(profile, tensions, kind: str, poles: str, ends: str):
     if poles not in POLES:
         raise ValueError(f"poles must be one of {POLES}, got {poles!r}")
     closed = kind == "closed"
-    p, t = _check_curve(profile, tensions, closed, ends if kind == "open" else "interpolate")
+    p, t = check_curve(profile, tensions, closed, ends if kind == "open" else "interpolate")
     if p.shape[1] != 2:
         raise ValueError(f"a profile has shape (n, 2) of (x, z) points, got {p.shape}")
     x = p[:, 0]
