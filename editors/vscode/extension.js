@@ -1,7 +1,9 @@
 'use strict';
 // The revsub extension's client: it starts the revsub language server (`revsub lsp`, LSP over
 // stdio) for .rsub files. The highlighting comes from syntaxes/rsub.tmLanguage.json alone, so it
-// works without the server; a server that cannot start is reported once and not retried.
+// works without the server.
+const fs = require('node:fs');
+const path = require('node:path');
 const vscode = require('vscode');
 const { LanguageClient, TransportKind } = require('vscode-languageclient/node');
 
@@ -25,17 +27,44 @@ function clientOptions() {
   };
 }
 
+// The executable a command names (a path, or a name looked up on PATH), or undefined.
+function findExecutable(command, env = process.env) {
+  const windows = process.platform === 'win32';
+  const suffixes = windows ? ['', ...(env.PATHEXT || '.EXE;.CMD;.BAT').split(';')] : [''];
+  const dirs = command.includes('/') || (windows && command.includes('\\'))
+    ? ['']
+    : (env.PATH || '').split(path.delimiter).filter(Boolean);
+  for (const dir of dirs) {
+    for (const suffix of suffixes) {
+      const file = path.resolve(dir, command + suffix);
+      try {
+        if (fs.statSync(file).isFile()) {
+          fs.accessSync(file, fs.constants.X_OK);
+          return file;
+        }
+      } catch {
+        // not this one
+      }
+    }
+  }
+  return undefined;
+}
+
 async function start() {
   const options = serverOptions(vscode.workspace.getConfiguration(SECTION));
+  if (!findExecutable(options.command)) {
+    vscode.window.showErrorMessage(
+      `revsub: cannot start the language server: \`${options.command}\` was not found. ` +
+        'Install revsub or set "revsub.server.path" to the revsub executable. Highlighting works without it.'
+    );
+    return;
+  }
   client = new LanguageClient(SECTION, 'revsub language server', options, clientOptions());
   try {
     await client.start();
-  } catch (err) {
+  } catch {
+    // vscode-languageclient has shown the error and logged it in the Output panel
     client = undefined;
-    vscode.window.showErrorMessage(
-      `revsub: could not start the language server \`${options.command} lsp\` (${err && err.message ? err.message : err}). ` +
-        'Install revsub or set "revsub.server.path" to the revsub executable.'
-    );
   }
 }
 
@@ -61,4 +90,4 @@ function deactivate() {
   return stop();
 }
 
-module.exports = { activate, deactivate, serverOptions, clientOptions };
+module.exports = { activate, deactivate, serverOptions, clientOptions, findExecutable };

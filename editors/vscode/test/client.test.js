@@ -1,10 +1,12 @@
 'use strict';
 // extension.js with stand-ins for the `vscode` API and vscode-languageclient: activation starts
 // `<revsub.server.path> lsp` over stdio for rsub documents, a new path restarts the server, a
-// server that fails to start is reported, and deactivation stops it.
-const { test, beforeEach } = require('node:test');
+// missing executable is reported instead of started, and deactivation stops the server.
+const { test, before, after, beforeEach } = require('node:test');
 const assert = require('node:assert/strict');
+const fs = require('node:fs');
 const Module = require('node:module');
+const os = require('node:os');
 const path = require('node:path');
 
 const EXTENSION = path.resolve(__dirname, '..', 'extension.js');
@@ -57,6 +59,21 @@ function loadExtension() {
   }
 }
 
+// a PATH with executables named revsub and other-revsub, and a non-executable file not-revsub
+let bin, savedPath;
+before(() => {
+  bin = fs.mkdtempSync(path.join(os.tmpdir(), 'revsub-client-'));
+  for (const [name, mode] of [['revsub', 0o755], ['other-revsub', 0o755], ['not-revsub', 0o644]]) {
+    fs.writeFileSync(path.join(bin, name), '#!/bin/sh\n', { mode });
+  }
+  savedPath = process.env.PATH;
+  process.env.PATH = bin;
+});
+after(() => {
+  process.env.PATH = savedPath;
+  fs.rmSync(bin, { recursive: true, force: true });
+});
+
 beforeEach(() => {
   settings = { 'server.path': 'revsub' };
   clients = [];
@@ -84,13 +101,23 @@ test('activation starts `revsub lsp` over stdio for rsub documents', async () =>
 
 test('the revsub.server.path setting picks the executable; a blank one falls back to revsub', async () => {
   const ext = loadExtension();
-  settings['server.path'] = '/opt/venv/bin/revsub';
+  settings['server.path'] = path.join(bin, 'other-revsub');
   await ext.activate({ subscriptions: [] });
-  assert.equal(clients[0].serverOptions.command, '/opt/venv/bin/revsub');
+  assert.equal(clients[0].serverOptions.command, path.join(bin, 'other-revsub'));
   assert.deepEqual(clients[0].serverOptions.args, ['lsp']);
   assert.equal(ext.serverOptions({ get: () => '  ' }).command, 'revsub');
   assert.equal(ext.serverOptions({ get: () => undefined }).command, 'revsub');
   await ext.deactivate();
+});
+
+test('the executable is looked up on PATH, or taken as a path when it has a slash', () => {
+  const { findExecutable } = loadExtension();
+  assert.equal(findExecutable('revsub'), path.join(bin, 'revsub'));
+  assert.equal(findExecutable(path.join(bin, 'revsub')), path.join(bin, 'revsub'));
+  assert.equal(findExecutable('no-such-revsub'), undefined);
+  assert.equal(findExecutable(path.join(bin, 'no-such-revsub')), undefined);
+  if (process.platform !== 'win32') assert.equal(findExecutable('not-revsub'), undefined);
+  assert.equal(findExecutable('revsub', { PATH: '' }), undefined);
 });
 
 test('changing revsub.server.path restarts the server with the new path; other settings do not', async () => {
@@ -99,23 +126,38 @@ test('changing revsub.server.path restarts the server with the new path; other s
   assert.equal(configListeners.length, 1);
   await configListeners[0](change('editor.fontSize'));
   assert.equal(clients.length, 1);
-  settings['server.path'] = '/usr/local/bin/revsub';
+  settings['server.path'] = 'other-revsub';
   await configListeners[0](change('revsub.server.path'));
   assert.equal(clients.length, 2);
   assert.equal(clients[0].state, 'stopped');
   assert.equal(clients[1].state, 'running');
-  assert.equal(clients[1].serverOptions.command, '/usr/local/bin/revsub');
+  assert.equal(clients[1].serverOptions.command, 'other-revsub');
   await ext.deactivate();
   assert.equal(clients[1].state, 'stopped');
 });
 
-test('a server that cannot start is reported with the command and the setting to fix', async () => {
+test('a missing executable is reported with the setting to fix, and no client is started', async () => {
   const ext = loadExtension();
-  failStart = true;
   settings['server.path'] = 'no-such-revsub';
   await ext.activate({ subscriptions: [] });
+  assert.equal(clients.length, 0);
   assert.equal(errors.length, 1);
-  assert.match(errors[0], /no-such-revsub lsp/);
+  assert.match(errors[0], /`no-such-revsub` was not found/);
   assert.match(errors[0], /revsub\.server\.path/);
+  // setting a good path later starts the server
+  settings['server.path'] = 'revsub';
+  await configListeners[0](change('revsub.server.path'));
+  assert.equal(clients.length, 1);
+  assert.equal(clients[0].state, 'running');
+  await ext.deactivate();
+});
+
+test('a server that fails to start is left to the client library to report', async () => {
+  const ext = loadExtension();
+  failStart = true;
+  await ext.activate({ subscriptions: [] });
+  assert.equal(clients.length, 1);
+  assert.equal(errors.length, 0); // vscode-languageclient shows its own error
   await ext.deactivate(); // nothing to stop; must not throw
+  assert.equal(clients[0].state, 'new');
 });
