@@ -10,9 +10,9 @@
    diagnostic at once; the triangle budget of the whole run is checked there, from topology.
 2. `Run.plan`: the files a run writes, checked against the budgets of bytes, files and STEP
    work before any geometry (each refusal says its estimate and the flag that raises it).
-3. `Run.result` / `Run.brep`: every mesh a run needs is built and checked (revsub's own checks,
-   and manifold3d's with ``manifold=True``), every B-rep built and validated (OCC), before any
-   file is written.
+3. `Run.result` / `Run.brep`: every mesh a run needs is built and checked (the limit curve
+   does not cross itself; revsub's own checks of the mesh, and manifold3d's with
+   ``manifold=True``), every B-rep built and validated (OCC), before any file is written.
 4. `Run.write`: every file is written into a temporary file beside its target, and only when
    all of them are complete are they renamed over their targets (`revsub.export.Staging`):
    nothing is written if anything fails.
@@ -153,6 +153,7 @@ class Run:
             from .solid import InvalidMesh, TriMesh, check_result, to_manifold
 
             shape = self.model.shapes[name]
+            self.model.check_limit(name)
             revolved = shape.mesh()
             mesh = TriMesh.from_revolved(revolved)
             try:
@@ -171,6 +172,7 @@ class Run:
         if name not in self._breps:
             from .export.brep import occ_shape
 
+            self.model.check_limit(name)
             self._breps[name] = occ_shape(self.model.shapes[name])
         return self._breps[name]
 
@@ -188,7 +190,9 @@ class Run:
                 self._step_ready()
                 self.brep(t.shape)
             else:
-                self.result(t.shape)
+                r = self.result(t.shape)
+                if FORMATS[t.format].float32:
+                    self._float32_ok(t, r)
         written = []
         units = self.model.units
         try:
@@ -212,6 +216,19 @@ class Run:
         except OSError as exc:
             raise _environment(exc, t.path) from None
         return written
+
+    def _float32_ok(self, target: ExportTarget, result: Result) -> None:
+        """STL and GLB store float32: refuse a mesh that rounding would break."""
+        from .solid import float32_collapse
+
+        broken = float32_collapse(result.mesh)
+        if broken:
+            big = float(abs(result.mesh.vertices).max())
+            self._refuse(target, f"{target.format.upper()} stores coordinates as float32, and at "
+                         f"this size and distance from the origin (coordinates up to {big:.3g}) "
+                         f"rounding would collapse {broken:,} triangles or vertices of "
+                         f"{result.shape.kind} '{result.shape.name}': export .obj, .ply or .3mf "
+                         "(float64), or move the model nearer the origin")
 
     def _step_ready(self) -> None:
         from .export.step import check_occ

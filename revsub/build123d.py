@@ -49,7 +49,7 @@ except ImportError as exc:  # say which extra brings it
         "revsub.build123d needs build123d: pip install 'revsub[build123d]' (or revsub[cad])"
     ) from exc
 
-from .plugin import MM_PER_UNIT
+from .plugin import MM_PER_UNIT, check_flag
 from .plugin import load_solid as _load_solid
 from .plugin import occ_solid_mm as _occ_solid_mm
 
@@ -103,6 +103,14 @@ class RevsubPart(BasePartObject):
         mode: Mode = Mode.ADD,
         fewest_faces: bool = False,
     ):
+        check_flag("fewest_faces", fewest_faces)
+        if not isinstance(mode, Mode):
+            raise TypeError(f"mode must be a build123d Mode (e.g. Mode.ADD), not {mode!r}")
+        if align is not None and not isinstance(align, Align) and not (
+            isinstance(align, tuple) and len(align) == 3
+            and all(isinstance(a, Align) for a in align)
+        ):
+            raise TypeError(f"align must be None, an Align or a tuple of three, not {align!r}")
         self.source = source
         self.params = dict(params) if params is not None else {}
         self.align = align
@@ -234,6 +242,12 @@ def rsub_text(
     One control point per line, each commented with its index, so that revsub's errors (shown
     with their source line) name the point: ``(5.0, 12.0) tension -3  # points[2]``.
     """
+    if closed is not None:
+        check_flag("closed", closed)
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a str, not {name!r}")
+    if not isinstance(poles, str):
+        raise TypeError(f"poles must be 'pi' or 'interpolate', not {poles!r}")
     pts, wire_closed = _polygon(points)
     if wire_closed and not closed:
         pts, along_axis = _axis_closure(pts)

@@ -41,7 +41,7 @@ except ImportError as exc:  # say which extra brings it
         "revsub.cadquery needs CadQuery: pip install 'revsub[cadquery]' (or revsub[cad])"
     ) from exc
 
-from .plugin import MM_PER_UNIT
+from .plugin import MM_PER_UNIT, check_flag
 from .plugin import load_solid as _load_solid
 from .plugin import occ_solid_mm as _occ_solid_mm
 
@@ -74,6 +74,7 @@ def solid(
     and the info of `revsub.export.brep.occ_shape` (``method``, ``max_deviation`` in model
     units, ...).
     """
+    check_flag("fewest_faces", fewest_faces)
     _, model, shape = _load_solid(source, solid, params)
     occ, info = _occ_solid_mm(shape, model.units, fewest_faces=fewest_faces)
     out = cq.Solid(occ)
@@ -108,6 +109,9 @@ def _revsub(
     Lengths are millimetres (models in cm, m or in are scaled); the model's z axis, its axis
     of revolution, runs along the workplane's normal, its origin at each point.
     """
+    if not (isinstance(combine, bool) or combine in ("a", "s", "cut")):
+        raise ValueError(f"combine must be True, False, 'a', 's' or 'cut', not {combine!r}")
+    check_flag("clean", clean)
     shape = _solid(source, solid=solid, params=params, fewest_faces=fewest_faces)
     return self.eachpoint(lambda loc: shape.moved(loc), True, combine, clean)
 

@@ -201,14 +201,15 @@ def _where(exc: OSError) -> str:
 
 
 def _terminate_as_interrupt() -> None:
-    """SIGTERM (a killed job, a closed terminal) unwinds like Ctrl-C, so a write in progress
-    removes its temporary file and leaves the previous output intact."""
+    """SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 and SIGUSR2 (a killed job, a closed terminal, a stray
+    signal) unwind like Ctrl-C, so a write in progress removes its temporary files and leaves
+    the previous outputs intact."""
     import signal
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    for sig in ("SIGTERM", "SIGHUP"):
+    for sig in ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2"):
         if hasattr(signal, sig):
             try:
                 signal.signal(getattr(signal, sig), handler)
@@ -369,7 +370,7 @@ def _picture_target(output: str, model_file: str) -> None:
 def _cmd_render(args) -> int:
     from .build import Run
     from .model import pick_name
-    from .render import check_size, render
+    from .render import check_cage, check_size, render
 
     _picture_target(args.output, args.file)
     w, sep, h = args.size.lower().partition("x")
@@ -381,6 +382,11 @@ def _cmd_render(args) -> int:
         raise UsageError(f"--size {args.size}: {exc}") from None
     model, options = _load(args, only=lambda desc: {pick_name(desc, args.solid)})
     shape = model.pick(args.solid)
+    if args.cage:
+        try:
+            check_cage(shape)
+        except ValueError as exc:
+            raise UsageError(f"--cage: {exc}") from None
     result = Run(model, options).result(shape.name)
     try:
         render(shape, args.output, view=args.view, size=size, cage=args.cage,

@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .build import Options, Run, load
 from .kernel import revolve
 from .lang.source import Source
-from .model import load
 from .solid import TriMesh, measure
 
 SHAPES = ("sphere", "cylinder", "torus")
@@ -99,9 +99,10 @@ def compare(levels=range(7), *, crosscheck: bool = True):
         dims = _dims(kind, base.description.values)
         exact = exact_solid(kind, **dims)
         for level in levels:
-            shape = next(iter(load(source, levels=level).shapes.values()))
+            model = load(source, Options(levels=level))
+            shape = model.pick(None)
             prof = shape.profile
-            ours = shape.mesh()
+            ours = Run(model).result(shape.name).revolved
             cc = revolve(prof.points, 1.0, shape.segments, level, kind=prof.kind,
                          poles=shape.poles, ends=shape.ends, ring_tension=1.0)
             for scheme, rm in (("revsub", ours), ("catmull-clark", cc)):
@@ -193,6 +194,10 @@ def plot(rows, path: str) -> None:
     plt.close(fig)
 
 
+#: the finest level at which every shape of the comparison is within the triangle budget
+MAX_LEVEL = 7
+
+
 def parse_levels(text: str) -> range:
     """``A..B`` (inclusive) or a single level."""
     a, sep, b = text.partition("..")
@@ -201,8 +206,10 @@ def parse_levels(text: str) -> range:
         hi = int(b) if sep else lo
     except ValueError:
         raise ValueError(f"--levels {text}: expected A..B, e.g. 0..6") from None
-    if not 0 <= lo <= hi <= 10:
-        raise ValueError(f"--levels {text}: levels from 0 to 10, the first not above the last")
+    if not 0 <= lo <= hi <= MAX_LEVEL:
+        raise ValueError(f"--levels {text}: levels from 0 to {MAX_LEVEL}, the first not above "
+                         f"the last (at level {MAX_LEVEL + 1} the cylinder and the torus are over "
+                         "the triangle budget)")
     return range(lo, hi + 1)
 
 
@@ -244,9 +251,9 @@ def extra_rows(levels=range(7), sample: int = 400):
     for name, (source, make_exact) in cases.items():
         exact = make_exact(load(source))
         for level in levels:
-            shape = next(iter(load(source, levels=level).shapes.values()))
-            rm = shape.mesh()
-            rep = measure(TriMesh.from_revolved(rm))
+            model = load(source, Options(levels=level))
+            result = Run(model).result(model.pick(None).name)
+            rm, rep = result.revolved, result.report
             pick = np.unique(np.linspace(0, rm.vertices.shape[0] - 1, sample).astype(np.int64))
             d = distances(exact, rm.vertices[pick])
             rows.append({

@@ -111,6 +111,14 @@ class Model:
     def units(self) -> str:
         return self.description.units
 
+    def check_limit(self, name: str) -> None:
+        """Raise RsubError if the limit curve of shape ``name`` crosses itself. This check
+        computes geometry (limit points), so the pipeline runs it when it builds the shape,
+        after every budget holds, rather than with the checks of `build_model`."""
+        d = Diagnostics(self.description.source)
+        _limit_simple(self.shapes[name], d)
+        d.raise_if_any()
+
     def pick(self, name: str | None, *, flag: str = "--solid", solids_only: bool = False) -> Shape:
         """The shape a command works on: ``name``, or the only one (the only solid with
         ``solids_only``). Raises UsageError naming ``flag`` (how the user picks one)."""
@@ -473,9 +481,66 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
     return shape
 
 
-def _check_budget(shapes: dict[str, Shape], names, budget: int, d: Diagnostics) -> None:
+#: the most limit samples the self-crossing check of a limit curve looks at (about 0.1 s)
+LIMIT_CHECK_SAMPLES = 1 << 16
+
+
+def _limit_simple(shape: Shape, d: Diagnostics) -> bool:
+    """The limit curve of the shape's profile does not cross itself (nor, for an axis
+    profile, the axis between its poles): a control polygon can be simple while its limit
+    is not (a thin slot to a sharp tip). Checked on the exact limit points at the shape's
+    levels (at least 4), as many as LIMIT_CHECK_SAMPLES allow; a crossing is reported at the
+    control point nearest to it."""
+    from .kernel.profile import limit_profile
+
+    prof = shape.profile
+    if prof.spec.circle is not None:
+        return True  # an exact circle
+    n = prof.points.shape[0]
+    level = max(shape.levels, 4)
+    while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
+        level -= 1
+    samples, _, _ = limit_profile(prof.points, prof.tensions, kind=prof.kind,
+                                       poles=shape.poles, ends=shape.ends, levels=level)
+    closed = prof.kind != "open"  # an axis profile is closed along the axis
+    crossing = _first_crossing(samples, closed)
+    if crossing is None:
+        return True
+    i, j = crossing
+    where = _crossing_point(samples, i, j)
+    near = _point_near(prof, where)
+    d.add(near.span, f"the limit curve of '{prof.name}' crosses itself near "
+                     f"({_fmt(where[0])}, {_fmt(where[1])}) (segments {i} and {j} of its "
+                     f"{samples.shape[0]} samples at level {level}), although its control "
+                     "polygon does not: move the points apart there, or raise the tensions",
+          near.causes | shape.spec.causes)
+    return False
+
+
+def _crossing_point(p: np.ndarray, i: int, j: int) -> np.ndarray:
+    """Where segments i and j of the polygon p meet (their nearest ends if parallel)."""
+    n = p.shape[0]
+    a, b = p[i], p[(i + 1) % n]
+    c, e = p[j], p[(j + 1) % n]
+    r, s = b - a, e - c
+    den = r[0] * s[1] - r[1] * s[0]
+    if den == 0:
+        return 0.5 * (b + c)
+    t = ((c - a)[0] * s[1] - (c - a)[1] * s[0]) / den
+    return a + t * r
+
+
+def _point_near(prof: ProfileCurve, where) -> object:
+    """The PointSpec of the control point nearest to ``where`` (x, z)."""
+    pts = prof.spec.points
+    xz = np.array([(p.x, p.z) for p in pts])
+    return pts[int(np.argmin(np.hypot(*(xz - np.asarray(where)).T)))]
+
+
+def _check_budget(shapes: dict[str, Shape], names, budget: int, d: Diagnostics) -> bool:
     """The triangles of every result the run builds, summed, against the budget: a shape over
-    it alone is named; otherwise the shape where the total crosses it, with the total."""
+    it alone is named; otherwise the shape where the total crosses it, with the total.
+    Returns whether the run is within the budget."""
     total, parts = 0, []
     for name in names:
         shape = shapes.get(name)
@@ -488,13 +553,14 @@ def _check_budget(shapes: dict[str, Shape], names, budget: int, d: Diagnostics) 
             d.add(shape.spec.span, f"{shape.kind} '{name}' would have {tris:,} triangles, over "
                                    f"the budget of {budget:,} (lower its levels or segments, or "
                                    "raise --max-triangles)", shape.spec.causes)
-            return
+            return False
         if total > budget:
             d.add(shape.spec.span, f"this run would build {total:,} triangles in all "
                                    f"({'; '.join(parts)}), over the budget of {budget:,} "
                                    "(build fewer results, lower their levels or segments, or "
                                    "raise --max-triangles)", shape.spec.causes)
-            return
+            return False
+    return True
 
 
 def build_model(

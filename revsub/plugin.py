@@ -54,6 +54,13 @@ def param_overrides(params, source: Source) -> dict[str, float]:
     return out
 
 
+def check_flag(name: str, value) -> bool:
+    """A plugin argument that must be a bool (``closed='yes'`` is refused, not taken as true)."""
+    if not isinstance(value, bool):
+        raise TypeError(f"{name} must be True or False, not {value!r}")
+    return value
+
+
 def load_solid(source, solid: str | None, params):
     """(Source, Model, Shape): the model loaded with ``params`` and the solid picked
     (`revsub.model.pick_name`, with ``solid=`` as the way to pick one)."""

@@ -30,6 +30,11 @@ import numpy as np
 from .export import MissingDependency, write_atomic
 
 VIEWS = ("iso", "front", "top")
+#: the most profiles `plot_profile` draws in one picture, and the most points of all its lines
+MAX_PLOT_PROFILES = 24
+MAX_PLOT_POINTS = 1_000_000
+#: the most cage edges `render --cage` draws
+MAX_CAGE_EDGES = 200_000
 #: the largest picture side, and the most pixels of one picture
 MAX_SIDE = 8192
 MAX_PIXELS = 16_777_216
@@ -98,6 +103,15 @@ def check_size(size) -> tuple[int, int]:
 # ---------------------------------------------------------------------------------------------
 # The control cage
 # ---------------------------------------------------------------------------------------------
+
+
+def check_cage(shape) -> None:
+    """Refuse a cage overlay of more than MAX_CAGE_EDGES edges (ValueError), before building
+    it: about two edges per control point and copy around the axis."""
+    edges = 2 * shape.profile.points.shape[0] * shape.segments
+    if edges > MAX_CAGE_EDGES:
+        raise ValueError(f"the control cage has about {edges:,} edges, over the "
+                         f"{MAX_CAGE_EDGES:,} that render draws: leave out --cage")
 
 
 def cage_segments(shape) -> np.ndarray:
@@ -455,6 +469,12 @@ def _profile_options(model, name: str) -> tuple[str, str]:
     return "pi", "interpolate"
 
 
+def _dense_level(n_seg: int, levels) -> int:
+    """The level `profile_curves` draws the limit curve at: about 2048 points, at least the
+    finest polygon's level, at most 10."""
+    return min(10, max([0, *levels, int(np.ceil(np.log2(max(2048 / max(n_seg, 1), 1.0))))]))
+
+
 def profile_curves(profile, *, poles: str = "pi", ends: str = "interpolate", levels=(1, 2)):
     """What `plot_profile` draws for one `revsub.model.Profile`, as arrays in (x, z):
 
@@ -480,7 +500,7 @@ def profile_curves(profile, *, poles: str = "pi", ends: str = "interpolate", lev
     for k in levels:
         if k:
             polygons[k] = cut(subdivide_curve(poly, tens, k, closed=closed, ends=rule)[0], k)
-    dense = min(10, max([0, *levels, int(np.ceil(np.log2(max(2048 / max(n_seg, 1), 1.0))))]))
+    dense = _dense_level(n_seg, levels)
     pK, tK = subdivide_curve(poly, tens, dense, closed=closed, ends=rule)
     limit = cut(limit_curve(pK, tK, closed=closed, ends=rule)[0], dense)
     return polygons, limit
@@ -515,6 +535,17 @@ def plot_profile(model, path, *, profile=None, levels=None) -> None:
         profiles = {profile: profiles[profile]}
     if not profiles:
         raise ValueError("the model has no profiles to plot")
+    if len(profiles) > MAX_PLOT_PROFILES:
+        raise ValueError(f"the model has {len(profiles)} profiles; plot-profile draws at most "
+                         f"{MAX_PLOT_PROFILES} in one picture: pick one with --profile")
+    points = sum(
+        2 * p.points.shape[0] * (sum(2**k for k in ks) + 2 ** _dense_level(p.points.shape[0], ks))
+        for p in profiles.values()
+    )
+    if points > MAX_PLOT_POINTS:
+        raise ValueError(f"drawing these profiles would take {points:,} points, over the "
+                         f"{MAX_PLOT_POINTS:,} plot-profile draws: pick one with --profile, or "
+                         "fewer levels")
     try:
         from matplotlib.figure import Figure
     except ImportError:

@@ -11,7 +11,7 @@ from revsub.lang.source import MAX_FILE_BYTES, RsubError, Source
 from revsub.model import load
 
 
-def test_file_over_8_mib_is_refused_before_reading(tmp_path):
+def test_file_over_the_size_limit_is_refused_before_reading(tmp_path):
     p = tmp_path / "big.rsub"
     with open(p, "wb") as fh:
         fh.truncate(MAX_FILE_BYTES + 1)  # sparse: nothing to read, the size alone decides
@@ -19,11 +19,11 @@ def test_file_over_8_mib_is_refused_before_reading(tmp_path):
     with pytest.raises(RsubError) as e:
         Source.from_file(str(p))
     assert time.perf_counter() - t < 1.0
-    assert "over the limit of 8,388,608 bytes (8 MiB)" in e.value.message
+    assert "over the limit of 2,097,152 bytes (2 MiB)" in e.value.message
     assert e.value.render().startswith(f"{p}: error: ")
 
 
-def test_file_of_exactly_8_mib_is_read():
+def test_file_at_the_size_limit_is_read():
     data = b"#" * (MAX_FILE_BYTES - 1) + b"\n"
     assert Source.from_bytes(data, "x.rsub").text.startswith("##")
 

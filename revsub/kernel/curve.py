@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tension import check_levels, check_tensions, update_tension
+from .tension import check_levels, check_output, check_tensions, update_tension
 
 ENDS = ("interpolate", "extend")
 
@@ -122,7 +122,9 @@ def subdivide_curve(
     n_K = 2^K n (closed), 2^K (n − 1) + 1 (interpolate), 2^K (n − 3) + 3 (extend).
     """
     p, t = check_curve(points, tensions, closed, ends)
-    for _ in range(check_levels(levels)):
+    levels = check_levels(levels)
+    check_output(p.shape[0] * 2**levels, "the subdivided polygon")
+    for _ in range(levels):
         p, t = subdivide_once(p, t, closed=closed, ends=ends)
     return p, t
 

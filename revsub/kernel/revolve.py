@@ -30,7 +30,7 @@ import numpy as np
 
 from .curve import check_curve, curve_vertices, limit_curve, subdivide_curve
 from .runs import limit_runs, polygon_runs, refine_runs
-from .tension import check_levels, check_whole
+from .tension import check_levels, check_output, check_whole
 
 KINDS = ("axis", "closed", "open")
 POLES = ("pi", "interpolate")
@@ -261,6 +261,7 @@ def revolve(
     M = check_segments(segments, pi_revolve=(kind == "axis" and poles == "pi"))
     levels = check_levels(levels)
     poly, ptens, closed, rule = profile_polygon(profile, tensions, kind, poles, ends)
+    check_output(M * 2**levels * poly.shape[0] * 2**levels, "the revolved mesh")
     layout = sample_layout(poly, closed, rule, levels, limit, kind, poles)
 
     circle, alpha = _circle_polygon(M)

@@ -91,9 +91,26 @@ def check_whole(value, name: str, minimum: int) -> int:
     return k
 
 
+#: the most points (vertices, curve samples) a kernel function builds: 50 million float64
+#: points of 3 coordinates are 1.2 GB, so a call asking for more is refused before it starts
+MAX_OUTPUT_POINTS = 50_000_000
+#: the most rounds of subdivision a kernel function runs (the output grows 2^K or 4^K)
+MAX_KERNEL_LEVELS = 24
+
+
 def check_levels(levels) -> int:
-    """Validate a number of rounds: a whole number ≥ 0."""
-    return check_whole(levels, "levels", 0)
+    """Validate a number of rounds: a whole number from 0 to MAX_KERNEL_LEVELS."""
+    k = check_whole(levels, "levels", 0)
+    if k > MAX_KERNEL_LEVELS:
+        raise ValueError(f"levels must be at most {MAX_KERNEL_LEVELS}, got {k}")
+    return k
+
+
+def check_output(points: int, what: str) -> None:
+    """Refuse a result of more than MAX_OUTPUT_POINTS points before any of it is built."""
+    if points > MAX_OUTPUT_POINTS:
+        raise ValueError(f"{what} would have {points:,} points, over the kernel's limit of "
+                         f"{MAX_OUTPUT_POINTS:,}: use fewer levels")
 
 
 def check_tensions(tensions, name: str = "tensions") -> np.ndarray:

@@ -215,7 +215,8 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
         if wrong is not None:
             d.add(span, f"'{name}' is {_what(wrong)}, not {_A[space]}")
             return
-        d.add(span, f"unknown {what} '{name}'{suggest(name, defined[space])}")
+        hint = "" if d.full else suggest(name, defined[space])  # only for what is shown
+        d.add(span, f"unknown {what} '{name}'{hint}")
 
     for st in prog.statements:
         # uses first (a definition cannot refer to itself)
@@ -232,7 +233,7 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
                     d.add(st.name_span, f"'{st.name}' is {_what(wrong)}, not a solid or surface")
                 else:
                     d.add(st.name_span, f"unknown solid or surface '{st.name}'"
-                          f"{suggest(st.name, everything['shape'])}")
+                          f"{'' if d.full else suggest(st.name, everything['shape'])}")
         # then the definition
         if isinstance(st, ast.Param | ast.ProfileDef | ast.ShapeDef):
             space = defined[_space(st)]

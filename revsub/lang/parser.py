@@ -103,6 +103,7 @@ class _Build(Transformer):
         _kw, name, path = c
         return ast.Export(str(name), _tok(name), _unquote(path), _tok(path), _join(_kw, path))
 
+
     def point(self, c):
         # "(" x "," z ")" modifier*
         x, z, close = c[1], c[3], c[4]
@@ -205,23 +206,58 @@ class _Signed(ast.Negate):
 
 
 def _unquote(tok: Token) -> str:
+    """The text of a string token: ``\\"`` and ``\\\\`` are its only escapes; any other
+    backslash, and any control character, is an error at that character."""
     body = str(tok)[1:-1]
     out, i = [], 0
     while i < len(body):
         ch = body[i]
-        if ch == "\\" and i + 1 < len(body):
-            out.append(body[i + 1])
+        if ch == "\\":
+            nxt = body[i + 1]  # the token's pattern guarantees a character after a backslash
+            if nxt not in "\"\\":
+                col = tok.column + 1 + i
+                shown = repr(nxt)[1:-1] if not nxt.isprintable() else nxt
+                raise RsubError.at(
+                    _nesting.source, Span(tok.line, col, tok.line, col + 2),
+                    f"unknown escape '\\{shown}' in a string: only \\\" and \\\\ are escapes",
+                )
+            out.append(nxt)
             i += 2
-        else:
-            out.append(ch)
-            i += 1
+            continue
+        if not ch.isprintable():
+            col = tok.column + 1 + i
+            raise RsubError.at(_nesting.source, Span(tok.line, col, tok.line, col + 1),
+                               f"a string cannot hold the control character U+{ord(ch):04X}")
+        out.append(ch)
+        i += 1
     return "".join(out)
+
+
+def _private(path: str, *, folder: bool) -> bool:
+    """Whether ``path`` is a real (not linked) folder or regular file owned by this user that
+    no one else can write (and, for the folder, no one else can enter)."""
+    import os
+    import stat
+
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    kind = stat.S_ISDIR if folder else stat.S_ISREG
+    others = 0o077 if folder else 0o022
+    return kind(st.st_mode) and st.st_uid == os.getuid() and not st.st_mode & others
 
 
 def _cache_file(text: str) -> str | bool:
     """lark's analysis of the grammar, cached per user (it takes ~0.15 s to redo): a file in
     $XDG_CACHE_HOME/revsub named by the lark version and the grammar's hash; False (no cache)
-    when that folder cannot be made. Never a shared temporary folder: the cache is a pickle."""
+    when that folder cannot be made private.
+
+    lark's cache is a pickle, which lark loads before it checks anything, so loading one that
+    someone else wrote would run their code: the folder must be this user's own with mode 0700
+    (it is created so; an existing one is checked, never trusted), and a cache file that is not
+    a private regular file of this user's is removed and rebuilt, never loaded.
+    """
     import hashlib
     import os
 
@@ -230,13 +266,22 @@ def _cache_file(text: str) -> str | bool:
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     folder = os.path.join(base, "revsub")
     try:
-        os.makedirs(folder, mode=0o700, exist_ok=True)
+        os.makedirs(base, mode=0o700, exist_ok=True)
+        os.mkdir(folder, mode=0o700)
+    except FileExistsError:
+        pass
     except OSError:
         return False
-    if not os.access(folder, os.W_OK):
+    if not _private(folder, folder=True):
         return False
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
-    return os.path.join(folder, f"grammar-lark{lark.__version__}-{digest}.cache")
+    path = os.path.join(folder, f"grammar-lark{lark.__version__}-{digest}.cache")
+    if os.path.lexists(path) and not _private(path, folder=False):
+        try:
+            os.unlink(path)
+        except OSError:
+            return False
+    return path
 
 
 @cache

@@ -99,7 +99,8 @@ def _too_big(name: str, path: str | None, size: int) -> RsubError:
     return RsubError.at(
         Source(name, "", path),
         None,
-        f"the file is {size:,} bytes, over the limit of {MAX_FILE_BYTES:,} bytes (8 MiB)",
+        f"the file is {size:,} bytes, over the limit of {MAX_FILE_BYTES:,} bytes "
+        f"({MAX_FILE_BYTES // 2**20} MiB)",
     )
 
 
@@ -232,6 +233,12 @@ class Diagnostics:
 
     def __bool__(self) -> bool:
         return bool(self.items)
+
+    @property
+    def full(self) -> bool:
+        """Whether as many diagnostics as are shown are in: work that only improves a message
+        (a "did you mean") can be skipped for the rest."""
+        return len(self.items) >= MAX_DIAGNOSTICS
 
     def raise_if_any(self) -> None:
         if self.items:

@@ -42,8 +42,9 @@ FORMATS = {
 
 # -- limits (contract section 4) ---------------------------------------------------------------
 
-#: files larger than this are refused before they are read
-MAX_FILE_BYTES = 8 * 1024 * 1024
+#: files larger than this are refused before they are read: 2 MiB holds the 100,000 control
+#: points of MAX_POINTS and parses in a few seconds (tests/test_resource_limits.py)
+MAX_FILE_BYTES = 2 * 1024 * 1024
 #: deepest nesting of parentheses accepted (the tree is only as deep as the parentheses)
 MAX_NESTING = 200
 #: most control points of one file, sharp points counted three times

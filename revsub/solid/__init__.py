@@ -124,6 +124,37 @@ def measure(mesh: TriMesh) -> MeshReport:
     )
 
 
+def float32_collapse(mesh: TriMesh) -> int:
+    """How many triangles float32 coordinates (STL, GLB) would break: triangles whose rounded
+    corners coincide or lie on a line, and triangles of distinct vertices that round to one.
+
+    A fast bound first: no two vertices closer than 4 float32 rounding steps at the mesh's
+    largest coordinate can meet when rounded, and the nearest vertices of revsub's meshes are
+    joined by an edge (quads are split along a diagonal), so when every edge is longer than
+    that only the area test remains.
+    """
+    v, t = mesh.vertices, mesh.triangles
+    if not t.shape[0]:
+        return 0
+    step = float(np.abs(v).max()) * 2.0**-23  # a float32 ulp at the largest coordinate
+    v32 = v.astype(np.float32).astype(np.float64)
+    bad = 0
+    shortest = np.inf
+    for _, tt in _blocks(t):
+        a, b, c = v32[tt[:, 0]], v32[tt[:, 1]], v32[tt[:, 2]]
+        cr = np.cross(b - a, c - a)
+        bad += int((~np.any(cr != 0, axis=1)).sum())
+        e = v[tt] - v[np.roll(tt, 1, axis=1)]
+        shortest = min(shortest, float(np.sqrt(np.einsum("ijk,ijk->ij", e, e).min())))
+    if bad or shortest > 4.0 * step:
+        return bad
+    # near the limit: count the vertices that round onto another one
+    order = np.lexsort(v32.T[::-1])
+    s = v32[order]
+    same = np.all(s[1:] == s[:-1], axis=1)
+    return int(same.sum())
+
+
 class InvalidMesh(Exception):
     """revsub's own checks (or manifold3d) found a defect: a bug or a degenerate model."""
 
