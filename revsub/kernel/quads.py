@@ -27,29 +27,10 @@ from __future__ import annotations
 import numpy as np
 
 from .tension import check_levels, check_tensions, update_tension
-from .topology import QuadTopology
+from .topology import QuadTopology, patch_corners, patch_quads, patch_side
 
-
-def _side(G: np.ndarray, s: int, depth: int) -> np.ndarray:
-    """View of the nodes of side s of every patch, ``depth`` rows inwards, in traversal order.
-
-    G (F, n, d, n) holds node (a, b) of patch f at G[f, a, :, b] (the coordinate axis sits between
-    a and b so that numpy's inner loops run along b, not over three coordinates). Side 0:
-    b = depth, a = t; side 1: a = n-1-depth, b = t; side 2: b = n-1-depth, a = n-1-t; side 3:
-    a = depth, b = n-1-t. Returns a view (F, n, d) indexed [f, t, coordinate].
-    """
-    last = G.shape[1] - 1 - depth
-    if s == 0:
-        return G[:, :, :, depth]
-    if s == 1:
-        return G[:, last].transpose(0, 2, 1)
-    if s == 2:
-        return G[:, ::-1, :, last]
-    return G[:, depth, :, ::-1].transpose(0, 2, 1)
-
-
-def _corner_index(L: int):
-    return [(0, 0), (L, 0), (L, L), (0, L)]
+#: bytes of output grid per block of patches in the interior pass (kept in cache)
+BLOCK_BYTES = 1 << 19
 
 
 def check_mesh(vertices, quads, tensions):
@@ -79,20 +60,17 @@ def _boundary_halfedges(topo: QuadTopology):
     return bh
 
 
-def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
-    """One round on the patch grids. P (F, L+1, d, L+1) -> (F, 2L+1, d, 2L+1)."""
-    F, n1, d, _ = P.shape
-    L = n1 - 1
-    L2 = 2 * L
-    alpha = update_tension(alpha)  # eq. (8) first; the round uses α_k
-    a0 = alpha[:, 0][:, None, None, None]
-    a1 = alpha[:, 1][:, None, None, None]  # broadcast over (a, coordinate, b)
-    u0 = 1.0 / (4.0 + 4.0 * a0)
-    u1 = 1.0 / (4.0 + 4.0 * a1)
+def _interior(P, a0, a1, out):
+    """The refined nodes inside a block of patches: eq. (7) along direction 1, then along 0.
 
-    # Interior of every patch: uniform curve round along direction 1 on the coarse grid, then
-    # along direction 0 on the fine one (the order that keeps the innermost axis short).
-    G1 = np.empty((F, L + 1, d, L2 - 1))  # columns b = 1 … 2L-1
+    P (c, L+1, d, L+1) float64 patch grids; a0, a1 (c,) their updated tensions α_k; out
+    (c, 2L-1, d, 2L-1) float64 receives the interior nodes of the refined grids (the order of the
+    two passes keeps the innermost axis short on the first, cheaper one).
+    """
+    L = P.shape[1] - 1
+    u0 = (1.0 / (4.0 + 4.0 * a0))[:, None, None, None]
+    u1 = (1.0 / (4.0 + 4.0 * a1))[:, None, None, None]
+    G1 = np.empty((*P.shape[:3], 2 * L - 1))  # columns b = 1 … 2L-1
     dst = G1[..., 0::2]
     np.add(P[..., :-1], P[..., 1:], out=dst)
     dst *= 0.5
@@ -101,21 +79,34 @@ def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
         np.add(P[..., :-2], P[..., 2:], out=dst)
         dst *= u1
         dst += P[..., 1:-1] * (1.0 - 2.0 * u1)
-    Pn = np.empty((F, L2 + 1, d, L2 + 1))
-    inner = Pn[..., 1:-1]
-    dst = inner[:, 1::2]
+    dst = out[:, 0::2]
     np.add(G1[:, :-1], G1[:, 1:], out=dst)
     dst *= 0.5
     if L >= 2:
-        dst = inner[:, 2:-1:2]
+        dst = out[:, 1::2]
         np.add(G1[:, :-2], G1[:, 2:], out=dst)
         dst *= u0
         dst += G1[:, 1:-1] * (1.0 - 2.0 * u0)
-    del G1
 
-    # Sides: the centroids (eq. 14) of the child quads along each side.
-    S0 = np.stack([_side(P, s, 0) for s in range(4)], axis=1)  # (F, 4, L+1, d)
-    S1 = np.stack([_side(P, s, 1) for s in range(4)], axis=1)
+
+def _blocks(F: int, L: int, d: int):
+    """Slices of patches whose refined grids take about `BLOCK_BYTES` each."""
+    step = max(1, BLOCK_BYTES // (8 * d * (2 * L + 1) ** 2))
+    return [slice(i, min(i + step, F)) for i in range(0, F, step)]
+
+
+def _shared_nodes(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
+    """The refined nodes on patch sides and corners, once per edge and vertex (eqs. 14–15).
+
+    P (F, L+1, d, L+1) patch grids, Vpos (V, d) the current vertices, alpha (F, 2) updated
+    tensions α_k. Returns (W (F, 4, 2L-1, d): the new interior nodes of side s of patch f in
+    traversal order, bitwise equal for the two patches of an edge; newV (V, d): the moved
+    vertices).
+    """
+    F, n1, d, _ = P.shape
+    L2 = 2 * (n1 - 1)
+    S0 = np.stack([patch_side(P, s, 0) for s in range(4)], axis=1)  # (F, 4, L+1, d)
+    S1 = np.stack([patch_side(P, s, 1) for s in range(4)], axis=1)
     al = alpha[:, [0, 1, 0, 1]][:, :, None, None]  # tension along side s
     ai = alpha[:, [1, 0, 1, 0]][:, :, None, None]  # tension across side s
     # Bi-linear rows 0 and 1 of the refined strip, folded across: H = (α_in ĝ0 + ĝ1)/(1 + α_in),
@@ -164,56 +155,44 @@ def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
         newV[bv] = acc[bv] * 0.5
         corner = bv & (topo.valence == 1)
         newV[corner] = Vpos[corner]
-
-    W = W.reshape(F, 4, L2 - 1, d)
-    for s in range(4):
-        _side(Pn, s, 0)[:, 1:-1] = W[:, s]
-    for c, (ia, ib) in enumerate(_corner_index(L2)):
-        Pn[:, ia, :, ib] = newV[topo.quads[:, c]]
-    return Pn, newV, alpha
+    return W.reshape(F, 4, L2 - 1, d), newV
 
 
-def _assemble(P, Vpos, alpha, topo: QuadTopology):
-    """Unique vertices, quads and tensions from the patch grids (ordering in `subdivide_quads`)."""
+def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
+    """One round on the patch grids. P (F, L+1, d, L+1) -> (F, 2L+1, d, 2L+1); alpha is α_k."""
     F, n1, d, _ = P.shape
-    L = n1 - 1
+    L2 = 2 * (n1 - 1)
+    Pn = np.empty((F, L2 + 1, d, L2 + 1))
+    for b in _blocks(F, n1 - 1, d):
+        _interior(P[b], alpha[b, 0], alpha[b, 1], Pn[b, 1:-1, :, 1:-1])
+    W, newV = _shared_nodes(P, Vpos, alpha, topo, bh)
+    for s in range(4):
+        patch_side(Pn, s, 0)[:, 1:-1] = W[:, s]
+    for c, (ia, ib) in enumerate(patch_corners(L2)):
+        Pn[:, ia, :, ib] = newV[topo.quads[:, c]]
+    return Pn, newV
+
+
+def _last_round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
+    """The last round, written straight into the output vertices (ordering in `subdivide_quads`).
+
+    P (F, L/2+1, d, L/2+1) patch grids, alpha (F, 2) α_K. Returns vertices (N_K, d) float64.
+    """
+    F, n1, d, _ = P.shape
     V, E = topo.n_vertices, topo.n_edges
-    m = L - 1
-    base_e = V
+    m = 2 * (n1 - 1) - 1  # new nodes per edge and per patch row
     base_f = V + E * m
-    N = base_f + F * m * m
-    verts = np.empty((N, d))
-    verts[:V] = Vpos
-    if m:
-        eh = topo.edge_half
-        rows = np.stack([_side(P, s, 0)[:, 1:-1] for s in range(4)], axis=1).reshape(F * 4, m, d)[
-            eh
-        ]
-        back = ~topo.forward[eh]
-        rows[back] = rows[back][:, ::-1]
-        verts[base_e:base_f] = rows.reshape(E * m, d)
-        verts[base_f:].reshape(F, m, m, d)[...] = P[:, 1:-1, :, 1:-1].transpose(0, 1, 3, 2)
-    idx = np.empty((F, n1, n1), dtype=np.int64)
-    if m:
-        idx[:, 1:-1, 1:-1] = (base_f + np.arange(F * m * m, dtype=np.int64)).reshape(F, m, m)
-        t = np.arange(m, dtype=np.int64)
-        for s in range(4):
-            h = 4 * np.arange(F) + s
-            e = topo.edge_of[h][:, None]
-            fw = topo.forward[h][:, None]
-            _side(idx[:, :, None, :], s, 0)[:, 1:-1, 0] = (
-                base_e + e * m + np.where(fw, t, m - 1 - t)
-            )
-    for c, (ia, ib) in enumerate(_corner_index(L)):
-        idx[:, ia, ib] = topo.quads[:, c]
-    quads = np.empty((F, L, L, 4), dtype=np.int64)
-    quads[..., 0] = idx[:, :-1, :-1]
-    quads[..., 1] = idx[:, 1:, :-1]
-    quads[..., 2] = idx[:, 1:, 1:]
-    quads[..., 3] = idx[:, :-1, 1:]
-    quads = quads.reshape(F * L * L, 4)
-    tensions = np.repeat(alpha, L * L, axis=0)
-    return verts, quads, tensions
+    verts = np.empty((base_f + F * m * m, d))
+    W, verts[:V] = _shared_nodes(P, Vpos, alpha, topo, bh)
+    eh = topo.edge_half
+    rows = W.reshape(F * 4, m, d)[eh]
+    back = ~topo.forward[eh]
+    rows[back] = rows[back][:, ::-1]
+    verts[V:base_f] = rows.reshape(E * m, d)
+    inner = verts[base_f:].reshape(F, m, m, d)
+    for b in _blocks(F, n1 - 1, d):
+        _interior(P[b], alpha[b, 0], alpha[b, 1], inner[b].transpose(0, 1, 3, 2))
+    return verts
 
 
 def subdivide_quads(vertices, quads, tensions, levels: int):
@@ -229,16 +208,23 @@ def subdivide_quads(vertices, quads, tensions, levels: int):
     every edge of the input (sorted by (lower, higher) vertex index) its L − 1 new nodes from the
     lower-index end, then for every input quad its (L − 1)² interior nodes, row-major in (a, b)
     with a along direction 0. Child quad (a, b) of input quad f has index f·L² + a·L + b and corners
-    (a, b), (a+1, b), (a+1, b+1), (a, b+1): the parent's orientation and directions.
+    (a, b), (a+1, b), (a+1, b+1), (a, b+1): the parent's orientation and directions
+    (`topology.patch_nodes`, `topology.patch_quads`).
     """
     v, topo, alpha = check_mesh(vertices, quads, tensions)
     levels = check_levels(levels)
+    if levels == 0:
+        return v.copy(), topo.quads.copy(), alpha.copy()
     bh = _boundary_halfedges(topo)
-    q = topo.quads
     P = np.empty((topo.n_faces, 2, v.shape[1], 2))
-    for c, (ia, ib) in enumerate(_corner_index(1)):
-        P[:, ia, :, ib] = v[q[:, c]]
-    Vpos = v.copy()
-    for _ in range(levels):
-        P, Vpos, alpha = _round(P, Vpos, alpha, topo, bh)
-    return _assemble(P, Vpos, alpha, topo)
+    for c, (ia, ib) in enumerate(patch_corners(1)):
+        P[:, ia, :, ib] = v[topo.quads[:, c]]
+    Vpos = v
+    for _ in range(levels - 1):
+        alpha = update_tension(alpha)  # eq. (8) first; the round uses α_k
+        P, Vpos = _round(P, Vpos, alpha, topo, bh)
+    alpha = update_tension(alpha)
+    verts = _last_round(P, Vpos, alpha, topo, bh)
+    del P
+    L = 2**levels
+    return verts, patch_quads(topo, L), np.repeat(alpha, L * L, axis=0)

@@ -111,3 +111,126 @@ class QuadTopology:
             valence=valence,
             boundary_vertex=boundary_vertex,
         )
+
+
+# ---------------------------------------------------------------------------------------------
+# Patch grids: the layout of a mesh subdivided by `subdivide_quads`
+# ---------------------------------------------------------------------------------------------
+
+
+def patch_side(G: np.ndarray, s: int, depth: int = 0) -> np.ndarray:
+    """View of the nodes of side s of every patch grid, ``depth`` rows inwards, in traversal order.
+
+    G (F, n, d, n) holds node (a, b) of patch f at G[f, a, :, b] (a along direction 0, corner 0 →
+    corner 1; b along direction 1, corner 0 → corner 3). Side s runs from corner s to corner
+    s + 1: side 0: b = depth, a = t; side 1: a = n-1-depth, b = t; side 2: b = n-1-depth,
+    a = n-1-t; side 3: a = depth, b = n-1-t. Returns a view (F, n, d) indexed [f, t, coordinate].
+    """
+    last = G.shape[1] - 1 - depth
+    if s == 0:
+        return G[:, :, :, depth]
+    if s == 1:
+        return G[:, last].transpose(0, 2, 1)
+    if s == 2:
+        return G[:, ::-1, :, last]
+    return G[:, depth, :, ::-1].transpose(0, 2, 1)
+
+
+def patch_corners(L: int) -> list[tuple[int, int]]:
+    """Grid positions (a, b) of corners 0…3 of a patch of L × L quads."""
+    return [(0, 0), (L, 0), (L, L), (0, L)]
+
+
+def patch_nodes(topo: QuadTopology, L: int) -> np.ndarray:
+    """Vertex ids of the (L + 1)² nodes of every patch of the mesh ``subdivide_quads`` makes.
+
+    L = 2^K. Returns (F, L + 1, L + 1) int64, [f, a, b]: corner nodes are the input vertices,
+    side nodes the new nodes of the patch's edges (edge e's L − 1 nodes follow the input
+    vertices, from its lower-index end), interior nodes the patch's own (L − 1)², row-major.
+    """
+    F, V, E = topo.n_faces, topo.n_vertices, topo.n_edges
+    m = L - 1
+    base_e, base_f = V, V + E * m
+    idx = np.empty((F, L + 1, L + 1), dtype=np.int64)
+    if m:
+        idx[:, 1:-1, 1:-1] = (base_f + np.arange(F * m * m, dtype=np.int64)).reshape(F, m, m)
+        t = np.arange(m, dtype=np.int64)
+        for s in range(4):
+            h = 4 * np.arange(F) + s
+            e = topo.edge_of[h][:, None]
+            fw = topo.forward[h][:, None]
+            patch_side(idx[:, :, None, :], s)[:, 1:-1, 0] = (
+                base_e + e * m + np.where(fw, t, m - 1 - t)
+            )
+    for c, (ia, ib) in enumerate(patch_corners(L)):
+        idx[:, ia, ib] = topo.quads[:, c]
+    return idx
+
+
+def _patch_quad_blocks(topo: QuadTopology, L: int):
+    """The quads of `patch_quads` in blocks: yields (index into (F, L, L, 4), (start, offsets)).
+
+    A block's values are start + offsets (broadcast; start (F, 1, 1, 1)). The bulk (quads with no
+    corner on a patch side) is affine in (f, a, b), so it is one broadcast sum instead of four
+    strided gathers; the quads along the sides are gathered from `patch_nodes` (start 0).
+    """
+    F = topo.n_faces
+    m = L - 1
+    if L > 2:
+        base_f = topo.n_vertices + topo.n_edges * m
+        a = np.arange(L - 2)[:, None, None]
+        b = np.arange(L - 2)[None, :, None]
+        corner = np.array([0, m, m + 1, 1])[None, None, :]  # (a, b), (a+1, b), (a+1, b+1), (a, b+1)
+        offsets = (a * m + b + corner).astype(np.int64)[None]  # quad (a + 1, b + 1)
+        start = base_f + m * m * np.arange(F, dtype=np.int64)[:, None, None, None]
+        yield (slice(None), slice(1, -1), slice(1, -1)), (start, offsets)
+    idx = patch_nodes(topo, L)
+    zero = np.zeros((F, 1, 1, 1), dtype=np.int64)
+
+    def from_nodes(ra: slice, rb: slice):
+        corners = ((0, 0), (1, 0), (1, 1), (0, 1))
+        sub = [idx[:, ra.start + i : ra.stop + i, rb.start + j : rb.stop + j] for i, j in corners]
+        return zero, np.stack(sub, axis=-1)
+
+    rows = [slice(0, 1), slice(L - 1, L)] if L > 1 else [slice(0, 1)]
+    for ra in rows:  # the first and last row of quads, every column
+        yield (slice(None), ra, slice(0, L)), from_nodes(ra, slice(0, L))
+    if L > 2:
+        for rb in rows:  # the first and last column, rows in between
+            yield (slice(None), slice(1, L - 1), rb), from_nodes(slice(1, L - 1), rb)
+
+
+def patch_quads(topo: QuadTopology, L: int) -> np.ndarray:
+    """The quads ``subdivide_quads`` outputs at L = 2^K: (F·L², 4) int64.
+
+    Child quad (a, b) of patch f is row f·L² + a·L + b with corners (a, b), (a+1, b), (a+1, b+1),
+    (a, b+1) of `patch_nodes`.
+    """
+    F = topo.n_faces
+    out = np.empty((F, L, L, 4), dtype=np.int64)
+    blocks = list(_patch_quad_blocks(topo, L))
+    step = max(1, (1 << 19) // (32 * L * L))  # patches per pass: the writes stay in cache
+    for i in range(0, F, step):
+        part = out[i : i + step]
+        for where, (start, offsets) in blocks:
+            offs = offsets if offsets.shape[0] == 1 else offsets[i : i + step]
+            np.add(start[i : i + step], offs, out=part[where])
+    return out.reshape(-1, 4)
+
+
+def is_patch_quads(topo: QuadTopology, L: int, quads: np.ndarray) -> bool:
+    """Whether ``quads`` (F·L², 4) equals `patch_quads` (topo, L), without building it."""
+    F = topo.n_faces
+    if quads.shape != (F * L * L, 4):
+        return False
+    q = quads.reshape(F, L, L, 4)
+    step = max(1, (1 << 16) // (L * L))  # patches per comparison: small temporaries
+    for where, (start, offsets) in _patch_quad_blocks(topo, L):
+        block = q[where]
+        for i in range(0, F, step):
+            part = block[i : i + step] - (
+                offsets if offsets.shape[0] == 1 else offsets[i : i + step]
+            )
+            if not np.all(part == start[i : i + step]):
+                return False
+    return True
