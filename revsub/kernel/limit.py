@@ -27,9 +27,12 @@ from functools import lru_cache
 import numpy as np
 
 from .curve import PRODUCT_ROUNDS, limit_masks
-from .quads import check_mesh
+from .quads import check_mesh, check_vertices
 from .tension import limit_weight, update_tension
-from .topology import QuadTopology
+from .topology import QuadTopology, is_patch_quads, patch_nodes, patch_side
+
+#: bytes of patch grid per block of patches in `_patch_limits` (kept in cache)
+BLOCK_BYTES = 1 << 18
 
 
 def _local_matrices(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -41,36 +44,33 @@ def _local_matrices(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     B, n = a.shape
     size = 2 * n + 1
     D = (1.0 + a) * (1.0 + b)
-    ab = a * b
-    i = np.arange(n)
-    e = 1 + i
-    e1 = 1 + (i + 1) % n
-    f = 1 + n + i
-    # Coefficients of the centroids (eq. 14) of the four children of quad i on v, e_i, e_{i+1}, f_i.
-    full = (ab + 0.5 * a + 0.5 * b + 0.25) / D
+    # Coefficients of the centroids (eq. 14) of the four children of quad i on v, e_i, e_{i+1},
+    # f_i — child at v: v full, e_i hb, e_{i+1} ha, f_i q; at e_i: v hb, e_i full, f_i ha,
+    # e_{i+1} q; at e_{i+1}: v ha, e_{i+1} full, f_i hb, e_i q; at f_i: f_i full, e_i ha,
+    # e_{i+1} hb, v q.
+    full = (a * b + 0.5 * a + 0.5 * b + 0.25) / D
     ha = (0.5 * a + 0.25) / D
     hb = (0.5 * b + 0.25) / D
     q = 0.25 / D
-    # child at v: v full, e_i hb, e_{i+1} ha, f q; at e_i: v hb, e_i full, f ha, e_{i+1} q;
-    # at e_{i+1}: v ha, e_{i+1} full, f hb, e_i q; at f_i: f full, e_i ha, e_{i+1} hb, v q.
-    cols = np.stack([np.zeros(n, int), e, e1, f], axis=0)  # (4, n): v, e_i, e_{i+1}, f_i
-    Q0 = np.stack([full, hb, ha, q], axis=1)  # (B, 4, n) coefficient on cols
-    Q1 = np.stack([hb, full, q, ha], axis=1)
-    Q3 = np.stack([ha, q, full, hb], axis=1)
-    Q2 = np.stack([q, ha, hb, full], axis=1)
-
-    def dense(Qc):
-        out = np.zeros((B, n, size))
-        for r in range(4):
-            np.add.at(out, (slice(None), i, cols[r]), Qc[:, r])
-        return out  # (B, n, size): centroid of that child of quad i
-
-    C0, C1, C2, C3 = dense(Q0), dense(Q1), dense(Q2), dense(Q3)
-    S = np.empty((B, size, size))
-    S[:, 0] = C0.mean(axis=1)
+    i = np.arange(n)
     prev = (i - 1) % n
-    S[:, 1 : n + 1] = (C0 + C1 + C0[:, prev] + C3[:, prev]) * 0.25
-    S[:, n + 1 :] = (C0 + C1 + C2 + C3) * 0.25
+    e, e_next, e_prev = 1 + i, 1 + (i + 1) % n, 1 + prev
+    f, f_prev = 1 + n + i, 1 + n + prev
+    S = np.zeros((B, size, size))
+    # New v (eq. 15): the mean of the centroids of the children at v.
+    S[:, 0, 0] = full.mean(axis=1)
+    S[:, 0, e] = (hb + ha[:, prev]) / n
+    S[:, 0, f] = q / n
+    # New e_i: the mean of the centroids of the children at e_i of quads i and i − 1.
+    S[:, e, 0] = (full + hb + full[:, prev] + ha[:, prev]) * 0.25
+    S[:, e, e] = (hb + full + ha[:, prev] + full[:, prev]) * 0.25
+    S[:, e, e_next] = (ha + q) * 0.25
+    S[:, e, e_prev] = (hb[:, prev] + q[:, prev]) * 0.25
+    S[:, e, f] = (q + ha) * 0.25
+    S[:, e, f_prev] = (q[:, prev] + hb[:, prev]) * 0.25
+    # New f_i: the mean of the four centroids of quad i's children, which is its bilinear centre.
+    for col in (0, e, e_next, f):
+        S[:, f, col] = 0.25
     return S
 
 
@@ -99,6 +99,50 @@ def _stationary_vectors(n: int):
     return lim, tan
 
 
+def _transposed_round(a: np.ndarray, b: np.ndarray):
+    """x ↦ x S for the matrices S of `_local_matrices`, without forming them.
+
+    a, b: (n, B) updated tensions, quad-major (the transpose of `_local_matrices`' arguments, so
+    that numpy's inner loops run over the B vertices). Returns a function of x (K, 2n + 1, B) —
+    K masks per vertex on the finer ring — giving x S (K, 2n + 1, B), the same masks on the
+    coarser ring. Each column of S is gathered from the rows it appears in (v, e_i, f_i as in
+    `_local_matrices`).
+    """
+    n = a.shape[0]
+    D = (1.0 + a) * (1.0 + b)
+    full = (a * b + 0.5 * a + 0.5 * b + 0.25) / D
+    ha = (0.5 * a + 0.25) / D
+    hb = (0.5 * b + 0.25) / D
+    q = 0.25 / D
+    full_p, ha_p, q_p = (np.roll(c, 1, axis=0) for c in (full, ha, q))  # of quad i − 1
+    vv = full.mean(axis=0)  # v ← v
+    ve = (full + hb + full_p + ha_p) * 0.25  # v ← e_i
+    ev = (hb + ha_p) / n  # e_i ← v
+    ee = (hb + full + ha_p + full_p) * 0.25  # e_i ← e_i
+    e_from_prev = (ha_p + q_p) * 0.25  # e_i ← e_{i-1}
+    e_from_next = (hb + q) * 0.25  # e_i ← e_{i+1}
+    fv = q / n  # f_i ← v
+    fe = (q + ha) * 0.25  # f_i ← e_i
+    fe_next = (q + hb) * 0.25  # f_i ← e_{i+1}
+
+    def apply(x):
+        xv, xe, xf = x[:, :1], x[:, 1 : n + 1], x[:, n + 1 :]
+        xe_next = np.roll(xe, -1, axis=1)
+        out = np.empty_like(x)
+        out[:, 0] = xv[:, 0] * vv + (xe * ve).sum(axis=1) + 0.25 * xf.sum(axis=1)
+        out[:, 1 : n + 1] = (
+            xv * ev
+            + xe * ee
+            + np.roll(xe, 1, axis=1) * e_from_prev
+            + xe_next * e_from_next
+            + 0.25 * (xf + np.roll(xf, 1, axis=1))
+        )
+        out[:, n + 1 :] = xv * fv + xe * fe + xe_next * fe_next + 0.25 * xf
+        return out
+
+    return apply
+
+
 def ring_masks(a0: np.ndarray, b0: np.ndarray):
     """Limit and tangent masks around vertices by the local product (method 2).
 
@@ -107,22 +151,26 @@ def ring_masks(a0: np.ndarray, b0: np.ndarray):
     """
     B, n = a0.shape
     lim0, tan0 = _stationary_vectors(n)
-    a, b = a0.astype(np.float64), b0.astype(np.float64)
-    mats = []
+    a, b = a0.T.astype(np.float64), b0.T.astype(np.float64)
+    rounds = []
     for _ in range(PRODUCT_ROUNDS):
         a, b = update_tension(a), update_tension(b)
-        mats.append(_local_matrices(a, b))
-    lim = np.tile(lim0, (B, 1))
-    tan = np.tile(tan0, (B, 1, 1))
-    for S in reversed(mats):
-        lim = np.einsum("bi,bij->bj", lim, S)
-        tan = np.einsum("bki,bij->bkj", tan, S)
+        if np.all(a == 1.0) and np.all(b == 1.0):
+            break  # the stationary matrix from here on: its eigenvectors stay as they are
+        rounds.append((a, b))
+    # Rows 0, 1, 2: the limit mask and the two tangent masks, carried from the finest level down.
+    x = np.empty((3, 2 * n + 1, B))
+    x[0] = lim0[:, None]
+    x[1:] = tan0[:, :, None]
+    for a, b in reversed(rounds):
+        x = _transposed_round(a, b)(x)
         # A tangent mask annihilates constants (its weights sum to 0, invariant under S since
         # S·1 = 1). Rounding breaks that slightly, and renormalising the shrinking tangent part
         # would amplify the error 1/λ-fold a round: remove the eigenvalue-1 part every round.
-        tan -= tan.sum(axis=2, keepdims=True) * lim0
-        tan /= np.linalg.norm(tan, axis=2, keepdims=True)
-    return lim, tan
+        tan = x[1:]
+        tan -= tan.sum(axis=1, keepdims=True) * lim0[:, None]
+        tan /= np.sqrt((tan * tan).sum(axis=1, keepdims=True))
+    return np.ascontiguousarray(x[0].T), np.ascontiguousarray(x[1:].transpose(2, 0, 1))
 
 
 def _rings(topo: QuadTopology, alpha: np.ndarray):
@@ -174,10 +222,24 @@ def limit_points(vertices, quads, tensions):
     vertices: exact limit positions (curve masks along the boundary); their normals are the
     normalised sum of the adjacent quads' normals, an approximation whose error falls like the
     edge length (measured in docs/limit-points.md).
+
+    A mesh laid out as `subdivide_quads` outputs it (quads given as an array, tensions constant on
+    each input quad) is recognised and evaluated patch by patch (`_patch_limits`), the same
+    methods on array slices instead of gathered rings.
     """
-    v, topo, alpha = check_mesh(vertices, quads, tensions)
+    v = check_vertices(vertices)
+    found = None if isinstance(quads, QuadTopology) else _find_patches(v, quads, tensions)
+    if found is None:
+        v, topo, alpha = check_mesh(v, quads, tensions)
     if v.shape[1] != 3:
         raise ValueError("limit_points needs vertices of shape (N, 3)")
+    if found is not None:
+        return _patch_limits(v, *found)
+    return _mesh_limits(v, topo, alpha)
+
+
+def _mesh_limits(v: np.ndarray, topo: QuadTopology, alpha: np.ndarray):
+    """`limit_points` on any mesh: rings gathered through the topology. Same arrays."""
     q = topo.quads
     out = v.copy()
     normals = np.zeros_like(v)
@@ -273,3 +335,223 @@ def _boundary_limits(topo, alpha, v, bh, out):
     fixed = topo.valence[vid] == 1
     res[fixed] = v[vid[fixed]]
     out[vid] = res
+
+
+# ---------------------------------------------------------------------------------------------
+# Meshes laid out by subdivide_quads: patch by patch
+# ---------------------------------------------------------------------------------------------
+
+
+def _find_patches(v: np.ndarray, quads, tensions):
+    """Recognise the layout of `subdivide_quads` (documented there and in `topology`).
+
+    Returns (input topology, L, `topology.patch_nodes`, tensions per patch (F0, 2), quads (F, 4)
+    int64, tensions (F, 2))
+    if ``quads`` is `topology.patch_quads` of some input mesh at L = 2^K (K ≥ 1, the largest
+    that fits) with the tensions constant on each patch, else None (the caller validates and takes
+    the general path). The check compares every quad; it costs one pass over the quads.
+    """
+    q = np.asarray(quads)
+    t = np.asarray(tensions)
+    if q.ndim != 2 or q.shape[1] != 4 or not np.issubdtype(q.dtype, np.integer):
+        return None
+    F, N = q.shape[0], v.shape[0]
+    if F == 0 or t.shape != (F, 2):
+        return None
+    t = t.astype(np.float64, copy=False)
+    K = 0
+    while F % 4 ** (K + 1) == 0:
+        K += 1
+    for L in (2**k for k in range(K, 0, -1)):
+        F0, m = F // (L * L), L - 1
+        base_f = N - F0 * m * m
+        qq = q.reshape(F0, L, L, 4)
+        # cheap test first: node (1, 1) of patch f is the first of its interior nodes
+        if base_f < 0 or not np.array_equal(qq[:, 1, 1, 0], base_f + m * m * np.arange(F0)):
+            continue
+        corners = np.stack(
+            [qq[:, 0, 0, 0], qq[:, L - 1, 0, 1], qq[:, L - 1, L - 1, 2], qq[:, 0, L - 1, 3]], axis=1
+        ).astype(np.int64)
+        if corners.min() < 0 or corners.max() >= base_f:
+            continue
+        try:
+            topo = QuadTopology.build(corners, int(corners.max()) + 1)
+            V0 = base_f - topo.n_edges * m  # the input vertices, used or not
+            if V0 < topo.n_vertices:
+                continue
+            if V0 > topo.n_vertices:
+                topo = QuadTopology.build(corners, V0)
+        except ValueError:
+            continue
+        per_patch = t.reshape(F0, L * L, 2)
+        alpha = per_patch[:, 0]
+        if not np.all(per_patch == alpha[:, None]):
+            return None
+        if not (np.all(np.isfinite(alpha)) and np.all(alpha >= -1.0)):
+            return None
+        nodes = patch_nodes(topo, L)
+        if is_patch_quads(topo, L, q, nodes):
+            return topo, L, nodes, alpha.copy(), q.astype(np.int64, copy=False), t
+    return None
+
+
+def _patch_limits(v, topo: QuadTopology, L: int, nodes, alpha, q, t):
+    """`limit_points` on a mesh of F0 patches of L × L quads (found by `_find_patches`).
+
+    v (N, 3); topo the input mesh's topology (F0 quads); nodes (F0, L+1, L+1) the vertex ids of
+    the patch grids (`topology.patch_nodes`); alpha (F0, 2) the tensions of each patch;
+    q (F0·L², 4), t (F0·L², 2) the mesh. Interior nodes of the patches: the closed form
+    (method 1) as a tensor product of curve masks on the patch grids. Nodes inside input edges
+    between two patches: the local product (method 2) once per edge, applied to every node of
+    the edge. Input vertices, nodes on boundary edges, and any node whose tangents degenerate:
+    `_mesh_limits` on the quads around them.
+    """
+    F, N = topo.n_faces, v.shape[0]
+    m = L - 1
+    base_f = N - F * m * m
+    out = np.empty_like(v)
+    normals = np.empty_like(v)
+    general = [np.arange(topo.n_vertices)]
+    w = limit_weight(alpha)  # (F, 2): curve limit masks (w, 1 − 2w, w) along the two directions
+    inner = v[base_f:].reshape(F, m, m, 3)
+    step = max(1, BLOCK_BYTES // (24 * (L + 1) ** 2))
+    G = np.empty((3, step, L + 1, L + 1))  # coordinate, patch, a, b
+    for start in range(0, F, step):
+        blk = slice(start, min(start + step, F))
+        c = blk.stop - blk.start
+        g = G[:, :c]
+        g[:, :, 1:-1, 1:-1] = inner[blk].transpose(3, 0, 1, 2)
+        for rows in ((slice(None), [0, L]), ([0, L], slice(1, -1))):  # patch sides
+            g[(slice(None), slice(None), *rows)] = v[nodes[(blk, *rows)]].transpose(3, 0, 1, 2)
+        lo, hi = base_f + blk.start * m * m, base_f + blk.stop * m * m
+        weak = _grid_limits(g, w[blk, 0], w[blk, 1], out[lo:hi], normals[lo:hi])
+        if weak.size:
+            general.append(lo + weak)
+    general.append(_edge_limits(v, topo, L, alpha, nodes, out, normals))
+    _star_limits(v, q, t, topo, L, np.concatenate(general), out, normals)
+    return out, normals
+
+
+def _grid_limits(G, wa, wb, out, normals):
+    """Closed-form limit points and normals (method 1) at the interior nodes of patch grids.
+
+    G (3, c, L+1, L+1) float64: coordinate, patch, a, b; wa, wb (c,) the curve mask weights of
+    the two directions (`limit_weight` of the patches' tensions). The limit mask is the tensor
+    product (wa, 1 − 2wa, wa) ⊗ (wb, 1 − 2wb, wb); the tangents along a and b replace one factor
+    by (−1, 0, 1); the normal is t_a × t_b (the patch's winding). Writes out and normals
+    (c·(L−1)², 3), rows in patch, a, b order; returns the positions of the nodes whose tangents
+    vanish or are parallel (the general method's fallbacks decide those).
+    """
+    _, c, n, _ = G.shape
+    m = n - 2
+    wa = wa[:, None, None]
+    wb = wb[:, None]
+    Ra = G[:, :, :-2] + G[:, :, 2:]  # along a: the limit mask …
+    Ra *= wa
+    Ra += G[:, :, 1:-1] * (1.0 - 2.0 * wa)
+    Da = G[:, :, 2:] - G[:, :, :-2]  # … and the difference: (3, c, L−1, L+1)
+    # Along b on the rows laid end to end, so that numpy's loops are long: node (a, b ± 1) is
+    # the flat neighbour. Columns b = 0 and b = L of the results straddle two rows: unused.
+    Ra, Da = Ra.reshape(3, c, m * n), Da.reshape(3, c, m * n)
+    lim, ta, tb = np.zeros((3, 3, c, m * n))
+    mid = (Ellipsis, slice(1, -1))
+    np.add(Ra[..., :-2], Ra[..., 2:], out=lim[mid])
+    lim[mid] *= wb
+    lim[mid] += Ra[mid] * (1.0 - 2.0 * wb)
+    np.add(Da[..., :-2], Da[..., 2:], out=ta[mid])
+    ta[mid] *= wb
+    ta[mid] += Da[mid] * (1.0 - 2.0 * wb)
+    np.subtract(Ra[..., 2:], Ra[..., :-2], out=tb[mid])
+    (x1, y1, z1), (x2, y2, z2) = ta, tb
+    nrm = np.stack([y1 * z2 - z1 * y2, z1 * x2 - x1 * z2, x1 * y2 - y1 * x2])
+    n1 = x1 * x1 + y1 * y1 + z1 * z1
+    n2 = x2 * x2 + y2 * y2 + z2 * z2
+    nc = nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]
+    with np.errstate(divide="ignore", invalid="ignore"):  # the unused columns may be 0
+        nrm /= np.sqrt(nc)
+    used = (Ellipsis, slice(None), slice(1, -1))  # columns b = 1 … L−1
+    out.reshape(c, m, m, 3)[...] = lim.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
+    normals.reshape(c, m, m, 3)[...] = nrm.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
+    # as in `_mesh_limits`: a tangent below 1e-9 of the other, or sin(angle) below 1e-10
+    weak = (np.minimum(n1, n2) <= 1e-18 * np.maximum(n1, n2)) | (nc < 1e-20 * n1 * n2)
+    return np.flatnonzero(weak.reshape(c, m, n)[used])
+
+
+def _edge_limits(v, topo: QuadTopology, L: int, alpha, nodes, out, normals):
+    """Nodes inside input edges between two patches: one ring mask per edge (method 2).
+
+    The ring of node t of side s of patch f (t along the side, the twin side s' of patch g):
+    v = side(f)[t], e_0 = side(f)[t+1], e_1 = row 1 of f at t, e_2 = side(f)[t−1], e_3 = row 1 of
+    g at the same node, faces in between — quad 0 = (v, e_0, f_0, e_1) is a child of f in f's own
+    winding. Writes out and normals; returns the node ids left to the general method.
+    """
+    m = L - 1
+    n4 = nodes[:, :, None, :]
+    S0 = np.stack([patch_side(n4, s, 0)[:, :, 0] for s in range(4)], axis=1).reshape(-1, L + 1)
+    S1 = np.stack([patch_side(n4, s, 1)[:, :, 0] for s in range(4)], axis=1).reshape(-1, L + 1)
+    hf = topo.edge_half
+    hg = topo.twin[hf]
+    left = [S0[hf[hg < 0], 1:L].ravel()]  # boundary edges
+    inner = hg >= 0
+    hf, hg = hf[inner], hg[inner]
+    if not hf.size or m == 0:
+        return np.concatenate(left)
+    hfc, hgc = hf[:, None], hg[:, None]
+    t = np.arange(1, L)[None, :]
+    rev = topo.twin_reversed[hf][:, None]
+    tg = np.where(rev, L - t, t)  # the same node on g's side
+    dg = np.where(rev, 1, -1)  # g's side runs the other way: t − 1 on f is tg + dg on g
+    ring = np.stack(
+        [
+            S0[hfc, t], S0[hfc, t + 1], S1[hfc, t], S0[hfc, t - 1], S1[hgc, tg],
+            S1[hfc, t + 1], S1[hfc, t - 1], S1[hgc, tg + dg], S1[hgc, tg - dg],
+        ],
+        axis=-1,
+    )  # fmt: skip
+    sf, sg = hf % 4 % 2, hg % 4 % 2  # direction of the side in f and in g
+    along_f, across_f = alpha[hf // 4, sf], alpha[hf // 4, 1 - sf]
+    along_g, across_g = alpha[hg // 4, sg], alpha[hg // 4, 1 - sg]
+    # tensions of quad i along v → e_i and v → e_{i+1}
+    A = np.stack([along_f, across_f, along_g, across_g], axis=1)
+    B = np.stack([across_f, along_f, across_g, along_g], axis=1)
+    sig, inv = np.unique(np.concatenate([A, B], axis=1), axis=0, return_inverse=True)
+    lm, tm = ring_masks(sig[:, :4], sig[:, 4:])
+    inv = inv.ravel()
+    P = v[ring]  # (E, L-1, 9, 3)
+    ids = ring[..., 0].ravel()
+    lim, t1, t2 = (np.zeros((P.shape[0], P.shape[1], 3)) for _ in range(3))
+    for j in range(9):
+        Pj = P[:, :, j]
+        lim += lm[inv, j][:, None, None] * Pj
+        t1 += tm[inv, 0, j][:, None, None] * Pj
+        t2 += tm[inv, 1, j][:, None, None] * Pj
+    out[ids] = lim.reshape(-1, 3)
+    t1, t2 = t1.reshape(-1, 3), t2.reshape(-1, 3)
+    n1, n2 = np.linalg.norm(t1, axis=1), np.linalg.norm(t2, axis=1)
+    cross = np.cross(_unit(t1), _unit(t2))  # the ring runs counter-clockwise: the normal is t1 × t2
+    nc = np.linalg.norm(cross, axis=1)
+    weak = (np.minimum(n1, n2) <= 1e-9 * np.maximum(n1, n2)) | (nc < 1e-10)
+    normals[ids] = cross / np.maximum(nc, 1e-300)[:, None]
+    left.append(ids[weak])
+    return np.concatenate(left)
+
+
+def _star_limits(v, q, t, topo: QuadTopology, L: int, ids, out, normals):
+    """`_mesh_limits` for the vertices ids (input vertices first), on the quads around them."""
+    F = topo.n_faces
+    corner_quads = np.array([0, (L - 1) * L, L * L - 1, L - 1])  # (a, b) of corners 0…3
+    star = (L * L * np.arange(F)[:, None] + corner_quads[None, :]).ravel()
+    if ids.size > topo.n_vertices:  # a few more than the input vertices: find their quads
+        need = np.zeros(v.shape[0], dtype=bool)
+        need[ids[topo.n_vertices :]] = True
+        star = np.union1d(star, np.flatnonzero(need[q].any(axis=1)))
+    used, local = np.unique(q[star], return_inverse=True)
+    sub = QuadTopology.build(local.reshape(-1, 4), used.shape[0])
+    pts, nrm = _mesh_limits(v[used], sub, t[star])
+    pos = np.minimum(np.searchsorted(used, ids), used.shape[0] - 1)
+    inside = used[pos] == ids
+    out[ids[inside]] = pts[pos[inside]]
+    normals[ids[inside]] = nrm[pos[inside]]
+    alone = ids[~inside]  # input vertices of no quad: they stay, without a normal
+    out[alone] = v[alone]
+    normals[alone] = 0.0

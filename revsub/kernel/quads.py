@@ -33,12 +33,19 @@ from .topology import QuadTopology, patch_corners, patch_quads, patch_side
 BLOCK_BYTES = 1 << 19
 
 
-def check_mesh(vertices, quads, tensions):
+def check_vertices(vertices) -> np.ndarray:
+    """Validate mesh vertices: (N, d), finite. Returns them as float64 (N, d)."""
     v = np.asarray(vertices, dtype=np.float64)
     if v.ndim != 2:
         raise ValueError(f"vertices must have shape (N, d), got {v.shape}")
     if not np.all(np.isfinite(v)):
         raise ValueError("vertices must be finite")
+    return v
+
+
+def check_mesh(vertices, quads, tensions):
+    """Validate a quad mesh. Returns (vertices (N, d) float64, `QuadTopology`, tensions (F, 2))."""
+    v = check_vertices(vertices)
     topo = quads if isinstance(quads, QuadTopology) else QuadTopology.build(quads, v.shape[0])
     if topo.n_vertices != v.shape[0]:
         raise ValueError(f"the topology has {topo.n_vertices} vertices, the mesh {v.shape[0]}")

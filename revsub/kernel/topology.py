@@ -167,7 +167,7 @@ def patch_nodes(topo: QuadTopology, L: int) -> np.ndarray:
     return idx
 
 
-def _patch_quad_blocks(topo: QuadTopology, L: int):
+def _patch_quad_blocks(topo: QuadTopology, L: int, nodes: np.ndarray | None = None):
     """The quads of `patch_quads` in blocks: yields (index into (F, L, L, 4), (start, offsets)).
 
     A block's values are start + offsets (broadcast; start (F, 1, 1, 1)). The bulk (quads with no
@@ -184,7 +184,7 @@ def _patch_quad_blocks(topo: QuadTopology, L: int):
         offsets = (a * m + b + corner).astype(np.int64)[None]  # quad (a + 1, b + 1)
         start = base_f + m * m * np.arange(F, dtype=np.int64)[:, None, None, None]
         yield (slice(None), slice(1, -1), slice(1, -1)), (start, offsets)
-    idx = patch_nodes(topo, L)
+    idx = patch_nodes(topo, L) if nodes is None else nodes
     zero = np.zeros((F, 1, 1, 1), dtype=np.int64)
 
     def from_nodes(ra: slice, rb: slice):
@@ -218,14 +218,17 @@ def patch_quads(topo: QuadTopology, L: int) -> np.ndarray:
     return out.reshape(-1, 4)
 
 
-def is_patch_quads(topo: QuadTopology, L: int, quads: np.ndarray) -> bool:
-    """Whether ``quads`` (F·L², 4) equals `patch_quads` (topo, L), without building it."""
+def is_patch_quads(topo: QuadTopology, L: int, quads: np.ndarray, nodes=None) -> bool:
+    """Whether ``quads`` (F·L², 4) equals `patch_quads` (topo, L), without building it.
+
+    nodes: `patch_nodes` (topo, L) if the caller has it already.
+    """
     F = topo.n_faces
     if quads.shape != (F * L * L, 4):
         return False
     q = quads.reshape(F, L, L, 4)
     step = max(1, (1 << 16) // (L * L))  # patches per comparison: small temporaries
-    for where, (start, offsets) in _patch_quad_blocks(topo, L):
+    for where, (start, offsets) in _patch_quad_blocks(topo, L, nodes):
         block = q[where]
         for i in range(0, F, step):
             part = block[i : i + step] - (
