@@ -32,7 +32,7 @@ from .tension import limit_weight, update_tension
 from .topology import QuadTopology, is_patch_quads, patch_nodes, patch_side
 
 #: bytes of patch grid per block of patches in `_patch_limits` (kept in cache)
-BLOCK_BYTES = 1 << 18
+BLOCK_BYTES = 1 << 17
 
 
 def _local_matrices(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -173,8 +173,8 @@ def ring_masks(a0: np.ndarray, b0: np.ndarray):
     return np.ascontiguousarray(x[0].T), np.ascontiguousarray(x[1:].transpose(2, 0, 1))
 
 
-def _rings(topo: QuadTopology, alpha: np.ndarray):
-    """Ordered 1-rings of interior vertices, grouped by valence.
+def _rings(topo: QuadTopology, alpha: np.ndarray, want: np.ndarray | None = None):
+    """Ordered 1-rings of interior vertices (those in the mask ``want`` (V,) bool), by valence.
 
     Yields (vertex ids (B,), e (B, n), f (B, n), a (B, n), b (B, n)) where quad i of the ring is
     (v, e_i, f_i, e_{i+1}) and a, b are its tensions along v → e_i and v → e_{i+1}. Works on meshes
@@ -186,6 +186,8 @@ def _rings(topo: QuadTopology, alpha: np.ndarray):
     first = np.full(topo.n_vertices, -1, dtype=np.int64)
     first[qflat[order[::-1]]] = order[::-1]  # some corner of every vertex
     interior = ~topo.boundary_vertex & (topo.valence > 0)
+    if want is not None:
+        interior &= want
     for n in np.unique(topo.valence[interior]):
         vid = np.flatnonzero(interior & (topo.valence == n))
         cid = first[vid]
@@ -238,8 +240,12 @@ def limit_points(vertices, quads, tensions):
     return _mesh_limits(v, topo, alpha)
 
 
-def _mesh_limits(v: np.ndarray, topo: QuadTopology, alpha: np.ndarray):
-    """`limit_points` on any mesh: rings gathered through the topology. Same arrays."""
+def _mesh_limits(v: np.ndarray, topo: QuadTopology, alpha: np.ndarray, want=None):
+    """`limit_points` on any mesh: rings gathered through the topology. Same arrays.
+
+    want: optional (V,) bool, the vertices to compute (each with all its quads in the mesh); the
+    others are left as they are.
+    """
     q = topo.quads
     out = v.copy()
     normals = np.zeros_like(v)
@@ -249,7 +255,7 @@ def _mesh_limits(v: np.ndarray, topo: QuadTopology, alpha: np.ndarray):
     for c in range(4):
         for j in range(3):
             ref[:, j] += np.bincount(q[:, c], weights=qn[:, j], minlength=v.shape[0])
-    for vid, E, Fc, A, Bt in _rings(topo, alpha):
+    for vid, E, Fc, A, Bt in _rings(topo, alpha, want):
         n = E.shape[1]
         pv, pe, pf = v[vid], v[E], v[Fc]
         lim = np.empty_like(pv)
@@ -302,7 +308,7 @@ def _mesh_limits(v: np.ndarray, topo: QuadTopology, alpha: np.ndarray):
         normals[vid] = -cross
     bh = np.flatnonzero(topo.twin < 0)
     if bh.size:
-        _boundary_limits(topo, alpha, v, bh, out)
+        _boundary_limits(topo, alpha, v, bh, out, want)
         bv = topo.boundary_vertex
         normals[bv] = _unit(ref[bv])
     # Where the tangents are parallel or vanish (a crease, a pole of degenerate quads in a
@@ -316,8 +322,11 @@ def _unit(x: np.ndarray) -> np.ndarray:
     return x / np.maximum(np.linalg.norm(x, axis=-1, keepdims=True), 1e-300)
 
 
-def _boundary_limits(topo, alpha, v, bh, out):
-    """Curve limit masks along the boundary polygon (a corner with one quad stays fixed)."""
+def _boundary_limits(topo, alpha, v, bh, out, want=None):
+    """Curve limit masks along the boundary polygon (a corner with one quad stays fixed).
+
+    want: optional (V,) bool mask of the vertices to compute.
+    """
     q = topo.quads
     start = q.reshape(-1)[bh]
     end = topo.head[bh]
@@ -326,6 +335,9 @@ def _boundary_limits(topo, alpha, v, bh, out):
     ends = np.concatenate([start, end])
     other = np.concatenate([end, start])
     tt = np.concatenate([tens, tens])
+    if want is not None:
+        keep = want[ends]
+        ends, other, tt = ends[keep], other[keep], tt[keep]
     order = np.argsort(ends, kind="stable")
     ends, other, tt = ends[order], other[order], tt[order]
     vid = ends[0::2]
@@ -413,16 +425,18 @@ def _patch_limits(v, topo: QuadTopology, L: int, nodes, alpha, q, t):
     normals = np.empty_like(v)
     general = [np.arange(topo.n_vertices)]
     w = limit_weight(alpha)  # (F, 2): curve limit masks (w, 1 − 2w, w) along the two directions
-    inner = v[base_f:].reshape(F, m, m, 3)
+    inner = v[base_f:].reshape(F, m, m, 3).transpose(3, 0, 1, 2)
+    sides = [(slice(None), [0, L]), ([0, L], slice(1, -1))]  # columns b = 0, L; rows a = 0, L
+    side_points = [v[nodes[(slice(None), *rows)]].transpose(3, 0, 1, 2) for rows in sides]
     step = max(1, BLOCK_BYTES // (24 * (L + 1) ** 2))
     G = np.empty((3, step, L + 1, L + 1))  # coordinate, patch, a, b
     for start in range(0, F, step):
         blk = slice(start, min(start + step, F))
         c = blk.stop - blk.start
         g = G[:, :c]
-        g[:, :, 1:-1, 1:-1] = inner[blk].transpose(3, 0, 1, 2)
-        for rows in ((slice(None), [0, L]), ([0, L], slice(1, -1))):  # patch sides
-            g[(slice(None), slice(None), *rows)] = v[nodes[(blk, *rows)]].transpose(3, 0, 1, 2)
+        g[:, :, 1:-1, 1:-1] = inner[:, blk]
+        for rows, points in zip(sides, side_points, strict=True):
+            g[(slice(None), slice(None), *rows)] = points[:, blk]
         lo, hi = base_f + blk.start * m * m, base_f + blk.stop * m * m
         weak = _grid_limits(g, w[blk, 0], w[blk, 1], out[lo:hi], normals[lo:hi])
         if weak.size:
@@ -446,35 +460,45 @@ def _grid_limits(G, wa, wb, out, normals):
     m = n - 2
     wa = wa[:, None, None]
     wb = wb[:, None]
-    Ra = G[:, :, :-2] + G[:, :, 2:]  # along a: the limit mask …
+    RD = np.empty((6, c, m, n))  # along a: the limit mask (RD[:3]) and the difference (RD[3:])
+    Ra = RD[:3]
+    np.add(G[:, :, :-2], G[:, :, 2:], out=Ra)
     Ra *= wa
     Ra += G[:, :, 1:-1] * (1.0 - 2.0 * wa)
-    Da = G[:, :, 2:] - G[:, :, :-2]  # … and the difference: (3, c, L−1, L+1)
+    np.subtract(G[:, :, 2:], G[:, :, :-2], out=RD[3:])
     # Along b on the rows laid end to end, so that numpy's loops are long: node (a, b ± 1) is
     # the flat neighbour. Columns b = 0 and b = L of the results straddle two rows: unused.
-    Ra, Da = Ra.reshape(3, c, m * n), Da.reshape(3, c, m * n)
-    lim, ta, tb = np.zeros((3, 3, c, m * n))
+    RD = RD.reshape(6, c, m * n)
+    LT = np.empty_like(RD)  # the limit points (LT[:3]) and the a-tangents (LT[3:])
+    tb = np.empty_like(RD[:3])
+    for x in (LT, tb):
+        x[..., [0, -1]] = 0.0
     mid = (Ellipsis, slice(1, -1))
-    np.add(Ra[..., :-2], Ra[..., 2:], out=lim[mid])
-    lim[mid] *= wb
-    lim[mid] += Ra[mid] * (1.0 - 2.0 * wb)
-    np.add(Da[..., :-2], Da[..., 2:], out=ta[mid])
-    ta[mid] *= wb
-    ta[mid] += Da[mid] * (1.0 - 2.0 * wb)
-    np.subtract(Ra[..., 2:], Ra[..., :-2], out=tb[mid])
-    (x1, y1, z1), (x2, y2, z2) = ta, tb
-    nrm = np.stack([y1 * z2 - z1 * y2, z1 * x2 - x1 * z2, x1 * y2 - y1 * x2])
-    n1 = x1 * x1 + y1 * y1 + z1 * z1
-    n2 = x2 * x2 + y2 * y2 + z2 * z2
-    nc = nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]
+    np.add(RD[..., :-2], RD[..., 2:], out=LT[mid])
+    LT[mid] *= wb
+    LT[mid] += RD[mid] * (1.0 - 2.0 * wb)
+    np.subtract(RD[:3, :, 2:], RD[:3, :, :-2], out=tb[mid])
+    lim, ta = LT[:3], LT[3:]
+    nrm = np.empty_like(ta)  # t_a × t_b
+    tmp = np.empty_like(ta[0])
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(ta[j], tb[k], out=nrm[i])
+        nrm[i] -= np.multiply(ta[k], tb[j], out=tmp)
+    n1, n2, nc = (np.einsum("i...,i...->...", x, x) for x in (ta, tb, nrm))
     with np.errstate(divide="ignore", invalid="ignore"):  # the unused columns may be 0
         nrm /= np.sqrt(nc)
     used = (Ellipsis, slice(None), slice(1, -1))  # columns b = 1 … L−1
     out.reshape(c, m, m, 3)[...] = lim.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
     normals.reshape(c, m, m, 3)[...] = nrm.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
-    # as in `_mesh_limits`: a tangent below 1e-9 of the other, or sin(angle) below 1e-10
+    # As in `_mesh_limits`: a tangent below 1e-9 of the other, or sin(angle) below 1e-10. Both
+    # imply nc < 1e-18 (n1 + n2)², the cheaper test that picks the few candidates.
+    s = n1 + n2
+    cand = np.flatnonzero((nc < 1e-18 * s * s).reshape(c, m, n)[used])
+    if not cand.size:
+        return cand
+    n1, n2, nc = (x.reshape(c, m, n)[used].ravel()[cand] for x in (n1, n2, nc))
     weak = (np.minimum(n1, n2) <= 1e-18 * np.maximum(n1, n2)) | (nc < 1e-20 * n1 * n2)
-    return np.flatnonzero(weak.reshape(c, m, n)[used])
+    return cand[weak]
 
 
 def _edge_limits(v, topo: QuadTopology, L: int, alpha, nodes, out, normals):
@@ -496,18 +520,16 @@ def _edge_limits(v, topo: QuadTopology, L: int, alpha, nodes, out, normals):
     hf, hg = hf[inner], hg[inner]
     if not hf.size or m == 0:
         return np.concatenate(left)
-    hfc, hgc = hf[:, None], hg[:, None]
-    t = np.arange(1, L)[None, :]
+    # The three rows the rings take their points from, gathered once per edge, in f's order t:
+    # f's side, f's row 1, and g's row 1 (read backwards where g's side runs the other way).
     rev = topo.twin_reversed[hf][:, None]
-    tg = np.where(rev, L - t, t)  # the same node on g's side
-    dg = np.where(rev, 1, -1)  # g's side runs the other way: t − 1 on f is tg + dg on g
-    ring = np.stack(
-        [
-            S0[hfc, t], S0[hfc, t + 1], S1[hfc, t], S0[hfc, t - 1], S1[hgc, tg],
-            S1[hfc, t + 1], S1[hfc, t - 1], S1[hgc, tg + dg], S1[hgc, tg - dg],
-        ],
-        axis=-1,
-    )  # fmt: skip
+    g_row = np.where(rev, S1[hg][:, ::-1], S1[hg])
+    F0, F1, G1 = v[S0[hf]], v[S1[hf]], v[g_row]  # (E, L+1, 3) each
+    mid, up, down = slice(1, -1), slice(2, None), slice(None, -2)  # t, t + 1, t − 1
+    ring = [  # (v, e_0 … e_3, f_0 … f_3): quad i = (v, e_i, f_i, e_{i+1})
+        F0[:, mid], F0[:, up], F1[:, mid], F0[:, down], G1[:, mid],
+        F1[:, up], F1[:, down], G1[:, down], G1[:, up],
+    ]  # fmt: skip
     sf, sg = hf % 4 % 2, hg % 4 % 2  # direction of the side in f and in g
     along_f, across_f = alpha[hf // 4, sf], alpha[hf // 4, 1 - sf]
     along_g, across_g = alpha[hg // 4, sg], alpha[hg // 4, 1 - sg]
@@ -516,22 +538,20 @@ def _edge_limits(v, topo: QuadTopology, L: int, alpha, nodes, out, normals):
     B = np.stack([across_f, along_f, across_g, along_g], axis=1)
     sig, inv = np.unique(np.concatenate([A, B], axis=1), axis=0, return_inverse=True)
     lm, tm = ring_masks(sig[:, :4], sig[:, 4:])
-    inv = inv.ravel()
-    P = v[ring]  # (E, L-1, 9, 3)
-    ids = ring[..., 0].ravel()
-    lim, t1, t2 = (np.zeros((P.shape[0], P.shape[1], 3)) for _ in range(3))
-    for j in range(9):
-        Pj = P[:, :, j]
-        lim += lm[inv, j][:, None, None] * Pj
-        t1 += tm[inv, 0, j][:, None, None] * Pj
-        t2 += tm[inv, 1, j][:, None, None] * Pj
+    masks = np.concatenate([lm[:, None], tm], axis=1)[inv.ravel()]  # (E, 3, 9)
+    lim, t1, t2 = (np.zeros((hf.shape[0], m, 3)) for _ in range(3))
+    for j, points in enumerate(ring):
+        for acc, k in ((lim, 0), (t1, 1), (t2, 2)):
+            acc += masks[:, k, j, None, None] * points
+    ids = S0[hf, 1:L].ravel()
     out[ids] = lim.reshape(-1, 3)
     t1, t2 = t1.reshape(-1, 3), t2.reshape(-1, 3)
-    n1, n2 = np.linalg.norm(t1, axis=1), np.linalg.norm(t2, axis=1)
-    cross = np.cross(_unit(t1), _unit(t2))  # the ring runs counter-clockwise: the normal is t1 × t2
-    nc = np.linalg.norm(cross, axis=1)
-    weak = (np.minimum(n1, n2) <= 1e-9 * np.maximum(n1, n2)) | (nc < 1e-10)
-    normals[ids] = cross / np.maximum(nc, 1e-300)[:, None]
+    cross = np.cross(t1, t2)  # the ring runs counter-clockwise: the normal is t1 × t2
+    n1, n2, nc = (np.einsum("ij,ij->i", x, x) for x in (t1, t2, cross))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        normals[ids] = cross / np.sqrt(nc)[:, None]
+    # as in `_mesh_limits`: a tangent below 1e-9 of the other, or sin(angle) below 1e-10
+    weak = (np.minimum(n1, n2) <= 1e-18 * np.maximum(n1, n2)) | (nc < 1e-20 * n1 * n2)
     left.append(ids[weak])
     return np.concatenate(left)
 
@@ -547,9 +567,11 @@ def _star_limits(v, q, t, topo: QuadTopology, L: int, ids, out, normals):
         star = np.union1d(star, np.flatnonzero(need[q].any(axis=1)))
     used, local = np.unique(q[star], return_inverse=True)
     sub = QuadTopology.build(local.reshape(-1, 4), used.shape[0])
-    pts, nrm = _mesh_limits(v[used], sub, t[star])
     pos = np.minimum(np.searchsorted(used, ids), used.shape[0] - 1)
     inside = used[pos] == ids
+    want = np.zeros(used.shape[0], dtype=bool)
+    want[pos[inside]] = True
+    pts, nrm = _mesh_limits(v[used], sub, t[star], want)
     out[ids[inside]] = pts[pos[inside]]
     normals[ids[inside]] = nrm[pos[inside]]
     alone = ids[~inside]  # input vertices of no quad: they stay, without a normal
