@@ -397,7 +397,8 @@ def _find_patches(v: np.ndarray, quads, tensions):
             continue
         per_patch = t.reshape(F0, L * L, 2)
         alpha = per_patch[:, 0]
-        if not np.all(per_patch == alpha[:, None]):
+        # constant on each patch (NaN fails) and valid, or else the general path decides
+        if not np.array_equal(per_patch[:, 1:], per_patch[:, :-1]):
             return None
         if not (np.all(np.isfinite(alpha)) and np.all(alpha >= -1.0)):
             return None
@@ -430,6 +431,7 @@ def _patch_limits(v, topo: QuadTopology, L: int, nodes, alpha, q, t):
     side_points = [v[nodes[(slice(None), *rows)]].transpose(3, 0, 1, 2) for rows in sides]
     step = max(1, BLOCK_BYTES // (24 * (L + 1) ** 2))
     G = np.empty((3, step, L + 1, L + 1))  # coordinate, patch, a, b
+    work = {}
     for start in range(0, F, step):
         blk = slice(start, min(start + step, F))
         c = blk.stop - blk.start
@@ -438,7 +440,7 @@ def _patch_limits(v, topo: QuadTopology, L: int, nodes, alpha, q, t):
         for rows, points in zip(sides, side_points, strict=True):
             g[(slice(None), slice(None), *rows)] = points[:, blk]
         lo, hi = base_f + blk.start * m * m, base_f + blk.stop * m * m
-        weak = _grid_limits(g, w[blk, 0], w[blk, 1], out[lo:hi], normals[lo:hi])
+        weak = _grid_limits(g, w[blk, 0], w[blk, 1], out[lo:hi], normals[lo:hi], work)
         if weak.size:
             general.append(lo + weak)
     general.append(_edge_limits(v, topo, L, alpha, nodes, out, normals))
@@ -446,7 +448,7 @@ def _patch_limits(v, topo: QuadTopology, L: int, nodes, alpha, q, t):
     return out, normals
 
 
-def _grid_limits(G, wa, wb, out, normals):
+def _grid_limits(G, wa, wb, out, normals, work):
     """Closed-form limit points and normals (method 1) at the interior nodes of patch grids.
 
     G (3, c, L+1, L+1) float64: coordinate, patch, a, b; wa, wb (c,) the curve mask weights of
@@ -454,46 +456,52 @@ def _grid_limits(G, wa, wb, out, normals):
     product (wa, 1 − 2wa, wa) ⊗ (wb, 1 − 2wb, wb); the tangents along a and b replace one factor
     by (−1, 0, 1); the normal is t_a × t_b (the patch's winding). Writes out and normals
     (c·(L−1)², 3), rows in patch, a, b order; returns the positions of the nodes whose tangents
-    vanish or are parallel (the general method's fallbacks decide those).
+    vanish or are parallel (the general method's fallbacks decide those). work: a dict of
+    scratch arrays kept between calls (fresh temporaries would cost page faults every block).
     """
     _, c, n, _ = G.shape
     m = n - 2
+    M = m * n
+    if work.get("c") != c:
+        work.clear()
+        work.update(c=c, RD=np.empty((6, c, m, n)), LT=np.empty((6, c, M)), S=np.empty((6, c, M)))
+        work.update(tb=np.zeros((3, c, M)), nrm=np.empty((3, c, M)), sums=np.empty((4, c, M)))
+        work["LT"][..., [0, -1]] = 0.0
+    RD, LT, S, tb, nrm = work["RD"], work["LT"], work["S"], work["tb"], work["nrm"]
+    n1, n2, nc, tmp = work["sums"]
     wa = wa[:, None, None]
     wb = wb[:, None]
-    RD = np.empty((6, c, m, n))  # along a: the limit mask (RD[:3]) and the difference (RD[3:])
+    # along a: the limit mask (RD[:3]) and the difference (RD[3:]), (3, c, L−1, L+1) each
     Ra = RD[:3]
     np.add(G[:, :, :-2], G[:, :, 2:], out=Ra)
     Ra *= wa
-    Ra += G[:, :, 1:-1] * (1.0 - 2.0 * wa)
+    Ra += np.multiply(G[:, :, 1:-1], 1.0 - 2.0 * wa, out=S[:3].reshape(Ra.shape))
     np.subtract(G[:, :, 2:], G[:, :, :-2], out=RD[3:])
     # Along b on the rows laid end to end, so that numpy's loops are long: node (a, b ± 1) is
     # the flat neighbour. Columns b = 0 and b = L of the results straddle two rows: unused.
-    RD = RD.reshape(6, c, m * n)
-    LT = np.empty_like(RD)  # the limit points (LT[:3]) and the a-tangents (LT[3:])
-    tb = np.empty_like(RD[:3])
-    for x in (LT, tb):
-        x[..., [0, -1]] = 0.0
+    RD = RD.reshape(6, c, M)
     mid = (Ellipsis, slice(1, -1))
-    np.add(RD[..., :-2], RD[..., 2:], out=LT[mid])
+    np.add(RD[..., :-2], RD[..., 2:], out=LT[mid])  # the limit points (LT[:3]), t_a (LT[3:])
     LT[mid] *= wb
-    LT[mid] += RD[mid] * (1.0 - 2.0 * wb)
+    LT[mid] += np.multiply(RD[mid], 1.0 - 2.0 * wb, out=S[mid])
     np.subtract(RD[:3, :, 2:], RD[:3, :, :-2], out=tb[mid])
     lim, ta = LT[:3], LT[3:]
-    nrm = np.empty_like(ta)  # t_a × t_b
-    tmp = np.empty_like(ta[0])
-    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # t_a × t_b
         np.multiply(ta[j], tb[k], out=nrm[i])
         nrm[i] -= np.multiply(ta[k], tb[j], out=tmp)
-    n1, n2, nc = (np.einsum("i...,i...->...", x, x) for x in (ta, tb, nrm))
+    for x, sq in ((ta, n1), (tb, n2), (nrm, nc)):
+        np.einsum("i...,i...->...", x, x, out=sq)
     with np.errstate(divide="ignore", invalid="ignore"):  # the unused columns may be 0
-        nrm /= np.sqrt(nc)
+        nrm /= np.sqrt(nc, out=tmp)
     used = (Ellipsis, slice(None), slice(1, -1))  # columns b = 1 … L−1
     out.reshape(c, m, m, 3)[...] = lim.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
     normals.reshape(c, m, m, 3)[...] = nrm.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
     # As in `_mesh_limits`: a tangent below 1e-9 of the other, or sin(angle) below 1e-10. Both
     # imply nc < 1e-18 (n1 + n2)², the cheaper test that picks the few candidates.
-    s = n1 + n2
-    cand = np.flatnonzero((nc < 1e-18 * s * s).reshape(c, m, n)[used])
+    np.add(n1, n2, out=tmp)
+    tmp *= tmp
+    tmp *= 1e-18
+    cand = np.flatnonzero((nc < tmp).reshape(c, m, n)[used])
     if not cand.size:
         return cand
     n1, n2, nc = (x.reshape(c, m, n)[used].ravel()[cand] for x in (n1, n2, nc))

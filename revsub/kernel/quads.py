@@ -67,17 +67,28 @@ def _boundary_halfedges(topo: QuadTopology):
     return bh
 
 
-def _interior(P, a0, a1, out):
+def _interior(P, a0, a1, out, work: dict):
     """The refined nodes inside a block of patches: eq. (7) along direction 1, then along 0.
 
     P (c, L+1, d, L+1) float64 patch grids; a0, a1 (c,) their updated tensions α_k; out
     (c, 2L-1, d, 2L-1) float64 receives the interior nodes of the refined grids (the order of the
-    two passes keeps the innermost axis short on the first, cheaper one).
+    two passes keeps the innermost axis short on the first, cheaper one). work: scratch arrays
+    kept from block to block (fresh temporaries would cost page faults every block).
     """
-    L = P.shape[1] - 1
+    c, n1, d, _ = P.shape
+    L = n1 - 1
+    if work.get("shape") != P.shape:
+        work.clear()
+        work["shape"] = P.shape
+        work["G1"] = np.empty((c, L + 1, d, 2 * L - 1))  # columns b = 1 … 2L-1
+        work["S"] = np.empty(c * (L - 1) * d * (2 * L - 1))
+    G1, S = work["G1"], work["S"]
+
+    def scratch(shape):
+        return S[: int(np.prod(shape))].reshape(shape)
+
     u0 = (1.0 / (4.0 + 4.0 * a0))[:, None, None, None]
     u1 = (1.0 / (4.0 + 4.0 * a1))[:, None, None, None]
-    G1 = np.empty((*P.shape[:3], 2 * L - 1))  # columns b = 1 … 2L-1
     dst = G1[..., 0::2]
     np.add(P[..., :-1], P[..., 1:], out=dst)
     dst *= 0.5
@@ -85,7 +96,7 @@ def _interior(P, a0, a1, out):
         dst = G1[..., 1::2]
         np.add(P[..., :-2], P[..., 2:], out=dst)
         dst *= u1
-        dst += P[..., 1:-1] * (1.0 - 2.0 * u1)
+        dst += np.multiply(P[..., 1:-1], 1.0 - 2.0 * u1, out=scratch(dst.shape))
     dst = out[:, 0::2]
     np.add(G1[:, :-1], G1[:, 1:], out=dst)
     dst *= 0.5
@@ -93,7 +104,7 @@ def _interior(P, a0, a1, out):
         dst = out[:, 1::2]
         np.add(G1[:, :-2], G1[:, 2:], out=dst)
         dst *= u0
-        dst += G1[:, 1:-1] * (1.0 - 2.0 * u0)
+        dst += np.multiply(G1[:, 1:-1], 1.0 - 2.0 * u0, out=scratch(dst.shape))
 
 
 def _blocks(F: int, L: int, d: int):
@@ -170,8 +181,9 @@ def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
     F, n1, d, _ = P.shape
     L2 = 2 * (n1 - 1)
     Pn = np.empty((F, L2 + 1, d, L2 + 1))
+    work: dict = {}
     for b in _blocks(F, n1 - 1, d):
-        _interior(P[b], alpha[b, 0], alpha[b, 1], Pn[b, 1:-1, :, 1:-1])
+        _interior(P[b], alpha[b, 0], alpha[b, 1], Pn[b, 1:-1, :, 1:-1], work)
     W, newV = _shared_nodes(P, Vpos, alpha, topo, bh)
     for s in range(4):
         patch_side(Pn, s, 0)[:, 1:-1] = W[:, s]
@@ -197,8 +209,9 @@ def _last_round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
     rows[back] = rows[back][:, ::-1]
     verts[V:base_f] = rows.reshape(E * m, d)
     inner = verts[base_f:].reshape(F, m, m, d)
+    work: dict = {}
     for b in _blocks(F, n1 - 1, d):
-        _interior(P[b], alpha[b, 0], alpha[b, 1], inner[b].transpose(0, 1, 3, 2))
+        _interior(P[b], alpha[b, 0], alpha[b, 1], inner[b].transpose(0, 1, 3, 2), work)
     return verts
 
 
