@@ -82,21 +82,24 @@ def _interior(P, a0, a1, out, work: dict):
         work["shape"] = P.shape
         work["G1"] = np.empty((c, L + 1, d, 2 * L - 1))  # columns b = 1 … 2L-1
         work["S"] = np.empty(c * (L - 1) * d * (2 * L - 1))
-    G1, S = work["G1"], work["S"]
+        work["mid"] = np.empty((c, L + 1, d, L))  # new edge points along direction 1 …
+        work["vert"] = np.empty((c, L + 1, d, L - 1))  # … and new vertex points
+    G1, S, mid, vert = work["G1"], work["S"], work["mid"], work["vert"]
 
     def scratch(shape):
         return S[: int(np.prod(shape))].reshape(shape)
 
     u0 = (1.0 / (4.0 + 4.0 * a0))[:, None, None, None]
     u1 = (1.0 / (4.0 + 4.0 * a1))[:, None, None, None]
-    dst = G1[..., 0::2]
-    np.add(P[..., :-1], P[..., 1:], out=dst)
-    dst *= 0.5
+    # along direction 1 (the last axis): computed contiguous, then interleaved into G1
+    np.add(P[..., :-1], P[..., 1:], out=mid)
+    mid *= 0.5
+    G1[..., 0::2] = mid
     if L >= 2:
-        dst = G1[..., 1::2]
-        np.add(P[..., :-2], P[..., 2:], out=dst)
-        dst *= u1
-        dst += np.multiply(P[..., 1:-1], 1.0 - 2.0 * u1, out=scratch(dst.shape))
+        np.add(P[..., :-2], P[..., 2:], out=vert)
+        vert *= u1
+        vert += np.multiply(P[..., 1:-1], 1.0 - 2.0 * u1, out=scratch(vert.shape))
+        G1[..., 1::2] = vert
     dst = out[:, 0::2]
     np.add(G1[:, :-1], G1[:, 1:], out=dst)
     dst *= 0.5
@@ -117,55 +120,58 @@ def _shared_nodes(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
     """The refined nodes on patch sides and corners, once per edge and vertex (eqs. 14–15).
 
     P (F, L+1, d, L+1) patch grids, Vpos (V, d) the current vertices, alpha (F, 2) updated
-    tensions α_k. Returns (W (F, 4, 2L-1, d): the new interior nodes of side s of patch f in
+    tensions α_k. Returns (W (F, 4, d, 2L-1): the new interior nodes of side s of patch f in
     traversal order, bitwise equal for the two patches of an edge; newV (V, d): the moved
-    vertices).
+    vertices). The side rows are kept coordinate-major so that numpy's loops run along them.
     """
     F, n1, d, _ = P.shape
     L2 = 2 * (n1 - 1)
-    S0 = np.stack([patch_side(P, s, 0) for s in range(4)], axis=1)  # (F, 4, L+1, d)
-    S1 = np.stack([patch_side(P, s, 1) for s in range(4)], axis=1)
+
+    def sides(depth):  # (F, 4, d, L+1)
+        return np.stack([patch_side(P, s, depth).transpose(0, 2, 1) for s in range(4)], axis=1)
+
+    S0 = sides(0)
     al = alpha[:, [0, 1, 0, 1]][:, :, None, None]  # tension along side s
     ai = alpha[:, [1, 0, 1, 0]][:, :, None, None]  # tension across side s
     # Bi-linear rows 0 and 1 of the refined strip, folded across: H = (α_in ĝ0 + ĝ1)/(1 + α_in),
     # which is linear in the old rows, so its odd nodes are midpoints of its even nodes.
-    H0 = ((ai + 0.5) * S0 + 0.5 * S1) / (1.0 + ai)
+    H0 = ((ai + 0.5) * S0 + 0.5 * sides(1)) / (1.0 + ai)
 
     def refine_and_average(row):
-        fine = np.empty((F, 4, L2 + 1, d))
-        fine[:, :, 0::2] = row
-        fine[:, :, 1::2] = (row[:, :, :-1] + row[:, :, 1:]) * 0.5
-        cen = np.empty((F, 4, L2, d))
-        cen[:, :, 0::2] = (al * fine[:, :, 0:-1:2] + fine[:, :, 1::2]) / (1.0 + al)
-        cen[:, :, 1::2] = (fine[:, :, 1::2] + al * fine[:, :, 2::2]) / (1.0 + al)
+        fine = np.empty((F, 4, d, L2 + 1))
+        fine[..., 0::2] = row
+        fine[..., 1::2] = (row[..., :-1] + row[..., 1:]) * 0.5
+        cen = np.empty((F, 4, d, L2))
+        cen[..., 0::2] = (al * fine[..., 0:-1:2] + fine[..., 1::2]) / (1.0 + al)
+        cen[..., 1::2] = (fine[..., 1::2] + al * fine[..., 2::2]) / (1.0 + al)
         return cen
 
-    C = refine_and_average(H0)  # (F, 4, 2L, d): centroid of child quad t along each side
-    R = (C[:, :, :-1] + C[:, :, 1:]).reshape(F * 4, L2 - 1, d)  # two centroids next to node t
+    C = refine_and_average(H0)  # (F, 4, d, 2L): centroid of child quad t along each side
+    R = (C[..., :-1] + C[..., 1:]).reshape(F * 4, d, L2 - 1)  # two centroids next to node t
     W = np.empty_like(R)
     tw = topo.twin
     inside = tw >= 0
     Rt = R[tw[inside]]
     rev = topo.twin_reversed[inside]
-    Rt[rev] = Rt[rev][:, ::-1]
+    Rt[rev] = Rt[rev][..., ::-1]
     W[inside] = (R[inside] + Rt) * 0.25  # a + b == b + a: both patches get the same bits
 
     newV = np.empty_like(Vpos)
     # Interior vertices: the mean of the centroids of the child quads at the vertex (eq. 15).
     qflat = topo.quads.reshape(-1)
-    corner_cen = C[:, :, 0].reshape(F * 4, d)
+    corner_cen = C[..., 0].reshape(F * 4, d)
     for j in range(d):
         newV[:, j] = np.bincount(qflat, weights=corner_cen[:, j], minlength=topo.n_vertices)
     newV /= np.maximum(topo.valence, 1)[:, None]
 
     if bh.size:
         # Boundary: the curve rule along the boundary polygon (weighted midpoints, then means).
-        A = refine_and_average(S0).reshape(F * 4, L2, d)[bh]
-        W[bh] = (A[:, :-1] + A[:, 1:]) * 0.5
+        A = refine_and_average(S0).reshape(F * 4, d, L2)[bh]
+        W[bh] = (A[..., :-1] + A[..., 1:]) * 0.5
         start = qflat[bh]
         end = topo.head[bh]
         ends = np.concatenate([start, end])
-        vals = np.concatenate([A[:, 0], A[:, -1]])
+        vals = np.concatenate([A[..., 0], A[..., -1]])
         bv = topo.boundary_vertex
         acc = np.empty((topo.n_vertices, d))
         for j in range(d):
@@ -173,7 +179,7 @@ def _shared_nodes(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
         newV[bv] = acc[bv] * 0.5
         corner = bv & (topo.valence == 1)
         newV[corner] = Vpos[corner]
-    return W.reshape(F, 4, L2 - 1, d), newV
+    return W.reshape(F, 4, d, L2 - 1), newV
 
 
 def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
@@ -186,7 +192,7 @@ def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
         _interior(P[b], alpha[b, 0], alpha[b, 1], Pn[b, 1:-1, :, 1:-1], work)
     W, newV = _shared_nodes(P, Vpos, alpha, topo, bh)
     for s in range(4):
-        patch_side(Pn, s, 0)[:, 1:-1] = W[:, s]
+        patch_side(Pn, s, 0)[:, 1:-1] = W[:, s].transpose(0, 2, 1)
     for c, (ia, ib) in enumerate(patch_corners(L2)):
         Pn[:, ia, :, ib] = newV[topo.quads[:, c]]
     return Pn, newV
@@ -204,10 +210,10 @@ def _last_round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
     verts = np.empty((base_f + F * m * m, d))
     W, verts[:V] = _shared_nodes(P, Vpos, alpha, topo, bh)
     eh = topo.edge_half
-    rows = W.reshape(F * 4, m, d)[eh]
+    rows = W.reshape(F * 4, d, m)[eh]
     back = ~topo.forward[eh]
-    rows[back] = rows[back][:, ::-1]
-    verts[V:base_f] = rows.reshape(E * m, d)
+    rows[back] = rows[back][..., ::-1]
+    verts[V:base_f].reshape(E, m, d)[...] = rows.transpose(0, 2, 1)
     inner = verts[base_f:].reshape(F, m, m, d)
     work: dict = {}
     for b in _blocks(F, n1 - 1, d):
