@@ -116,3 +116,36 @@ def test_mesh_scheme_is_affine_invariant_and_keeps_planes(mesh):
     plane = np.array([0.3, -0.2, -1.0]) / np.linalg.norm([0.3, -0.2, -1.0])
     interior = ~QuadTopology.build(qf, vf.shape[0]).boundary_vertex
     assert np.abs(np.abs(nf[interior] @ plane) - 1).max() < 1e-9
+
+
+# revolution cages unperturbed: the pi-revolve's pole copies coincide (degenerate quads)
+PATCH_CASES = [(name, perturb(np.asarray(v, float), np.random.default_rng(5), 0.02), q)
+               for name, v, q in MESHES]  # fmt: skip
+PATCH_CASES.append(("sphere cage, pi-revolve", *revolution_cage(*shapes.half_circle(8), 8)[:2]))
+TORUS_CAGE = revolution_cage(*shapes.circle(6, 3.0, 1.0), 8, kind="closed")
+PATCH_CASES.append(("torus cage", *TORUS_CAGE[:2]))
+
+
+@pytest.mark.parametrize("mesh", PATCH_CASES, ids=[m[0] for m in PATCH_CASES])
+@pytest.mark.parametrize("levels", [1, 2])
+def test_subdivided_layout_gives_the_general_result(mesh, levels):
+    """Meshes laid out by subdivide_quads are evaluated patch by patch; the general method (a
+    `QuadTopology` is always taken through it) must agree, also once the layout is broken."""
+    _, v, q = mesh
+    t = np.random.default_rng(6).uniform(-1, 5, (q.shape[0], 2))
+    vk, qk, tk = subdivide_quads(v, q, t, levels)
+    size = np.ptp(v, axis=0).max()
+    fast = limit_points(vk, qk, tk)
+    general = limit_points(vk, QuadTopology.build(qk, vk.shape[0]), tk)
+    assert np.abs(fast[0] - general[0]).max() <= 1e-13 * size
+    assert np.abs(fast[1] - general[1]).max() <= 1e-9
+    # the same mesh with its quads listed in another order: no layout, the general method
+    perm = np.random.default_rng(7).permutation(qk.shape[0])
+    shuffled = limit_points(vk, qk[perm], tk[perm])
+    assert np.abs(shuffled[0] - general[0]).max() <= 1e-13 * size
+    # tensions that vary inside a patch: the general method too
+    tv = tk.copy()
+    tv[1] += 0.5
+    varied = limit_points(vk, qk, tv)
+    reference = limit_points(vk, QuadTopology.build(qk, vk.shape[0]), tv)
+    assert np.abs(varied[0] - reference[0]).max() <= 1e-13 * size

@@ -18,6 +18,12 @@ Two methods, both exact up to rounding:
 On boundary edges the mesh follows the curve scheme along the boundary, so boundary vertices use
 the curve masks of `revsub.kernel.curve`; a vertex with a single quad is fixed. Normals at boundary
 vertices are approximate (see `limit_points`).
+
+Meshes laid out as `subdivide_quads` outputs them (checked quad by quad, `_find_patches`) are
+evaluated patch by patch with the same two methods: the closed form as two curve masks on slices
+of each patch grid, the local product once per input edge for all the nodes inside it (their rings
+see the same tensions), and the ring walk of the general path only at the input vertices and at
+nodes whose tangents degenerate.
 """
 
 from __future__ import annotations

@@ -15,6 +15,12 @@ slices. Nodes on the patch's sides and corners depend on the neighbouring patche
 computed once per edge and once per vertex from the centroids of eq. (14) next to them, then
 written into every patch that shares them, so shared nodes are bitwise identical.
 
+Speed (the 2M-vertex level 6 of a 512-quad cage): the interior pass runs over blocks of patches
+small enough to stay in cache (`BLOCK_BYTES`), with its scratch arrays kept from block to block;
+the last round writes straight into the output vertices (no final grid to copy), and the output
+quads are one broadcast sum plus the patch sides (`topology.patch_quads`). Peak memory is about the
+output arrays themselves.
+
 Boundary rule (meshes with boundary): a vertex on a boundary edge moves by the curve scheme along
 the boundary polygon — eq. (13) with the tensions along the two boundary edges — and new boundary
 edge points are midpoints, so a boundary curve is the limit of its own polygon (the tensor product

@@ -3,6 +3,9 @@
 Kept apart from positions, as OpenSubdiv separates topology refinement from evaluation: one
 `QuadTopology` serves every level of `subdivide_quads` and the limit stencils of `limit_points`.
 
+`patch_nodes` and `patch_quads` give the vertex layout `subdivide_quads` outputs (each input quad
+a patch of L × L quads), so the limit stencils can recognise it (`is_patch_quads`).
+
 Conventions. ``quads`` (F, 4) int64. Side s of face f is the half-edge h = 4 f + s from corner s to
 corner (s + 1) mod 4. An edge is an unordered vertex pair; its canonical direction runs from its
 lower vertex index to its higher one.
