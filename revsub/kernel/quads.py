@@ -74,46 +74,42 @@ def _boundary_halfedges(topo: QuadTopology):
 
 
 def _interior(P, a0, a1, out, work: dict):
-    """The refined nodes inside a block of patches: eq. (7) along direction 1, then along 0.
+    """The refined nodes inside a block of patches: eq. (7) along direction 0, then along 1.
 
     P (c, L+1, d, L+1) float64 patch grids; a0, a1 (c,) their updated tensions α_k; out
-    (c, 2L-1, d, 2L-1) float64 receives the interior nodes of the refined grids (the order of the
-    two passes keeps the innermost axis short on the first, cheaper one). work: scratch arrays
-    kept from block to block (fresh temporaries would cost page faults every block).
+    (c, 2L-1, d, 2L-1) float64 receives the interior nodes of the refined grids. The pass along
+    direction 0 works on whole rows; the pass along direction 1 (the last axis) computes its new
+    edge and vertex points contiguous and interleaves them into out, the only strided writes.
+    work: scratch arrays kept from block to block (fresh ones would cost page faults each block).
     """
     c, n1, d, _ = P.shape
     L = n1 - 1
     if work.get("shape") != P.shape:
         work.clear()
         work["shape"] = P.shape
-        work["G1"] = np.empty((c, L + 1, d, 2 * L - 1))  # columns b = 1 … 2L-1
-        work["S"] = np.empty(c * (L - 1) * d * (2 * L - 1))
-        work["mid"] = np.empty((c, L + 1, d, L))  # new edge points along direction 1 …
-        work["vert"] = np.empty((c, L + 1, d, L - 1))  # … and new vertex points
-    G1, S, mid, vert = work["G1"], work["S"], work["mid"], work["vert"]
-
-    def scratch(shape):
-        return S[: int(np.prod(shape))].reshape(shape)
-
+        work["A"] = np.empty((c, 2 * L - 1, d, L + 1))  # rows a = 1 … 2L-1
+        work["mid"] = np.empty((c, 2 * L - 1, d, L))  # new edge points along direction 1 …
+        work["vert"] = np.empty((c, 2 * L - 1, d, L - 1))  # … and new vertex points
+        work["S"] = np.empty(c * (2 * L - 1) * d * (L - 1))
+    A, mid, vert, S = work["A"], work["mid"], work["vert"], work["S"]
     u0 = (1.0 / (4.0 + 4.0 * a0))[:, None, None, None]
     u1 = (1.0 / (4.0 + 4.0 * a1))[:, None, None, None]
-    # along direction 1 (the last axis): computed contiguous, then interleaved into G1
-    np.add(P[..., :-1], P[..., 1:], out=mid)
-    mid *= 0.5
-    G1[..., 0::2] = mid
-    if L >= 2:
-        np.add(P[..., :-2], P[..., 2:], out=vert)
-        vert *= u1
-        vert += np.multiply(P[..., 1:-1], 1.0 - 2.0 * u1, out=scratch(vert.shape))
-        G1[..., 1::2] = vert
-    dst = out[:, 0::2]
-    np.add(G1[:, :-1], G1[:, 1:], out=dst)
+    dst = A[:, 0::2]
+    np.add(P[:, :-1], P[:, 1:], out=dst)
     dst *= 0.5
     if L >= 2:
-        dst = out[:, 1::2]
-        np.add(G1[:, :-2], G1[:, 2:], out=dst)
+        dst = A[:, 1::2]
+        np.add(P[:, :-2], P[:, 2:], out=dst)
         dst *= u0
-        dst += np.multiply(G1[:, 1:-1], 1.0 - 2.0 * u0, out=scratch(dst.shape))
+        dst += np.multiply(P[:, 1:-1], 1.0 - 2.0 * u0, out=S[: dst.size].reshape(dst.shape))
+    np.add(A[..., :-1], A[..., 1:], out=mid)
+    mid *= 0.5
+    out[..., 0::2] = mid
+    if L >= 2:
+        np.add(A[..., :-2], A[..., 2:], out=vert)
+        vert *= u1
+        vert += np.multiply(A[..., 1:-1], 1.0 - 2.0 * u1, out=S.reshape(vert.shape))
+        out[..., 1::2] = vert
 
 
 def _blocks(F: int, L: int, d: int):

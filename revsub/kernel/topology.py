@@ -212,7 +212,7 @@ def patch_quads(topo: QuadTopology, L: int) -> np.ndarray:
     F = topo.n_faces
     out = np.empty((F, L, L, 4), dtype=np.int64)
     blocks = list(_patch_quad_blocks(topo, L))
-    step = max(1, (1 << 19) // (32 * L * L))  # patches per pass: the writes stay in cache
+    step = max(1, (1 << 21) // (32 * L * L))  # patches per pass: the writes stay in cache
     for i in range(0, F, step):
         part = out[i : i + step]
         for where, (start, offsets) in blocks:
