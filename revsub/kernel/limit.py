@@ -403,9 +403,9 @@ def _find_patches(v: np.ndarray, quads, tensions):
             continue
         per_patch = t.reshape(F0, L * L, 2)
         alpha = per_patch[:, 0]
-        # constant on each patch (NaN fails) and valid, or else the general path decides
+        # tensions constant on each patch (NaN fails) and valid, or else the general path
         if not np.array_equal(per_patch[:, 1:], per_patch[:, :-1]):
-            return None
+            continue
         if not (np.all(np.isfinite(alpha)) and np.all(alpha >= -1.0)):
             return None
         nodes = patch_nodes(topo, L)
