@@ -438,24 +438,25 @@ def _patch_limits(v, topo: QuadTopology, L: int, nodes, alpha, q, t):
     step = max(1, BLOCK_BYTES // (24 * (L + 1) ** 2))
     G = np.empty((3, step, L + 1, L + 1))  # coordinate, patch, a, b
     work = {}
-    for start in range(0, F, step):
-        blk = slice(start, min(start + step, F))
-        c = blk.stop - blk.start
-        g = G[:, :c]
-        g[:, :, 1:-1, 1:-1] = inner[:, blk]
-        for rows, points in zip(sides, side_points, strict=True):
-            g[(slice(None), slice(None), *rows)] = points[:, blk]
-        lo, hi = base_f + blk.start * m * m, base_f + blk.stop * m * m
-        weak = _grid_limits(g, w[blk, 0], w[blk, 1], out[lo:hi], normals[lo:hi], work)
-        if weak.size:
-            general.append(lo + weak)
+    with np.errstate(divide="ignore", invalid="ignore"):  # unused grid columns: 0 / 0
+        for start in range(0, F, step):
+            blk = slice(start, min(start + step, F))
+            c = blk.stop - blk.start
+            g = G[:, :c]
+            g[:, :, 1:-1, 1:-1] = inner[:, blk]
+            for rows, points in zip(sides, side_points, strict=True):
+                g[(slice(None), slice(None), *rows)] = points[:, blk]
+            lo, hi = base_f + blk.start * m * m, base_f + blk.stop * m * m
+            weak = _grid_limits(g, w[blk, 0], w[blk, 1], out[lo:hi], normals[lo:hi], work)
+            if weak.size:
+                general.append(lo + weak)
     general.append(_edge_limits(v, topo, L, alpha, nodes, out, normals))
     _star_limits(v, q, t, topo, L, np.concatenate(general), out, normals)
     return out, normals
 
 
 def _grid_limits(G, wa, wb, out, normals, work):
-    """Closed-form limit points and normals (method 1) at the interior nodes of patch grids.
+    """Closed-form limit points and normals (method 1, eq. 17) at the interior nodes of patch grids.
 
     G (3, c, L+1, L+1) float64: coordinate, patch, a, b; wa, wb (c,) the curve mask weights of
     the two directions (`limit_weight` of the patches' tensions). The limit mask is the tensor
@@ -470,11 +471,11 @@ def _grid_limits(G, wa, wb, out, normals, work):
     M = m * n
     if work.get("c") != c:
         work.clear()
-        work.update(c=c, RD=np.empty((6, c, m, n)), LT=np.empty((6, c, M)), S=np.empty((6, c, M)))
-        work.update(tb=np.zeros((3, c, M)), nrm=np.empty((3, c, M)), sums=np.empty((4, c, M)))
-        work["LT"][..., [0, -1]] = 0.0
-    RD, LT, S, tb, nrm = work["RD"], work["LT"], work["S"], work["tb"], work["nrm"]
-    n1, n2, nc, tmp = work["sums"]
+        work.update(c=c, RD=np.empty((6, c, m, n)), X=np.zeros((9, c, M)), S=np.empty((6, c, M)))
+        work.update(nrm=np.empty((3, c, M)), sums=np.empty((3, c, M)))
+    RD, X, S, nrm = work["RD"], work["X"], work["S"], work["nrm"]
+    s, nc, tmp = work["sums"]
+    LT, tb = X[:6], X[6:]  # the limit points, t_a; t_b
     wa = wa[:, None, None]
     wb = wb[:, None]
     # along a: the limit mask (RD[:3]) and the difference (RD[3:]), (3, c, L−1, L+1) each
@@ -495,22 +496,21 @@ def _grid_limits(G, wa, wb, out, normals, work):
     for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # t_a × t_b
         np.multiply(ta[j], tb[k], out=nrm[i])
         nrm[i] -= np.multiply(ta[k], tb[j], out=tmp)
-    for x, sq in ((ta, n1), (tb, n2), (nrm, nc)):
+    for x, sq in ((X[3:], s), (nrm, nc)):  # |t_a|² + |t_b|², |t_a × t_b|²
         np.einsum("i...,i...->...", x, x, out=sq)
-    with np.errstate(divide="ignore", invalid="ignore"):  # the unused columns may be 0
-        nrm /= np.sqrt(nc, out=tmp)
+    nrm /= np.sqrt(nc, out=tmp)  # the unused columns may be 0: the caller silences that
     used = (Ellipsis, slice(None), slice(1, -1))  # columns b = 1 … L−1
     out.reshape(c, m, m, 3)[...] = lim.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
     normals.reshape(c, m, m, 3)[...] = nrm.reshape(3, c, m, n)[used].transpose(1, 2, 3, 0)
     # As in `_mesh_limits`: a tangent below 1e-9 of the other, or sin(angle) below 1e-10. Both
-    # imply nc < 1e-18 (n1 + n2)², the cheaper test that picks the few candidates.
-    np.add(n1, n2, out=tmp)
-    tmp *= tmp
+    # imply nc < 1e-18 (|t_a|² + |t_b|²)², the cheaper test that picks the few candidates.
+    np.multiply(s, s, out=tmp)
     tmp *= 1e-18
     cand = np.flatnonzero((nc < tmp).reshape(c, m, n)[used])
     if not cand.size:
         return cand
-    n1, n2, nc = (x.reshape(c, m, n)[used].ravel()[cand] for x in (n1, n2, nc))
+    n1, n2 = ((x * x).sum(axis=0).reshape(c, m, n)[used].ravel()[cand] for x in (X[3:6], X[6:]))
+    nc = nc.reshape(c, m, n)[used].ravel()[cand]
     weak = (np.minimum(n1, n2) <= 1e-18 * np.maximum(n1, n2)) | (nc < 1e-20 * n1 * n2)
     return cand[weak]
 
