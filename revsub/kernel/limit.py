@@ -553,10 +553,9 @@ def _edge_limits(v, topo: QuadTopology, L: int, alpha, nodes, out, normals):
     sig, inv = np.unique(np.concatenate([A, B], axis=1), axis=0, return_inverse=True)
     lm, tm = ring_masks(sig[:, :4], sig[:, 4:])
     masks = np.concatenate([lm[:, None], tm], axis=1)[inv.ravel()]  # (E, 3, 9)
-    lim, t1, t2 = (np.zeros((hf.shape[0], m, 3)) for _ in range(3))
-    for j, points in enumerate(ring):
-        for acc, k in ((lim, 0), (t1, 1), (t2, 2)):
-            acc += masks[:, k, j, None, None] * points
+    E = hf.shape[0]
+    R = (masks @ np.stack(ring, axis=1).reshape(E, 9, 3 * m)).reshape(E, 3, m, 3)
+    lim, t1, t2 = R[:, 0], R[:, 1], R[:, 2]
     ids = S0[hf, 1:L].ravel()
     out[ids] = lim.reshape(-1, 3)
     t1, t2 = t1.reshape(-1, 3), t2.reshape(-1, 3)
