@@ -15,6 +15,12 @@ slices. Nodes on the patch's sides and corners depend on the neighbouring patche
 computed once per edge and once per vertex from the centroids of eq. (14) next to them, then
 written into every patch that shares them, so shared nodes are bitwise identical.
 
+Speed (the 2M-vertex level 6 of a 512-quad cage): the interior pass runs over blocks of patches
+small enough to stay in cache (`BLOCK_BYTES`), with its scratch arrays kept from block to block;
+the last round writes straight into the output vertices (no final grid to copy), and the output
+quads are one broadcast sum plus the patch sides (`topology.patch_quads`). Peak memory is about the
+output arrays themselves.
+
 Boundary rule (meshes with boundary): a vertex on a boundary edge moves by the curve scheme along
 the boundary polygon — eq. (13) with the tensions along the two boundary edges — and new boundary
 edge points are midpoints, so a boundary curve is the limit of its own polygon (the tensor product
@@ -27,37 +33,25 @@ from __future__ import annotations
 import numpy as np
 
 from .tension import check_levels, check_tensions, update_tension
-from .topology import QuadTopology
+from .topology import QuadTopology, patch_corners, patch_quads, patch_side
+
+#: bytes of output grid per block of patches in the interior pass (kept in cache)
+BLOCK_BYTES = 1 << 19
 
 
-def _side(G: np.ndarray, s: int, depth: int) -> np.ndarray:
-    """View of the nodes of side s of every patch, ``depth`` rows inwards, in traversal order.
-
-    G (F, n, d, n) holds node (a, b) of patch f at G[f, a, :, b] (the coordinate axis sits between
-    a and b so that numpy's inner loops run along b, not over three coordinates). Side 0:
-    b = depth, a = t; side 1: a = n-1-depth, b = t; side 2: b = n-1-depth, a = n-1-t; side 3:
-    a = depth, b = n-1-t. Returns a view (F, n, d) indexed [f, t, coordinate].
-    """
-    last = G.shape[1] - 1 - depth
-    if s == 0:
-        return G[:, :, :, depth]
-    if s == 1:
-        return G[:, last].transpose(0, 2, 1)
-    if s == 2:
-        return G[:, ::-1, :, last]
-    return G[:, depth, :, ::-1].transpose(0, 2, 1)
-
-
-def _corner_index(L: int):
-    return [(0, 0), (L, 0), (L, L), (0, L)]
-
-
-def check_mesh(vertices, quads, tensions):
+def check_vertices(vertices) -> np.ndarray:
+    """Validate mesh vertices: (N, d), finite. Returns them as float64 (N, d)."""
     v = np.asarray(vertices, dtype=np.float64)
     if v.ndim != 2:
         raise ValueError(f"vertices must have shape (N, d), got {v.shape}")
     if not np.all(np.isfinite(v)):
         raise ValueError("vertices must be finite")
+    return v
+
+
+def check_mesh(vertices, quads, tensions):
+    """Validate a quad mesh. Returns (vertices (N, d) float64, `QuadTopology`, tensions (F, 2))."""
+    v = check_vertices(vertices)
     topo = quads if isinstance(quads, QuadTopology) else QuadTopology.build(quads, v.shape[0])
     if topo.n_vertices != v.shape[0]:
         raise ValueError(f"the topology has {topo.n_vertices} vertices, the mesh {v.shape[0]}")
@@ -79,84 +73,107 @@ def _boundary_halfedges(topo: QuadTopology):
     return bh
 
 
-def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
-    """One round on the patch grids. P (F, L+1, d, L+1) -> (F, 2L+1, d, 2L+1)."""
-    F, n1, d, _ = P.shape
+def _interior(P, a0, a1, out, work: dict):
+    """The refined nodes inside a block of patches: eq. (7) along direction 0, then along 1.
+
+    P (c, L+1, d, L+1) float64 patch grids; a0, a1 (c,) their updated tensions α_k; out
+    (c, 2L-1, d, 2L-1) float64 receives the interior nodes of the refined grids. The pass along
+    direction 0 works on whole rows; the pass along direction 1 (the last axis) computes its new
+    edge and vertex points contiguous and interleaves them into out, the only strided writes.
+    work: scratch arrays kept from block to block (fresh ones would cost page faults each block).
+    """
+    c, n1, d, _ = P.shape
     L = n1 - 1
-    L2 = 2 * L
-    alpha = update_tension(alpha)  # eq. (8) first; the round uses α_k
-    a0 = alpha[:, 0][:, None, None, None]
-    a1 = alpha[:, 1][:, None, None, None]  # broadcast over (a, coordinate, b)
-    u0 = 1.0 / (4.0 + 4.0 * a0)
-    u1 = 1.0 / (4.0 + 4.0 * a1)
-
-    # Interior of every patch: uniform curve round along direction 1 on the coarse grid, then
-    # along direction 0 on the fine one (the order that keeps the innermost axis short).
-    G1 = np.empty((F, L + 1, d, L2 - 1))  # columns b = 1 … 2L-1
-    dst = G1[..., 0::2]
-    np.add(P[..., :-1], P[..., 1:], out=dst)
+    if work.get("shape") != P.shape:
+        work.clear()
+        work["shape"] = P.shape
+        work["A"] = np.empty((c, 2 * L - 1, d, L + 1))  # rows a = 1 … 2L-1
+        work["mid"] = np.empty((c, 2 * L - 1, d, L))  # new edge points along direction 1 …
+        work["vert"] = np.empty((c, 2 * L - 1, d, L - 1))  # … and new vertex points
+        work["S"] = np.empty(c * (2 * L - 1) * d * (L - 1))
+    A, mid, vert, S = work["A"], work["mid"], work["vert"], work["S"]
+    u0 = (1.0 / (4.0 + 4.0 * a0))[:, None, None, None]
+    u1 = (1.0 / (4.0 + 4.0 * a1))[:, None, None, None]
+    dst = A[:, 0::2]
+    np.add(P[:, :-1], P[:, 1:], out=dst)
     dst *= 0.5
     if L >= 2:
-        dst = G1[..., 1::2]
-        np.add(P[..., :-2], P[..., 2:], out=dst)
-        dst *= u1
-        dst += P[..., 1:-1] * (1.0 - 2.0 * u1)
-    Pn = np.empty((F, L2 + 1, d, L2 + 1))
-    inner = Pn[..., 1:-1]
-    dst = inner[:, 1::2]
-    np.add(G1[:, :-1], G1[:, 1:], out=dst)
-    dst *= 0.5
-    if L >= 2:
-        dst = inner[:, 2:-1:2]
-        np.add(G1[:, :-2], G1[:, 2:], out=dst)
+        dst = A[:, 1::2]
+        np.add(P[:, :-2], P[:, 2:], out=dst)
         dst *= u0
-        dst += G1[:, 1:-1] * (1.0 - 2.0 * u0)
-    del G1
+        dst += np.multiply(P[:, 1:-1], 1.0 - 2.0 * u0, out=S[: dst.size].reshape(dst.shape))
+    np.add(A[..., :-1], A[..., 1:], out=mid)
+    mid *= 0.5
+    out[..., 0::2] = mid
+    if L >= 2:
+        np.add(A[..., :-2], A[..., 2:], out=vert)
+        vert *= u1
+        vert += np.multiply(A[..., 1:-1], 1.0 - 2.0 * u1, out=S.reshape(vert.shape))
+        out[..., 1::2] = vert
 
-    # Sides: the centroids (eq. 14) of the child quads along each side.
-    S0 = np.stack([_side(P, s, 0) for s in range(4)], axis=1)  # (F, 4, L+1, d)
-    S1 = np.stack([_side(P, s, 1) for s in range(4)], axis=1)
+
+def _blocks(F: int, L: int, d: int):
+    """Slices of patches whose refined grids take about `BLOCK_BYTES` each."""
+    step = max(1, BLOCK_BYTES // (8 * d * (2 * L + 1) ** 2))
+    return [slice(i, min(i + step, F)) for i in range(0, F, step)]
+
+
+def _shared_nodes(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
+    """The refined nodes on patch sides and corners, once per edge and vertex (eqs. 14–15).
+
+    P (F, L+1, d, L+1) patch grids, Vpos (V, d) the current vertices, alpha (F, 2) updated
+    tensions α_k. Returns (W (F, 4, d, 2L-1): the new interior nodes of side s of patch f in
+    traversal order, bitwise equal for the two patches of an edge; newV (V, d): the moved
+    vertices). The side rows are kept coordinate-major so that numpy's loops run along them.
+    """
+    F, n1, d, _ = P.shape
+    L2 = 2 * (n1 - 1)
+
+    def sides(depth):  # (F, 4, d, L+1)
+        return np.stack([patch_side(P, s, depth).transpose(0, 2, 1) for s in range(4)], axis=1)
+
+    S0 = sides(0)
     al = alpha[:, [0, 1, 0, 1]][:, :, None, None]  # tension along side s
     ai = alpha[:, [1, 0, 1, 0]][:, :, None, None]  # tension across side s
     # Bi-linear rows 0 and 1 of the refined strip, folded across: H = (α_in ĝ0 + ĝ1)/(1 + α_in),
     # which is linear in the old rows, so its odd nodes are midpoints of its even nodes.
-    H0 = ((ai + 0.5) * S0 + 0.5 * S1) / (1.0 + ai)
+    H0 = ((ai + 0.5) * S0 + 0.5 * sides(1)) / (1.0 + ai)
 
     def refine_and_average(row):
-        fine = np.empty((F, 4, L2 + 1, d))
-        fine[:, :, 0::2] = row
-        fine[:, :, 1::2] = (row[:, :, :-1] + row[:, :, 1:]) * 0.5
-        cen = np.empty((F, 4, L2, d))
-        cen[:, :, 0::2] = (al * fine[:, :, 0:-1:2] + fine[:, :, 1::2]) / (1.0 + al)
-        cen[:, :, 1::2] = (fine[:, :, 1::2] + al * fine[:, :, 2::2]) / (1.0 + al)
+        fine = np.empty((F, 4, d, L2 + 1))
+        fine[..., 0::2] = row
+        fine[..., 1::2] = (row[..., :-1] + row[..., 1:]) * 0.5
+        cen = np.empty((F, 4, d, L2))
+        cen[..., 0::2] = (al * fine[..., 0:-1:2] + fine[..., 1::2]) / (1.0 + al)
+        cen[..., 1::2] = (fine[..., 1::2] + al * fine[..., 2::2]) / (1.0 + al)
         return cen
 
-    C = refine_and_average(H0)  # (F, 4, 2L, d): centroid of child quad t along each side
-    R = (C[:, :, :-1] + C[:, :, 1:]).reshape(F * 4, L2 - 1, d)  # two centroids next to node t
+    C = refine_and_average(H0)  # (F, 4, d, 2L): centroid of child quad t along each side
+    R = (C[..., :-1] + C[..., 1:]).reshape(F * 4, d, L2 - 1)  # two centroids next to node t
     W = np.empty_like(R)
     tw = topo.twin
     inside = tw >= 0
     Rt = R[tw[inside]]
     rev = topo.twin_reversed[inside]
-    Rt[rev] = Rt[rev][:, ::-1]
+    Rt[rev] = Rt[rev][..., ::-1]
     W[inside] = (R[inside] + Rt) * 0.25  # a + b == b + a: both patches get the same bits
 
     newV = np.empty_like(Vpos)
     # Interior vertices: the mean of the centroids of the child quads at the vertex (eq. 15).
     qflat = topo.quads.reshape(-1)
-    corner_cen = C[:, :, 0].reshape(F * 4, d)
+    corner_cen = C[..., 0].reshape(F * 4, d)
     for j in range(d):
         newV[:, j] = np.bincount(qflat, weights=corner_cen[:, j], minlength=topo.n_vertices)
     newV /= np.maximum(topo.valence, 1)[:, None]
 
     if bh.size:
         # Boundary: the curve rule along the boundary polygon (weighted midpoints, then means).
-        A = refine_and_average(S0).reshape(F * 4, L2, d)[bh]
-        W[bh] = (A[:, :-1] + A[:, 1:]) * 0.5
+        A = refine_and_average(S0).reshape(F * 4, d, L2)[bh]
+        W[bh] = (A[..., :-1] + A[..., 1:]) * 0.5
         start = qflat[bh]
         end = topo.head[bh]
         ends = np.concatenate([start, end])
-        vals = np.concatenate([A[:, 0], A[:, -1]])
+        vals = np.concatenate([A[..., 0], A[..., -1]])
         bv = topo.boundary_vertex
         acc = np.empty((topo.n_vertices, d))
         for j in range(d):
@@ -164,56 +181,46 @@ def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
         newV[bv] = acc[bv] * 0.5
         corner = bv & (topo.valence == 1)
         newV[corner] = Vpos[corner]
-
-    W = W.reshape(F, 4, L2 - 1, d)
-    for s in range(4):
-        _side(Pn, s, 0)[:, 1:-1] = W[:, s]
-    for c, (ia, ib) in enumerate(_corner_index(L2)):
-        Pn[:, ia, :, ib] = newV[topo.quads[:, c]]
-    return Pn, newV, alpha
+    return W.reshape(F, 4, d, L2 - 1), newV
 
 
-def _assemble(P, Vpos, alpha, topo: QuadTopology):
-    """Unique vertices, quads and tensions from the patch grids (ordering in `subdivide_quads`)."""
+def _round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
+    """One round on the patch grids. P (F, L+1, d, L+1) -> (F, 2L+1, d, 2L+1); alpha is α_k."""
     F, n1, d, _ = P.shape
-    L = n1 - 1
+    L2 = 2 * (n1 - 1)
+    Pn = np.empty((F, L2 + 1, d, L2 + 1))
+    work: dict = {}
+    for b in _blocks(F, n1 - 1, d):
+        _interior(P[b], alpha[b, 0], alpha[b, 1], Pn[b, 1:-1, :, 1:-1], work)
+    W, newV = _shared_nodes(P, Vpos, alpha, topo, bh)
+    for s in range(4):
+        patch_side(Pn, s, 0)[:, 1:-1] = W[:, s].transpose(0, 2, 1)
+    for c, (ia, ib) in enumerate(patch_corners(L2)):
+        Pn[:, ia, :, ib] = newV[topo.quads[:, c]]
+    return Pn, newV
+
+
+def _last_round(P, Vpos, alpha, topo: QuadTopology, bh: np.ndarray):
+    """The last round, written straight into the output vertices (ordering in `subdivide_quads`).
+
+    P (F, L/2+1, d, L/2+1) patch grids, alpha (F, 2) α_K. Returns vertices (N_K, d) float64.
+    """
+    F, n1, d, _ = P.shape
     V, E = topo.n_vertices, topo.n_edges
-    m = L - 1
-    base_e = V
+    m = 2 * (n1 - 1) - 1  # new nodes per edge and per patch row
     base_f = V + E * m
-    N = base_f + F * m * m
-    verts = np.empty((N, d))
-    verts[:V] = Vpos
-    if m:
-        eh = topo.edge_half
-        rows = np.stack([_side(P, s, 0)[:, 1:-1] for s in range(4)], axis=1).reshape(F * 4, m, d)[
-            eh
-        ]
-        back = ~topo.forward[eh]
-        rows[back] = rows[back][:, ::-1]
-        verts[base_e:base_f] = rows.reshape(E * m, d)
-        verts[base_f:].reshape(F, m, m, d)[...] = P[:, 1:-1, :, 1:-1].transpose(0, 1, 3, 2)
-    idx = np.empty((F, n1, n1), dtype=np.int64)
-    if m:
-        idx[:, 1:-1, 1:-1] = (base_f + np.arange(F * m * m, dtype=np.int64)).reshape(F, m, m)
-        t = np.arange(m, dtype=np.int64)
-        for s in range(4):
-            h = 4 * np.arange(F) + s
-            e = topo.edge_of[h][:, None]
-            fw = topo.forward[h][:, None]
-            _side(idx[:, :, None, :], s, 0)[:, 1:-1, 0] = (
-                base_e + e * m + np.where(fw, t, m - 1 - t)
-            )
-    for c, (ia, ib) in enumerate(_corner_index(L)):
-        idx[:, ia, ib] = topo.quads[:, c]
-    quads = np.empty((F, L, L, 4), dtype=np.int64)
-    quads[..., 0] = idx[:, :-1, :-1]
-    quads[..., 1] = idx[:, 1:, :-1]
-    quads[..., 2] = idx[:, 1:, 1:]
-    quads[..., 3] = idx[:, :-1, 1:]
-    quads = quads.reshape(F * L * L, 4)
-    tensions = np.repeat(alpha, L * L, axis=0)
-    return verts, quads, tensions
+    verts = np.empty((base_f + F * m * m, d))
+    W, verts[:V] = _shared_nodes(P, Vpos, alpha, topo, bh)
+    eh = topo.edge_half
+    rows = W.reshape(F * 4, d, m)[eh]
+    back = ~topo.forward[eh]
+    rows[back] = rows[back][..., ::-1]
+    verts[V:base_f].reshape(E, m, d)[...] = rows.transpose(0, 2, 1)
+    inner = verts[base_f:].reshape(F, m, m, d)
+    work: dict = {}
+    for b in _blocks(F, n1 - 1, d):
+        _interior(P[b], alpha[b, 0], alpha[b, 1], inner[b].transpose(0, 1, 3, 2), work)
+    return verts
 
 
 def subdivide_quads(vertices, quads, tensions, levels: int):
@@ -229,16 +236,23 @@ def subdivide_quads(vertices, quads, tensions, levels: int):
     every edge of the input (sorted by (lower, higher) vertex index) its L − 1 new nodes from the
     lower-index end, then for every input quad its (L − 1)² interior nodes, row-major in (a, b)
     with a along direction 0. Child quad (a, b) of input quad f has index f·L² + a·L + b and corners
-    (a, b), (a+1, b), (a+1, b+1), (a, b+1): the parent's orientation and directions.
+    (a, b), (a+1, b), (a+1, b+1), (a, b+1): the parent's orientation and directions
+    (`topology.patch_nodes`, `topology.patch_quads`).
     """
     v, topo, alpha = check_mesh(vertices, quads, tensions)
     levels = check_levels(levels)
+    if levels == 0:
+        return v.copy(), topo.quads.copy(), alpha.copy()
     bh = _boundary_halfedges(topo)
-    q = topo.quads
     P = np.empty((topo.n_faces, 2, v.shape[1], 2))
-    for c, (ia, ib) in enumerate(_corner_index(1)):
-        P[:, ia, :, ib] = v[q[:, c]]
-    Vpos = v.copy()
-    for _ in range(levels):
-        P, Vpos, alpha = _round(P, Vpos, alpha, topo, bh)
-    return _assemble(P, Vpos, alpha, topo)
+    for c, (ia, ib) in enumerate(patch_corners(1)):
+        P[:, ia, :, ib] = v[topo.quads[:, c]]
+    Vpos = v
+    for _ in range(levels - 1):
+        alpha = update_tension(alpha)  # eq. (8) first; the round uses α_k
+        P, Vpos = _round(P, Vpos, alpha, topo, bh)
+    alpha = update_tension(alpha)
+    verts = _last_round(P, Vpos, alpha, topo, bh)
+    del P
+    L = 2**levels
+    return verts, patch_quads(topo, L), np.repeat(alpha, L * L, axis=0)
