@@ -156,7 +156,8 @@ def main() -> None:
     methods = ["stored", "deflate"] + (["isal"] if isal_compressor() else [])
     cols = ["OBJ text", "OBJ file", "3MF text"] + [f"3MF zip {m}" for m in methods]
     print(f"best of {args.repeat}; seconds (MB = 10^6 bytes written); python "
-          f"{sys.version.split()[0]}, {os.cpu_count()} CPUs")
+          f"{sys.version.split()[0]}, {os.cpu_count()} CPUs, load average at the start "
+          f"{os.getloadavg()[0]:.2f}")
     print()
     print("| mesh | path | " + " | ".join(cols) + " |")
     print("|---|---|" + "---|" * len(cols))
@@ -180,6 +181,8 @@ def main() -> None:
                     sec, nbytes = best(run, args.repeat)
                     cells.append(f"{sec:.2f} s, {nbytes / 1e6:.0f} MB")
                 print(f"| {label} | {name} | " + " | ".join(cells) + " |", flush=True)
+    print()
+    print(f"load average at the end {os.getloadavg()[0]:.2f} (other processes share the CPUs)")
 
 
 if __name__ == "__main__":

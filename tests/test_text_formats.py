@@ -4,6 +4,7 @@ read-back with float()), chunking, errors."""
 import re
 import subprocess
 import sys
+import zipfile
 
 import numpy as np
 import pytest
@@ -256,3 +257,48 @@ def test_property_lossless_and_well_formed(v, rows):
     assert name == "p"
     assert_same_bits(back, v)
     assert np.array_equal(f, t + 1)
+
+
+@pytest.mark.parametrize("compression", [zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED])
+def test_lib3mf_reads_the_numbers(tmp_path, compression):
+    """The 3MF consortium's library (the [cad] extra) reads exponents, -0.0 and subnormals as
+    written; the package read back with zipfile gives the float64 values bit for bit."""
+    import lib3mf
+
+    v = np.array([[-0.0, 0.0, 5e-324], [1e-7, 0.0, 0.0], [0.0, 1e-7, 0.0], [0.0, 0.0, 1e-7]])
+    v[1:] += np.array([1e-300, 2.2250738585072014e-308, 0.0])
+    t = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]], dtype=np.int64)
+    ns = "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"
+    model = (b'<?xml version="1.0" encoding="UTF-8"?>\n'
+             b'<model unit="millimeter" xml:lang="en-US" xmlns="%b"><resources>'
+             b'<object id="1" type="model"><mesh><vertices>\n%b</vertices><triangles>\n%b'
+             b'</triangles></mesh></object></resources><build><item objectid="1"/></build>'
+             b"</model>\n") % (ns.encode(), b"".join(threemf_vertex_chunks(v)),
+                               b"".join(threemf_triangle_chunks(t)))
+    assert b'x="1e-7"' in model and b'z="5e-324"' in model and b'x="-0.0"' in model
+    path = tmp_path / "t.3mf"
+    with zipfile.ZipFile(path, "w", compression=compression) as z:
+        z.writestr("[Content_Types].xml",
+                   '<?xml version="1.0" encoding="UTF-8"?>\n<Types xmlns="http://schemas.'
+                   'openxmlformats.org/package/2006/content-types"><Default Extension="rels" '
+                   'ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
+                   '<Default Extension="model" ContentType="application/vnd.ms-package.'
+                   '3dmanufacturing-3dmodel+xml"/></Types>')
+        z.writestr("_rels/.rels",
+                   '<?xml version="1.0" encoding="UTF-8"?>\n<Relationships xmlns="http://'
+                   'schemas.openxmlformats.org/package/2006/relationships"><Relationship '
+                   'Target="/3D/3dmodel.model" Id="rel0" Type="http://schemas.microsoft.com/'
+                   '3dmanufacturing/2013/01/3dmodel"/></Relationships>')
+        z.writestr("3D/3dmodel.model", model)
+    m = lib3mf.get_wrapper().CreateModel()
+    m.QueryReader("3mf").ReadFromFile(str(path))
+    it = m.GetMeshObjects()
+    assert it.MoveNext()
+    obj = it.GetCurrentMeshObject()
+    assert obj.GetTriangleCount() == 4
+    got = np.array([p.Coordinates[0:3] for p in obj.GetVertices()])
+    assert np.array_equal(got, v.astype(np.float32))  # lib3mf keeps float32
+    with zipfile.ZipFile(path) as z:
+        back, _ = parse_3mf_vertices(z.read("3D/3dmodel.model").split(b"<vertices>\n")[1]
+                                     .split(b"</vertices>")[0])
+    assert_same_bits(back, v)

@@ -2,8 +2,10 @@
 decimal form, so that ``float(text)`` gives back the same float64, bit for bit.
 
 orjson formats the numbers (a numpy array at a time, shortest round-trip for floats, as
-Python's ``repr``); each chunk of rows is serialised flat (``[a,b,c,d,...]``), split at its
-commas and laid into the line template with one bytes ``%`` (all in C). Numbers look like
+Python's ``repr``, and plain integers). OBJ lines are orjson's ``[[a,b,c],[d,e,f]]`` with two
+``bytes.replace``; for 3MF, whose three separators in a row differ, each chunk of rows is
+serialised flat (``[a,b,c,d,...]``), split at its commas and laid into the line template with
+one bytes ``%``: all of it runs in C, no Python code per number. Numbers look like
 ``-0.0``, ``39.999879521491124``, ``1e-7``, ``1.7976931348623157e+308``: all of them match
 3MF's ST_Number pattern (``[+-]?(\\d+(\\.\\d+)?|\\.\\d+)([eE][+-]?\\d+)?``, 3MF core spec
 appendix B) and read with every OBJ parser that reads C ``strtod`` numbers.
