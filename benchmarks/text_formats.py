@@ -1,7 +1,9 @@
 """OBJ and 3MF text: the old '%.17g' Python loops against `revsub.export.text` (orjson).
 
 Not a test: nothing here asserts; it prints a table. Each figure is the best of ``--repeat``
-runs in this process, on the torus (a closed 8-gon profile revolved; 1M and 5M triangles):
+runs in this process, wall time and (in brackets) this process's CPU time, which is what a
+write costs when other processes share the CPUs; on the torus (a closed 8-gon profile
+revolved; 1M and 5M triangles):
 
 - OBJ text: the whole file's bytes, in memory; OBJ file: the same written to a file.
 - 3MF text: the <vertex> and <triangle> lines; 3MF zip: the whole package (the three parts, as
@@ -136,12 +138,14 @@ def to_3mf(path, chunks, method: str) -> int:
 
 
 def best(fn, repeat: int):
-    times, out = [], None
+    """(best wall seconds, best CPU seconds of this process, fn's result)."""
+    walls, cpus, out = [], [], None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return min(walls), min(cpus), out
 
 
 def main() -> None:
@@ -155,7 +159,8 @@ def main() -> None:
     sizes = {"1M": (16, 6), "5M": (20, 7)}
     methods = ["stored", "deflate"] + (["isal"] if isal_compressor() else [])
     cols = ["OBJ text", "OBJ file", "3MF text"] + [f"3MF zip {m}" for m in methods]
-    print(f"best of {args.repeat}; seconds (MB = 10^6 bytes written); python "
+    print(f"best of {args.repeat}: wall seconds (CPU seconds of this process, the cost when the "
+          "machine is shared), MB = 10^6 bytes written; python "
           f"{sys.version.split()[0]}, {os.cpu_count()} CPUs, load average at the start "
           f"{os.getloadavg()[0]:.2f}")
     print()
@@ -178,8 +183,8 @@ def main() -> None:
                 runs += [lambda tmf=tmf, m=m: to_3mf(os.path.join(tmp, "a.3mf"), tmf(), m)
                          for m in methods]
                 for run in runs:
-                    sec, nbytes = best(run, args.repeat)
-                    cells.append(f"{sec:.2f} s, {nbytes / 1e6:.0f} MB")
+                    wall, cpu, nbytes = best(run, args.repeat)
+                    cells.append(f"{wall:.2f} s ({cpu:.2f}), {nbytes / 1e6:.0f} MB")
                 print(f"| {label} | {name} | " + " | ".join(cells) + " |", flush=True)
     print()
     print(f"load average at the end {os.getloadavg()[0]:.2f} (other processes share the CPUs)")
