@@ -34,6 +34,8 @@ bench: $(STAMP)
 	$(PY) benchmarks/run.py
 	$(PY) benchmarks/pipeline.py
 	$(PY) benchmarks/render.py
+	$(PY) benchmarks/kernel_speed.py
+	$(PY) benchmarks/text_formats.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

@@ -84,17 +84,17 @@ def estimate_bytes(fmt: str, vertices: int, triangles: int, step_points: int = 0
     """An upper estimate of the bytes of a file, from the counts alone (before any geometry).
 
     Per vertex and triangle: STL 50 B a triangle; PLY 24 B a vertex, 13 B a triangle; GLB 24 B
-    a vertex (positions, normals), 12 B a triangle; OBJ and 3MF text, at most 76 and 96 B a
-    vertex and 36 and 48 B a triangle (3MF is then compressed, by a factor that depends on the
-    data, so the text is what is budgeted). STEP: 16 KB a control point (a bound on the fitted
-    knots and OCC's entities per point).
+    a vertex (positions, normals), 12 B a triangle; OBJ text at most 76 B a vertex and 36 B a
+    triangle; 3MF, deflated, 40 and 20 (its text is 96 and 48 at most, and compresses 5-fold
+    on revsub's meshes: 91 MB for 5.2 million triangles). STEP: 16 KB a control point (a bound
+    on the fitted knots and OCC's entities per point).
     """
     per = {
         "stl": (0, 50),
         "ply": (24, 13),
         "glb": (24, 12),
         "obj": (76, 36),
-        "3mf": (96, 48),
+        "3mf": (40, 20),
     }
     if fmt == "step":
         return 4096 + 16384 * step_points

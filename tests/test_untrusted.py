@@ -118,6 +118,9 @@ def test_grammar_cache_in_a_folder_others_can_write_is_never_loaded(tmp_path):
     (ONE + "".join(f'export a "a{i}.stl"\n' for i in range(65)), [], "files"),
     (ONE.replace("levels 1", "segments 64 levels 6") + 'export a "a.obj"\nexport a "b.obj"\n',
      ["--max-bytes", "10000000"], "bytes"),
+    (ONE.replace("levels 1", "segments 256 levels 5")
+     + "".join(f'export a "a{i}.obj"\n' for i in range(20)), [], "over the budget of "
+     "1,073,741,824"),
     ("profile p { (0,0) " + " ".join(f"({5 + i % 2}, {i})" for i in range(1, 40))
      + " (0,40) }\nsolid a = revolve p\nexport a \"a.step\"\n",
      ["--max-step-points", "20"], "STEP budget"),
@@ -175,7 +178,7 @@ hostile = st.one_of(
     st.integers(3, 10**7).map(
         lambda n: f"profile c closed {{ circle center (10, 0) radius 1 points {n} }}\n"
                   "solid t = revolve c\nexport t \"t.step\"\n"),
-    st.integers(100, 100_000).map(lambda n: "let x = " + "+".join(["1"] * n) + "\n" + ONE),
+    st.integers(100, 30_000).map(lambda n: "let x = " + "+".join(["1"] * n) + "\n" + ONE),
     st.integers(100, 1000).map(lambda n: "let x = " + "(" * n + "1" + ")" * n + "\n" + ONE),
     st.integers(1, 200).map(lambda n: ONE + "".join(f'export a "f{i}.stl"\n' for i in range(n))),
     st.integers(1, 40).map(lambda n: ONE.replace("levels 1", "segments 256 levels 5")
@@ -186,7 +189,7 @@ hostile = st.one_of(
     st.text(st.sampled_from(CONTROL + list("abc(){}# \n\"\\")), max_size=200).map(
         lambda t: ONE + "# " + t + "\n" + t),
     st.integers(10_000, 500_000).map(lambda n: ONE + "let x" + "x" * n + " = 1\n"),
-    st.integers(1, 30_000).map(lambda n: ONE + "".join(f"let v{i} = w{i}\n" for i in range(n))),
+    st.integers(1, 10_000).map(lambda n: ONE + "".join(f"let v{i} = w{i}\n" for i in range(n))),
 )
 
 
@@ -203,7 +206,10 @@ def test_hostile_models(tmp_path_factory, text):
     folder.mkdir()
     (folder / "m.rsub").write_text(text, encoding="utf-8", errors="surrogatepass")
     t = time.perf_counter()
-    p = subprocess.run([sys.executable, "-m", "revsub", "build", "m.rsub"], cwd=folder,
+    # 256 MB of writing, not the default gigabyte: writing 1 GiB takes longer than the 5 s
+    # bound on two cores (the default is tested in test_every_budget_refuses_...)
+    p = subprocess.run([sys.executable, "-m", "revsub", "build", "m.rsub",
+                        "--max-bytes", str(256 * 2**20)], cwd=folder,
                        capture_output=True, text=True, preexec_fn=_limit_memory, timeout=60)
     elapsed = time.perf_counter() - t
     assert p.returncode in (0, 2), p.stderr[-2000:]

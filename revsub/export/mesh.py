@@ -74,21 +74,15 @@ def stl_writer(items: list[MeshItem], units: str = "mm"):
 
 
 def obj_writer(items: list[MeshItem], units: str = "mm"):
-    """Wavefront OBJ, lossless: coordinates with 17 significant digits, 1-based faces."""
+    """Wavefront OBJ, lossless: coordinates in their shortest round-trip decimals
+    (`revsub.export.text`), 1-based faces."""
+    from .text import obj_text_chunks
+
     mesh, name = joined(items), _title(items)
 
     def fill(fh):
-        fh.write(f"# revsub {name}\no {name}\n".encode())
-        v, t = mesh.vertices, mesh.triangles
-        step = 1 << 18
-        for s in range(0, v.shape[0], step):
-            block = v[s : s + step]
-            fh.write(
-                "".join(f"v {a:.17g} {b:.17g} {c:.17g}\n" for a, b, c in block.tolist()).encode()
-            )
-        for s in range(0, t.shape[0], step):
-            block = t[s : s + step] + 1
-            fh.write("".join(f"f {a} {b} {c}\n" for a, b, c in block.tolist()).encode())
+        for chunk in obj_text_chunks(mesh.vertices, mesh.triangles, name):
+            fh.write(chunk)
 
     return fill
 
@@ -117,16 +111,18 @@ def ply_writer(items: list[MeshItem], units: str = "mm"):
     return fill
 
 
-def _format_rows(fmt: str, rows: np.ndarray) -> str:
-    return "".join(fmt % tuple(r) for r in rows.tolist())
-
-
 def threemf_writer(items: list[MeshItem], units: str = "mm"):
     """3MF (a zip of XML parts) with the model's units, one named object per item (each a
-    build item); coordinates in 17 significant digits, so the file is lossless. A surface (not
-    closed) is an object of type "surface" (3MF core 1.3)."""
+    build item); coordinates in their shortest round-trip decimals (`revsub.export.text`), so
+    the file is lossless. A surface (not closed) is an object of type "surface" (3MF core
+    1.3). ZIP64 only when the model part may pass 2 GiB (the spec prefers plain ZIP)."""
     import zipfile
     from xml.sax.saxutils import quoteattr
+
+    from .text import threemf_triangle_chunks, threemf_vertex_chunks
+
+    # an upper estimate of the model part's text (as revsub.build.estimate_bytes)
+    text = sum(96 * it.mesh.vertices.shape[0] + 48 * it.mesh.triangles.shape[0] for it in items)
 
     content_types = (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -147,7 +143,7 @@ def threemf_writer(items: list[MeshItem], units: str = "mm"):
         with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
             z.writestr("[Content_Types].xml", content_types)
             z.writestr("_rels/.rels", rels)
-            with z.open("3D/3dmodel.model", "w", force_zip64=True) as m:
+            with z.open("3D/3dmodel.model", "w", force_zip64=text > 2**31 - 2**24) as m:
                 m.write(
                     (
                         '<?xml version="1.0" encoding="UTF-8"?>\n'
@@ -160,15 +156,11 @@ def threemf_writer(items: list[MeshItem], units: str = "mm"):
                     kind = "model" if it.solid else "surface"
                     m.write(f'<object id="{i}" type="{kind}" name={quoteattr(it.name)}>'
                             "<mesh><vertices>\n".encode())
-                    v, t = it.mesh.vertices, it.mesh.triangles
-                    step = 1 << 16
-                    for s in range(0, v.shape[0], step):
-                        m.write(_format_rows('<vertex x="%.17g" y="%.17g" z="%.17g"/>\n',
-                                             v[s : s + step]).encode())
+                    for chunk in threemf_vertex_chunks(it.mesh.vertices):
+                        m.write(chunk)
                     m.write(b"</vertices><triangles>\n")
-                    for s in range(0, t.shape[0], step):
-                        m.write(_format_rows('<triangle v1="%d" v2="%d" v3="%d"/>\n',
-                                             t[s : s + step]).encode())
+                    for chunk in threemf_triangle_chunks(it.mesh.triangles):
+                        m.write(chunk)
                     m.write(b"</triangles></mesh></object>")
                 build = "".join(f'<item objectid="{i}"/>' for i in range(1, len(items) + 1))
                 m.write(f"</resources><build>{build}</build></model>\n".encode())

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .tension import check_levels, check_tensions, update_tension
+from .tension import check_levels, check_output, check_tensions, update_tension
 from .topology import QuadTopology, patch_corners, patch_quads, patch_side
 
 #: bytes of output grid per block of patches in the interior pass (kept in cache)
@@ -241,6 +241,7 @@ def subdivide_quads(vertices, quads, tensions, levels: int):
     """
     v, topo, alpha = check_mesh(vertices, quads, tensions)
     levels = check_levels(levels)
+    check_output(topo.n_faces * 4**levels, "the subdivided mesh")
     if levels == 0:
         return v.copy(), topo.quads.copy(), alpha.copy()
     bh = _boundary_halfedges(topo)

@@ -54,8 +54,9 @@ MAX_SEGMENTS = 100_000
 MAX_CIRCLE_POINTS = 100_000
 #: default triangle budget of a whole run (every result of the file together)
 MAX_TRIANGLES = 5_000_000
-#: default budget of bytes written by one run (``--max-bytes``)
-MAX_BYTES = 2 * 1024**3
+#: default budget of bytes written by one run (``--max-bytes``): four exports of a result at
+#: the default triangle budget, in any format
+MAX_BYTES = 1024**3
 #: default budget of files written by one run (``--max-files``)
 MAX_FILES = 64
 #: default budget of profile control points exported as smooth B-reps (``--max-step-points``):
