@@ -167,14 +167,18 @@ class Run:
             self._results[name] = Result(shape, revolved, mesh, report)
         return self._results[name]
 
-    def brep(self, name: str):
-        """(TopoDS_Shape, info) of shape ``name``, validated by OCC (`occ_shape`)."""
-        if name not in self._breps:
-            from .export.brep import occ_shape
+    def brep(self, name: str, *, fewest_faces: bool = False):
+        """(TopoDS_Shape, info) of shape ``name``, validated by OCC (`occ_shape`).
+        ``fewest_faces``: one face per smooth stretch (the plugins' option), instead of faces
+        cut so that OCC's default volume integration is accurate."""
+        key = (name, fewest_faces)
+        if key not in self._breps:
+            from .export.brep import VOLUME_TOLERANCE, occ_shape
 
             self.model.check_limit(name)
-            self._breps[name] = occ_shape(self.model.shapes[name])
-        return self._breps[name]
+            tolerance = None if fewest_faces else VOLUME_TOLERANCE
+            self._breps[key] = occ_shape(self.model.shapes[name], volume_tolerance=tolerance)
+        return self._breps[key]
 
     # -- writing --------------------------------------------------------------------------
 

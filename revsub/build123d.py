@@ -117,7 +117,7 @@ class RevsubPart(BasePartObject):
         self.fewest_faces = fewest_faces
 
         _, model, shape = _load_solid(source, solid, params)
-        occ, info = _occ_solid_mm(shape, model.units, fewest_faces=fewest_faces)
+        occ, info = _occ_solid_mm(model, shape, fewest_faces=fewest_faces)
         self.solid_name = shape.name
         self.units = model.units
         self.mm_per_unit = info["mm_per_unit"]

@@ -76,7 +76,7 @@ def solid(
     """
     check_flag("fewest_faces", fewest_faces)
     _, model, shape = _load_solid(source, solid, params)
-    occ, info = _occ_solid_mm(shape, model.units, fewest_faces=fewest_faces)
+    occ, info = _occ_solid_mm(model, shape, fewest_faces=fewest_faces)
     out = cq.Solid(occ)
     out.label = shape.name
     out.revsub_info = info

@@ -64,7 +64,8 @@ def check_flag(name: str, value) -> bool:
 def load_solid(source, solid: str | None, params):
     """(Source, Model, Shape): the model loaded with ``params`` and the solid picked
     (`revsub.model.pick_name`, with ``solid=`` as the way to pick one)."""
-    from .model import PickError, load, pick_name
+    from .build import Options, load
+    from .model import PickError, pick_name
 
     src = read_source(source)
     overrides = param_overrides(params, src)
@@ -72,7 +73,7 @@ def load_solid(source, solid: str | None, params):
         raise TypeError(f"solid must be the name of a solid (a str), not {solid!r}")
     origins = {k: f"params[{k!r}]={v!r}" for k, v in overrides.items()}
     try:
-        model = load(src, overrides, origins=origins,
+        model = load(src, Options(overrides=overrides, origins=origins),
                      only=lambda desc: {pick_name(desc, solid, flag="solid=", solids_only=True)})
     except PickError as exc:
         where = src if exc.span is not None else Source(src.name, "", src.path)
@@ -81,8 +82,10 @@ def load_solid(source, solid: str | None, params):
                                               solids_only=True)]
 
 
-def occ_solid_mm(shape, units: str, *, fewest_faces: bool = False):
-    """(TopoDS_Solid, info) of a `revsub.model.Shape`, scaled from ``units`` to millimetres.
+def occ_solid_mm(model, shape, *, fewest_faces: bool = False):
+    """(TopoDS_Solid, info) of a `revsub.model.Shape` of ``model``, built by the pipeline
+    (`revsub.build.Run.brep`: the same checks as a STEP export) and scaled from the model's
+    units to millimetres.
 
     ``fewest_faces``: one face per smooth stretch of the profile (fillets never meet a seam),
     instead of faces cut so that OCC's default volume (build123d's ``volume``, CadQuery's
@@ -92,14 +95,16 @@ def occ_solid_mm(shape, units: str, *, fewest_faces: bool = False):
     from OCP.gp import gp_Pnt, gp_Trsf
     from OCP.TopoDS import TopoDS
 
-    from .export.brep import VOLUME_TOLERANCE, occ_shape
+    from .build import Run
+    from .export.brep import BrepError
 
-    occ, info = occ_shape(shape, volume_tolerance=None if fewest_faces else VOLUME_TOLERANCE)
+    units = model.units
+    occ, info = Run(model).brep(shape.name, fewest_faces=fewest_faces)
     factor = MM_PER_UNIT[units]
     if factor != 1.0:
         trsf = gp_Trsf()
         trsf.SetScale(gp_Pnt(0.0, 0.0, 0.0), factor)
         occ = TopoDS.Solid_s(BRepBuilderAPI_Transform(occ, trsf, True).Shape())
         if not BRepCheck_Analyzer(occ).IsValid():
-            raise RuntimeError(f"scaling '{shape.name}' to millimetres gave an invalid B-rep")
+            raise BrepError(f"scaling '{shape.name}' to millimetres gave an invalid B-rep")
     return occ, dict(info, units=units, mm_per_unit=factor)

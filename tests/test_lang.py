@@ -235,3 +235,21 @@ def test_semantic_errors_are_all_reported():
     lines = [d.span.line for d in e.value.diagnostics]
     assert lines == sorted(lines)
     assert {3, 4, 8, 9} <= set(lines)
+
+
+def test_the_grammar_agrees_with_the_vocabulary():
+    """The words of revsub.lang.vocabulary are the grammar's: every keyword is a literal of
+    grammar/revsub.lark, every function is in its FUNC terminal, every option and statement a
+    literal; and the grammar has no literal word the vocabulary does not name."""
+    import re as _re
+
+    from revsub.lang import vocabulary as v
+    from revsub.lang.parser import grammar_text
+
+    text = grammar_text()
+    literals = set(_re.findall(r'"([a-z_]+)"', text))
+    func = _re.search(r"FUNC[.\d]*:\s*/\(([^)]*)\)", text).group(1).split("|")
+    assert set(func) == v.FUNCTIONS
+    assert v.KEYWORDS <= literals
+    assert set(v.OPTIONS) <= literals and set(v.STATEMENTS) <= literals
+    assert literals <= v.KEYWORDS, literals - v.KEYWORDS

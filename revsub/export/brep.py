@@ -326,7 +326,26 @@ def _first_solid(s):
     return TopoDS.Solid_s(ex.Current()) if ex.More() else None
 
 
+def occ_failure(exc: Exception, what: str) -> BrepError:
+    """An English message for an exception OCC raised (its own text may be in French): what
+    failed, OCC's exception type, and what to try."""
+    return BrepError(f"OpenCASCADE failed {what} ({type(exc).__name__}); the model is valid: "
+                     "try other levels or tensions there, or export a mesh format")
+
+
 def occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
+    """`_occ_shape`, with OCC's own exceptions turned into a BrepError (exit status 2)."""
+    try:
+        from OCP.Standard import Standard_Failure
+    except ImportError:
+        return _occ_shape(shape, volume_tolerance=volume_tolerance)  # raises MissingDependency
+    try:
+        return _occ_shape(shape, volume_tolerance=volume_tolerance)
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"building the B-rep of '{shape.name}'") from exc
+
+
+def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
     """The smooth B-rep of a `revsub.model.Shape`: (TopoDS_Shape, info).
 
     A solid (TopoDS_Solid) for axis and closed profiles, a shell for open ones. info: "method"

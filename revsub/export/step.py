@@ -83,6 +83,16 @@ def write_occ_step(path: str, occ, *, units: str = "mm", name: str = "revsub",
     from .. import __version__
 
     def produce(tmp: str) -> None:
+        from OCP.Standard import Standard_Failure
+
+        try:
+            _write(tmp)
+        except Standard_Failure as exc:
+            from .brep import occ_failure
+
+            raise occ_failure(exc, f"writing the STEP file of '{name}'") from exc
+
+    def _write(tmp: str) -> None:
         _set_units(units)
         writer = STEPControl_Writer()
         status = writer.Transfer(occ, STEPControl_StepModelType.STEPControl_AsIs)
