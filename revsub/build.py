@@ -199,9 +199,11 @@ class Run:
                     self._float32_ok(t, r)
         written = []
         units = self.model.units
+        current = targets[0].path if targets else ""
         try:
             with Staging() as stage:
                 for t in targets:
+                    current = t.path
                     shape = self.model.shapes[t.shape]
                     tmp = stage.temporary(t.path)
                     if FORMATS[t.format].smooth:
@@ -216,9 +218,10 @@ class Run:
                     with open(tmp, "wb") as fh:
                         mesh_writer(t.format)([item], units)(fh)
                     written.append(Written(t, (shape,), int(r.mesh.triangles.shape[0])))
+                current = "the outputs"
                 stage.commit()
         except OSError as exc:
-            raise _environment(exc, t.path) from None
+            raise _environment(exc, current) from None
         return written
 
     def _float32_ok(self, target: ExportTarget, result: Result) -> None:

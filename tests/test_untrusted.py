@@ -216,3 +216,29 @@ def test_hostile_models(tmp_path_factory, text):
     assert elapsed < 5.0, f"{elapsed:.1f} s"
     assert_clean(p.stdout + p.stderr)
     assert sorted(x.name for x in root.iterdir()) == ["model"], "wrote outside the folder"
+
+
+def test_a_full_disk_while_writing_exits_2_and_writes_nothing(tmp_path, monkeypatch):
+    import errno
+
+    import revsub.export.formats as formats
+
+    m = tmp_path / "m.rsub"
+    m.write_text(ONE + 'export a "a.stl"\nexport a "a.ply"\n')
+    real = formats.mesh_writer
+
+    def full(fmt):
+        writer = real(fmt)
+        if fmt != "ply":
+            return writer
+
+        def broken(items, units):
+            def fill(fh):
+                raise OSError(errno.ENOSPC, "No space left on device")
+            return fill
+        return broken
+
+    monkeypatch.setattr(formats, "mesh_writer", full)
+    status, _, err = run("build", str(m))
+    assert status == 2 and "No space left on device" in err and "free some space" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.rsub"]
