@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: installing pip and the build tools"
 	@$(PIP) install --upgrade pip
 	@echo "revsub: installing revsub with the pinned dependencies of constraints.txt (a few minutes the first time)"
-	@$(PIP) install -c constraints.txt -e ".[test,cad]"
+	@PYTHONWARNINGS=ignore $(PIP) install -c constraints.txt -e ".[test,cad]"
 	@touch $(STAMP)
 	@echo "revsub: $(VENV) is ready"
 
