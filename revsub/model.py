@@ -710,20 +710,23 @@ def target_problem(path: str, shown: str, model_path: str | None, *,
 
 def export_root(source: Source, out_dir: str | None) -> tuple[str | None, str | None]:
     """The folder a model's exports write into, and the reason there is none: ``out_dir`` if
-    given, else the model file's folder (the working folder for a model with no file). A model
-    read from something other than a regular file (standard input, a pipe) has no folder."""
+    given, else the folder where the model file really is (links resolved: ``revsub build
+    /dev/stdin < m.rsub`` writes beside ``m.rsub``, never into ``/dev``), or the working folder
+    for a model with no file. A model read from something other than a regular file (a pipe, a
+    terminal) has no folder."""
     if out_dir is not None:
         return os.path.realpath(out_dir), None
     if source.path is None:
         return os.path.realpath(os.getcwd()), None
+    real = os.path.realpath(source.path)
     try:
-        regular = stat.S_ISREG(os.stat(source.path).st_mode)
+        regular = stat.S_ISREG(os.stat(real).st_mode) and os.path.isabs(real)
     except OSError:
         regular = False
     if not regular:
         return None, ("the model is not read from a regular file, so it has no folder to "
                       "export into: give --out-dir DIR")
-    return os.path.realpath(os.path.dirname(os.path.abspath(source.path))), None
+    return os.path.dirname(real), None
 
 
 def confined_target(root: str, written: str) -> tuple[str | None, str | None]:

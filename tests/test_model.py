@@ -129,3 +129,22 @@ def test_a_model_that_is_not_a_regular_file_has_no_folder(tmp_path):
         load(src)
     m = load(src, out_dir=str(tmp_path))
     assert m.exports[0].path == str(tmp_path / "a.stl")
+
+
+def test_dev_stdin_writes_beside_the_real_file_or_nowhere(tmp_path):
+    """`revsub build /dev/stdin < m.rsub` writes beside m.rsub (never into /dev); from a pipe
+    the model has no folder, so its exports need --out-dir."""
+    import subprocess
+    import sys
+
+    m = tmp_path / "m.rsub"
+    m.write_text(ONE + 'export a "stdin_probe.stl"\n')
+    cmd = [sys.executable, "-m", "revsub", "build", "/dev/stdin"]
+    with open(m) as fh:
+        p = subprocess.run(cmd, stdin=fh, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "stdin_probe.stl").exists() and not os.path.exists("/dev/stdin_probe.stl")
+    (tmp_path / "stdin_probe.stl").unlink()
+    p = subprocess.run(cmd, input=m.read_text(), capture_output=True, text=True)
+    assert p.returncode == 2 and "--out-dir" in p.stderr
+    assert not os.path.exists("/dev/stdin_probe.stl")
