@@ -180,6 +180,9 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
         return None, ("closed" if spec.closed else "axis" if ends else "open")
     if not _scale_ok(spec, [(p.x, p.z) for p in pts], pts, d):
         ok = False
+        if _size(pts) < MIN_SIZE:  # a profile of no size: every other check would repeat it
+            return None, ("closed" if spec.closed else "axis" if pts[0].x == pts[-1].x == 0
+                          else "open")
     # points closer to the axis than MIN_GAP of the profile's size count as on it
     xz = np.array([(p.x, p.z) for p in pts], dtype=np.float64)
     near = MIN_GAP * float(np.linalg.norm(xz.max(axis=0) - xz.min(axis=0)))
@@ -251,6 +254,12 @@ def _near_note(x: float) -> str:
         return ""
     return (f" (x = {_fmt(x)} is closer to the axis than {MIN_GAP:g} of the profile's size, "
             "so it counts as on it)")
+
+
+def _size(pts) -> float:
+    """The diagonal of the points' bounding box."""
+    a = np.array([(p.x, p.z) for p in pts], dtype=np.float64)
+    return float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
 
 
 def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
