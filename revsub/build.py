@@ -38,12 +38,14 @@ class Options:
     """What a run may change in a model and how much it may do.
 
     overrides: ``-D`` values by param name; origins: how each is named in messages (default
-    ``-D NAME=VALUE``); levels: ``--levels``; out_dir: ``--out-dir``; the budgets.
+    ``-D NAME=VALUE``); levels: ``--levels``; tolerance: ``--tolerance`` (meshes within that
+    distance of the limit surface, instead of levels); out_dir: ``--out-dir``; the budgets.
     """
 
     overrides: dict = field(default_factory=dict)
     origins: dict | None = None
     levels: int | None = None
+    tolerance: float | None = None
     out_dir: str | None = None
     max_triangles: int = MAX_TRIANGLES
     max_bytes: int = MAX_BYTES
@@ -58,7 +60,7 @@ def load(source: Source, options: Options | None = None, *, only=None) -> Model:
 
     o = options or Options()
     return load_model(source, o.overrides, levels=o.levels, max_triangles=o.max_triangles,
-                      only=only, out_dir=o.out_dir, origins=o.origins)
+                      only=only, out_dir=o.out_dir, origins=o.origins, tolerance=o.tolerance)
 
 
 @dataclass(frozen=True)

@@ -59,6 +59,10 @@ def _parser() -> argparse.ArgumentParser:
     build = _Parser(add_help=False, parents=[defines])
     build.add_argument("--levels", type=_levels, metavar="K",
                        help="override the levels of every revolve (0..12)")
+    build.add_argument("--tolerance", type=_tolerance, metavar="E", default=None,
+                       help="mesh every solid and surface within E (model units) of its exact "
+                       "surface, with the fewest triangles: levels along the profile and around "
+                       "the axis are chosen separately (instead of --levels)")
     build.add_argument("--max-triangles", type=_positive, metavar="N", default=None,
                        help=f"triangle budget of the whole run (default {MAX_TRIANGLES:,})")
     writes = _Parser(add_help=False)
@@ -128,6 +132,16 @@ def _levels(text: str) -> int:
     if not 0 <= k <= 12:
         raise argparse.ArgumentTypeError(f"levels must be from 0 to 12 (got {k})")
     return k
+
+
+def _tolerance(text: str) -> float:
+    try:
+        e = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not (e > 0 and e < float("inf")):
+        raise argparse.ArgumentTypeError(f"the tolerance must be a positive number (got {text})")
+    return e
 
 
 def _positive(text: str) -> int:
@@ -232,11 +246,14 @@ def _options(args):
         origins[name] = f"-D {text.strip()}"
     budgets = {k: getattr(args, k) for k in ("max_triangles", "max_bytes", "max_files",
                                              "max_step_points") if getattr(args, k, None)}
+    tolerance = getattr(args, "tolerance", None)
+    if tolerance is not None and getattr(args, "levels", None) is not None:
+        raise UsageError("--levels and --tolerance ask for the mesh in two ways: give one")
     out_dir = getattr(args, "out_dir", None)
     if out_dir is not None and not os.path.isdir(out_dir):
         raise UsageError(f"--out-dir {out_dir}: no such folder")
     return Options(overrides=overrides, origins=origins, levels=getattr(args, "levels", None),
-                   out_dir=out_dir, **budgets)
+                   tolerance=tolerance, out_dir=out_dir, **budgets)
 
 
 def _load(args, *, only=None):
@@ -301,8 +318,10 @@ def _cmd_check(args) -> int:
         lines = [
             ("kind", f"{shape.kind} ({row['kind']} profile)"),
             ("profile points", f"{shape.profile.points.shape[0]}"),
-            ("segments", f"{shape.segments}"),
-            ("levels", f"{shape.levels}"),
+            *([("tolerance", f"{_num(shape.tolerance)} (profile samples "
+                              f"{r.revolved.profile.shape[0]}, ring {r.revolved.ring.shape[0]})")]
+              if shape.tolerance is not None else
+              [("segments", f"{shape.segments}"), ("levels", f"{shape.levels}")]),
             ("vertices", f"{row['vertices']:,}"),
             ("triangles", f"{row['triangles']:,}"),
             ("watertight", "yes" if row["watertight"] else "no"),

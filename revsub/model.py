@@ -65,6 +65,8 @@ class Shape:
     ends: Literal["interpolate", "extend"]
     limit: bool
     spec: ShapeSpec
+    #: the distance (model units) the mesh keeps from the limit surface, instead of levels
+    tolerance: float | None = None
 
     @property
     def genus(self) -> int | None:
@@ -75,18 +77,33 @@ class Shape:
         return 1 if self.profile.kind == "closed" else 0
 
     def _args(self):
-        return dict(kind=self.profile.kind, poles=self.poles, ends=self.ends, limit=self.limit)
+        return dict(kind=self.profile.kind, poles=self.poles, ends=self.ends)
+
+    @cached_property
+    def _sampling(self):
+        from .kernel.adaptive import adaptive_sampling
+
+        segments = self.segments if "segments" in self.spec.spans else None
+        return adaptive_sampling(self.profile.points, self.profile.tensions, self.tolerance,
+                                 segments=segments, **self._args())
 
     @cached_property
     def size(self) -> tuple[int, int]:
-        """(vertices, triangles), from topology only (equal to the built mesh's)."""
-        return revolve_size(self.profile.points, self.segments, self.levels, **self._args())
+        """(vertices, triangles), from topology only (equal to the built mesh's); with a
+        tolerance, from the profile's own sampling (1-D work, bounded)."""
+        if self.tolerance is not None:
+            return self._sampling.size
+        return revolve_size(self.profile.points, self.segments, self.levels, limit=self.limit,
+                            **self._args())
 
     def mesh(self):
         """The subdivided surface, a `revsub.kernel.RevolvedMesh`."""
-        return revolve(
-            self.profile.points, self.profile.tensions, self.segments, self.levels, **self._args()
-        )
+        if self.tolerance is not None:
+            from .kernel.adaptive import sampled_mesh
+
+            return sampled_mesh(self._sampling)
+        return revolve(self.profile.points, self.profile.tensions, self.segments, self.levels,
+                       limit=self.limit, **self._args())
 
 
 @dataclass(frozen=True)
@@ -440,7 +457,8 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
 _OPTION_FOR = {"poles": "axis", "ends": "open"}
 
 
-def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics) -> Shape | None:
+def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics,
+           tolerance: float | None = None) -> Shape | None:
     """Check a shape against its profile's kind; with the ProfileCurve, also its size."""
     causes = spec.causes
 
@@ -480,7 +498,8 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
     if not ok or prof is None:
         return None
     shape = Shape(
-        spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec
+        spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec,
+        tolerance,
     )
     try:
         shape.size  # noqa: B018 (computed from topology; cached)
@@ -579,6 +598,7 @@ def build_model(
     only=None,
     diagnostics: Diagnostics | None = None,
     out_dir: str | None = None,
+    tolerance: float | None = None,
 ) -> Model:
     """Arrays and geometric checks for a Description; raises RsubError with every problem
     (those already in ``diagnostics``, from the language's passes, included).
@@ -586,6 +606,8 @@ def build_model(
     ``only``: the names of the shapes the run builds (None: every shape), whose triangles
     together must stay within ``max_triangles``; the others are checked but not budgeted.
     ``out_dir``: the folder exports write into instead of the model's (``--out-dir``).
+    ``tolerance``: mesh every shape within this distance of its limit surface, its levels along
+    the profile and around the axis chosen separately (``--tolerance``), instead of its levels.
     """
     d = diagnostics if diagnostics is not None else Diagnostics(desc.source)
     profiles: dict[str, ProfileCurve] = {}
@@ -609,7 +631,7 @@ def build_model(
             if spec.profile in desc.profiles and not d:
                 d.add(spec.span, f"profile '{spec.profile}' cannot be revolved")
             continue  # its profile's problem is reported already
-        s = _shape(spec, profiles.get(spec.profile), kinds[spec.profile], d)
+        s = _shape(spec, profiles.get(spec.profile), kinds[spec.profile], d, tolerance)
         if s is not None:
             shapes[name] = s
     exports = export_targets(desc, d, out_dir=out_dir)
@@ -802,6 +824,7 @@ def load(
     only=None,
     out_dir: str | None = None,
     origins: dict[str, str] | None = None,
+    tolerance: float | None = None,
 ) -> Model:
     """Source → Model: the language's passes and the model's checks, every diagnostic of both
     raised together as one RsubError. ``only``: the names of the shapes the run builds (None:
@@ -815,4 +838,4 @@ def load(
     if callable(only):
         only = only(desc)
     return build_model(desc, max_triangles=max_triangles, only=only, diagnostics=d,
-                       out_dir=out_dir)
+                       out_dir=out_dir, tolerance=tolerance)

@@ -276,7 +276,7 @@ def revolve(
     samples = lp if limit else curve_vertices(pK, pt, closed=closed, ends=rule)[0]
     T = layout.samples
     samples, tangent = samples[:T].copy(), tangent[:T]
-    mesh = _build(samples, tangent, ring, pos_ring, layout)
+    mesh = tensor_mesh(samples, tangent, ring, pos_ring, layout)
     if ring_tension is None:
         return mesh
     # a ring that is no circle: keep its limit points and tangents for the normals
@@ -414,8 +414,10 @@ def weld_profile(samples, tangent, layout: SampleLayout):
     return samples, tangent
 
 
-def _build(samples, tangent, ring, pos_ring, layout: SampleLayout) -> RevolvedMesh:
-    """Combine profile samples (T, 2) and ring points (R, 2) into the welded, oriented mesh."""
+def tensor_mesh(samples, tangent, ring, pos_ring, layout: SampleLayout) -> RevolvedMesh:
+    """The tensor product of profile samples (T, 2) float64 (unit tangents (T, 2)) and ring
+    points: ``ring`` (R, 2) float64 the unit directions, ``pos_ring`` (R, 2) where the vertices
+    go (the ring itself for limit points): the welded, outward-oriented `RevolvedMesh`."""
     R = ring.shape[0]
     closed = layout.closed
     samples, tangent = weld_profile(samples, tangent, layout)
