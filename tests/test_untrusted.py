@@ -17,32 +17,12 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from revsub import cli
+from test_cli import run  # the command line in-process, its output captured
 
 ROOT = Path(__file__).resolve().parents[1]
 ONE = "profile p { (0,0) (5,0) (0,5) }\nsolid a = revolve p levels 1\n"
 CONTROL = [chr(c) for c in (*range(0, 9), *range(11, 32), 0x7F, 0x9B)] + [
     "\u202e", "\u2066", "\u200b", "\u2028"]
-
-
-def run(*argv, cwd=None):
-    import contextlib
-    import io
-
-    out, err = io.StringIO(), io.StringIO()
-    old = os.getcwd()
-    if cwd:
-        os.chdir(cwd)
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                status = cli.main(list(argv))
-            except SystemExit as e:
-                status = e.code
-    finally:
-        os.chdir(old)
-    return status, out.getvalue(), err.getvalue()
 
 
 def assert_clean(text):
