@@ -51,6 +51,12 @@ def test_catmull_clark_on_the_same_cage_is_not_exact(measured):
         assert abs(cc[-1]["volume_error"]) > 1e-3
 
 
+def test_levels_beyond_the_budget_are_refused_at_once():
+    assert parse_levels("0..7") == range(8)
+    with pytest.raises(ValueError, match="levels from 0 to 7"):
+        parse_levels("0..10")
+
+
 def test_json_rows_have_exactly_the_fields(capsys):
     assert main(["compare", "--levels", "0..1", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)

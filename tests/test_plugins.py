@@ -308,6 +308,15 @@ def test_revolve_points_errors():
         rb.revolve_points(bd.Spline((0, 0, 0), (10, 0, 5), (0, 0, 10)))
     with pytest.raises(ValueError, match="no point 7"):
         rb.revolve_points([(0, 0), (10, 0), (0, 5)], sharp=[7])
+    # arguments of the wrong kind are named, not taken for something else
+    with pytest.raises(TypeError, match="closed must be True or False, not 'yes'"):
+        rb.revolve_points([(10, 0), (12, 0), (11, 2)], closed="yes")
+    with pytest.raises(TypeError, match="fewest_faces must be True or False"):
+        rb.RevsubPart(BALL, fewest_faces="no")
+    with pytest.raises(TypeError, match="mode must be a build123d Mode"):
+        rb.RevsubPart(BALL, mode="add")
+    with pytest.raises(ValueError, match="combine must be"):
+        cq.Workplane("XY").revsub(BALL, combine="union")
 
 
 # ---------------------------------------------------------------------------------------------
