@@ -60,5 +60,6 @@ MAX_BYTES = 1024**3
 #: default budget of files written by one run (``--max-files``)
 MAX_FILES = 64
 #: default budget of profile control points exported as smooth B-reps (``--max-step-points``):
-#: the B-rep's fit and OCC's work grow with them
-MAX_STEP_POINTS = 5_000
+#: the B-rep's fit and OCC's work grow faster than them (1,000 points: about 9 s; 2,000:
+#: 52 s and 750 MB measured on two loaded cores), so the default stays at what is quick
+MAX_STEP_POINTS = 1_000
