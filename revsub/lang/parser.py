@@ -1,9 +1,16 @@
-"""The `.rsub` parser: lark's LALR(1) parser over grammar/revsub.lark, building `ast` nodes.
+"""The `.rsub` parser: a fast path (revsub/lang/fastparse.py) for well-formed files, and lark's
+LALR(1) parser over grammar/revsub.lark, the specification, for everything else.
 
-The AST is built while the LALR parser reduces (lark's inline transformer): no intermediate tree
-and no recursion, so deep input never meets Python's recursion limit. Parentheses are bounded
-at MAX_NESTING while lexing and control points at MAX_POINTS as they are parsed, so an oversized
-file is refused as soon as it crosses a limit.
+`parse` tries the fast path first; when it gives up (any syntax problem), lark parses the file
+again and reports the error, so every syntax error is lark's, located and translated as below.
+The fast path builds the same AST (tests/test_fastparse.py compares the two on every example,
+error case and fuzzed file) about 10–20 times faster, and lark is only imported, and its parser
+built or loaded from the cache, when the fast path gives up.
+
+On lark's path the AST is built while the LALR parser reduces (lark's inline transformer): no
+intermediate tree and no recursion, so deep input never meets Python's recursion limit.
+Parentheses are bounded at MAX_NESTING while lexing and control points at MAX_POINTS as they are
+parsed, so an oversized file is refused as soon as it crosses a limit (both paths).
 lark's exceptions are translated into located `RsubError`s whose messages name what the user
 can write ("an expression", "')'"), never internal terminal names.
 """
@@ -15,13 +22,26 @@ import threading
 from functools import cache
 from importlib import resources
 from pathlib import Path
-
-from lark import Lark, Token, Transformer
-from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+from typing import TYPE_CHECKING
 
 from . import ast
+from .fastparse import (
+    GiveUp,
+    Signed,
+    nesting_error,
+    parse_fast,
+    paused_gc,
+    point_limit_error,
+    unquote,
+)
 from .source import RsubError, Source, Span, suggest
 from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS, OPTIONS, STATEMENTS
+
+if TYPE_CHECKING:
+    from lark import Lark, Token
+    from lark.exceptions import UnexpectedInput
+
+__all__ = ["MAX_NESTING", "MAX_POINTS", "grammar_text", "parse", "parse_fast", "parse_lark"]
 
 
 def grammar_text() -> str:
@@ -52,9 +72,7 @@ _nesting = _Nesting()
 def _open_paren(tok: Token) -> Token:
     _nesting.depth += 1
     if _nesting.depth > MAX_NESTING:
-        raise RsubError.at(
-            _nesting.source, _tok(tok), f"parentheses are nested deeper than {MAX_NESTING} levels"
-        )
+        raise nesting_error(_nesting.source, _tok(tok))
     return tok
 
 
@@ -64,16 +82,17 @@ def _close_paren(tok: Token) -> Token:
 
 
 def _start(x) -> Span:
-    return _tok(x) if isinstance(x, Token) else x.span
+    return _tok(x) if isinstance(x, str) else x.span  # a lark Token is a str
 
 
 def _join(first, last) -> Span:
     return _start(first).join(_start(last))
 
 
-class _Build(Transformer):
+class _Build:
     """Rule callbacks, run by the LALR parser as it reduces (lark's inline transformer, with
-    every token kept so that spans include punctuation): children → ast node."""
+    every token kept so that spans include punctuation): children → ast node. (lark looks the
+    callbacks up by name, so this needs no lark base class and the module no lark import.)"""
 
     def start(self, c):
         return ast.Program(tuple(c))
@@ -89,8 +108,8 @@ class _Build(Transformer):
 
     def profile_stmt(self, c):
         name = c[1]
-        closed = isinstance(c[2], Token) and c[2].type == "CLOSED"
-        items = tuple(x for x in c[3:-1] if not isinstance(x, Token))
+        closed = isinstance(c[2], str) and c[2].type == "CLOSED"
+        items = tuple(x for x in c[3:-1] if not isinstance(x, str))
         return ast.ProfileDef(str(name), _tok(name), closed, items, _join(c[0], c[-1]))
 
     def shape_stmt(self, c):
@@ -101,8 +120,8 @@ class _Build(Transformer):
 
     def export_stmt(self, c):
         _kw, name, path = c
-        return ast.Export(str(name), _tok(name), _unquote(path), _tok(path), _join(_kw, path))
-
+        text = unquote(str(path), path.line, path.column, _nesting.source)
+        return ast.Export(str(name), _tok(name), text, _tok(path), _join(_kw, path))
 
     def point(self, c):
         # "(" x "," z ")" modifier*
@@ -112,12 +131,7 @@ class _Build(Transformer):
         n = 3 if any(m.kind == "sharp" for m in mods) else 1
         _nesting.points += n
         if _nesting.points > MAX_POINTS:
-            raise RsubError.at(
-                _nesting.source,
-                coords,
-                f"more than {MAX_POINTS:,} control points in one file (sharp points count three "
-                "times)",
-            )
+            raise point_limit_error(_nesting.source, coords)
         return ast.Point(x, z, mods, _join(c[0], c[-1]), coords)
 
     def sharp(self, c):
@@ -169,12 +183,12 @@ class _Build(Transformer):
     def power(self, c):
         operands = c[0::2]  # every other child is the "^" token
         items = tuple(
-            (e.count, e.operand) if isinstance(e, _Signed) else (0, e) for e in operands
+            (e.count, e.operand) if isinstance(e, Signed) else (0, e) for e in operands
         )
         return ast.Power(items, _join(c[0], c[-1]))
 
     def signed(self, c):
-        return _Signed(len(c) - 1, c[-1], _join(c[0], c[-1]))
+        return Signed(len(c) - 1, c[-1], _join(c[0], c[-1]))
 
     def number(self, c):
         return ast.Number(float(c[0]), str(c[0]), _tok(c[0]))
@@ -187,50 +201,15 @@ class _Build(Transformer):
 
     def call(self, c):
         func = c[0]
-        args = tuple(x for x in c[2:-1] if x is not None and not isinstance(x, Token))
+        args = tuple(x for x in c[2:-1] if x is not None and not isinstance(x, str))
         return ast.Call(str(func), args, _join(func, c[-1]), _tok(func))
 
     def group(self, c):
         inner = c[1]
-        if isinstance(inner, _Signed):  # a parenthesised negation is an ordinary operand
+        if isinstance(inner, Signed):  # a parenthesised negation is an ordinary operand
             inner = ast.Negate(inner.count, inner.operand, inner.span)
         # the parenthesised expression is located at its parentheses
         return dataclasses.replace(inner, span=_join(c[0], c[2]))
-
-
-class _Signed(ast.Negate):
-    """Leading minus signs of a power-chain item, kept apart from a parenthesised negation:
-    ``-2^2`` is −(2^2) but ``(-2)^2`` is 4. Outside a power chain it is an ordinary Negate."""
-
-    __slots__ = ()
-
-
-def _unquote(tok: Token) -> str:
-    """The text of a string token: ``\\"`` and ``\\\\`` are its only escapes; any other
-    backslash, and any control character, is an error at that character."""
-    body = str(tok)[1:-1]
-    out, i = [], 0
-    while i < len(body):
-        ch = body[i]
-        if ch == "\\":
-            nxt = body[i + 1]  # the token's pattern guarantees a character after a backslash
-            if nxt not in "\"\\":
-                col = tok.column + 1 + i
-                shown = repr(nxt)[1:-1] if not nxt.isprintable() else nxt
-                raise RsubError.at(
-                    _nesting.source, Span(tok.line, col, tok.line, col + 2),
-                    f"unknown escape '\\{shown}' in a string: only \\\" and \\\\ are escapes",
-                )
-            out.append(nxt)
-            i += 2
-            continue
-        if not ch.isprintable():
-            col = tok.column + 1 + i
-            raise RsubError.at(_nesting.source, Span(tok.line, col, tok.line, col + 1),
-                               f"a string cannot hold the control character U+{ord(ch):04X}")
-        out.append(ch)
-        i += 1
-    return "".join(out)
 
 
 def _private(path: str, *, folder: bool) -> bool:
@@ -286,6 +265,8 @@ def _cache_file(text: str) -> str | bool:
 
 @cache
 def _lark() -> Lark:
+    from lark import Lark
+
     text = grammar_text()
     return Lark(
         text,
@@ -300,11 +281,24 @@ def _lark() -> Lark:
 
 
 def parse(source: Source) -> ast.Program:
-    """Parse a whole file. Raises RsubError (located) for any syntax error."""
+    """Parse a whole file. Raises RsubError (located) for any syntax error.
+
+    The fast path parses it; when it gives up, lark's path decides (and reports the error)."""
+    try:
+        return parse_fast(source)
+    except GiveUp:
+        return parse_lark(source)
+
+
+def parse_lark(source: Source) -> ast.Program:
+    """Parse a whole file with lark (the specification; what `parse` falls back to)."""
+    from lark.exceptions import UnexpectedInput
+
     parser = _lark()
     _nesting.depth, _nesting.points, _nesting.source = 0, 0, source
     try:
-        return parser.parse(source.text)
+        with paused_gc():
+            return parser.parse(source.text)
     except RsubError:
         raise
     except UnexpectedInput as exc:
@@ -376,6 +370,8 @@ def _found(tok: Token) -> str:
 
 
 def _translate(exc: UnexpectedInput, source: Source, parser: Lark) -> RsubError:
+    from lark.exceptions import UnexpectedCharacters, UnexpectedToken
+
     if isinstance(exc, UnexpectedCharacters):
         line, col = exc.line, exc.column
         span = Span(line, col, line, col + 1)

@@ -1,0 +1,590 @@
+"""The fast path of the `.rsub` parser: a regular-expression scanner and a hand-written
+recursive-descent parser for exactly the language of grammar/revsub.lark.
+
+It builds the very AST that lark's path (revsub/lang/parser.py) builds — the same node classes,
+the same spans, the same flattening — about 10–20 times faster. It decides only what it is sure
+of: on any syntax problem (a character no token starts with, a token the grammar does not allow
+where it stands, a reserved word where a name is expected, …) it raises `GiveUp`, and `parse()`
+parses the file again with lark, which reports the located error it always has. The errors that
+are not syntax errors but are raised while parsing — parentheses nested deeper than
+MAX_NESTING, more than MAX_POINTS control points, a bad string escape — come from the functions
+below, which lark's path calls too, at the same point of the parse as lark would raise them
+(that is, only when every token before them is one the grammar allows there).
+
+Why the token streams agree: lark's contextual lexer matches, in each parser state, only the
+terminals that state accepts, in one fixed order; this scanner matches every terminal in that
+same order (numbers, words, strings, punctuation; a word is a reserved word when it is one, a
+function when it is one, else a name). Where the scanner's token is one the state accepts, the
+contextual lexer yields the same token with the same extent, because every terminal that comes
+before it in the order fails there too. Where it is not accepted, the fast path gives up, so the
+contextual lexer's quirks (``let sin = 1`` is read as a name there) are always lark's to decide.
+
+The tree is only as deep as the parentheses (bounded by MAX_NESTING), and every parenthesis
+level costs two Python frames here; a RecursionError still only makes the fast path give up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import re
+from bisect import bisect_right
+
+from . import ast
+from .source import RsubError, Source, Span
+from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS
+
+
+class GiveUp(Exception):
+    """The fast path does not decide this file: lark's path parses it and reports the error."""
+
+
+class Signed(ast.Negate):
+    """Leading minus signs of a power-chain item, kept apart from a parenthesised negation:
+    ``-2^2`` is −(2^2) but ``(-2)^2`` is 4. Outside a power chain it is an ordinary Negate."""
+
+    __slots__ = ()
+
+
+# -- the errors raised while parsing (both paths) ----------------------------------------------
+
+
+def nesting_error(source: Source | None, span: Span) -> RsubError:
+    return RsubError.at(source, span, f"parentheses are nested deeper than {MAX_NESTING} levels")
+
+
+def point_limit_error(source: Source | None, span: Span) -> RsubError:
+    return RsubError.at(
+        source,
+        span,
+        f"more than {MAX_POINTS:,} control points in one file (sharp points count three times)",
+    )
+
+
+def unquote(token: str, line: int, column: int, source: Source | None) -> str:
+    """The text of a string token (at ``line``, ``column``): ``\\"`` and ``\\\\`` are its only
+    escapes; any other backslash, and any control character, is an error at that character."""
+    body = token[1:-1]
+    if "\\" not in body and body.isprintable():
+        return body
+    out, i = [], 0
+    while i < len(body):
+        ch = body[i]
+        if ch == "\\":
+            nxt = body[i + 1]  # the token's pattern guarantees a character after a backslash
+            if nxt not in "\"\\":
+                col = column + 1 + i
+                shown = repr(nxt)[1:-1] if not nxt.isprintable() else nxt
+                raise RsubError.at(
+                    source, Span(line, col, line, col + 2),
+                    f"unknown escape '\\{shown}' in a string: only \\\" and \\\\ are escapes",
+                )
+            out.append(nxt)
+            i += 2
+            continue
+        if not ch.isprintable():
+            col = column + 1 + i
+            raise RsubError.at(source, Span(line, col, line, col + 1),
+                               f"a string cannot hold the control character U+{ord(ch):04X}")
+        out.append(ch)
+        i += 1
+    return "".join(out)
+
+
+# -- the scanner ---------------------------------------------------------------------------------
+
+# the terminals of grammar/revsub.lark; white space and comments (%ignore) are skipped first
+_SKIP = r"(?>(?:[ \t\n]+|#[^\n]*)*)"
+_NUMBER = r"(?>(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
+_WORD = r"[A-Za-z_][A-Za-z0-9_]*+"
+_STRING = r'"(?:[^"\\\n]|\\.)*+"'
+#: one token after the skipped text: group 1 a number, 2 a word, 3 a string, 4 punctuation;
+#: none (the end of the text); no match: a character that starts no token
+_TOKEN = re.compile(
+    _SKIP + rf"(?:({_NUMBER})|({_WORD})|({_STRING})|([(){{}},=+\-*/^])|\Z)"
+)
+#: a point ``(x, z)`` on one line whose coordinates are numbers, each with at most one minus
+#: sign: the common case, read in one match, with the next token when it is '(' or '}' (groups:
+#: 1 minus, 2 x, 3 minus, 4 z, 5 the closing parenthesis, 6 the next token)
+_SIMPLE_POINT = re.compile(
+    rf"\([ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+,[ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+(\))"
+    rf"(?:{_SKIP}([(}}]))?"
+)
+
+# token kinds: a reserved word is its own kind, a function "F", a name "N", a number "0", a
+# string '"', punctuation its character, the end of the text ""
+_GROUP_KIND = (None, "0", None, '"')
+_WORD_KIND = {**{w: w for w in KEYWORDS}, **{f: "F" for f in FUNCTIONS}}
+_STATEMENT_OR_END = frozenset(("units", "param", "let", "profile", "solid", "surface", "export",
+                               ""))
+_AFTER_POINT = frozenset(("(", "}", "default", "circle"))
+_OPTIONS = frozenset(("segments", "levels", "poles", "ends", "limit"))
+
+# Frozen dataclasses are built through their slots: the same objects as their __init__ makes
+# (no class here has a __post_init__; tests/test_fastparse.py checks), twice as fast.
+_new = object.__new__
+_SPAN_SET = tuple(getattr(Span, f).__set__ for f in ("line", "column", "end_line", "end_column"))
+_NUM_SET = tuple(getattr(ast.Number, f).__set__ for f in ("value", "text", "span"))
+_NAME_SET = tuple(getattr(ast.Name, f).__set__ for f in ("id", "span"))
+_POINT_SET = tuple(
+    getattr(ast.Point, f).__set__ for f in ("x", "z", "modifiers", "span", "coords_span")
+)
+
+
+def parse_fast(source: Source) -> ast.Program:
+    """Parse a whole file the fast way. Raises RsubError for the limits and string escapes
+    (exactly as lark's path), GiveUp for anything else that is not a well-formed file."""
+    with paused_gc():
+        try:
+            return _Parser(source).program()
+        except RecursionError:
+            raise GiveUp from None
+
+
+class paused_gc:
+    """``with paused_gc():`` — Python's cyclic garbage collector paused, for a parse: it makes
+    hundreds of thousands of small acyclic nodes, and each collection would walk all of them
+    again (about half of the parse time). Restored afterwards, as it was."""
+
+    __slots__ = ("enabled",)
+
+    def __enter__(self):
+        self.enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        if self.enabled:
+            gc.enable()
+
+
+class _Parser:
+    __slots__ = (
+        "depth",
+        "hi",
+        "k",
+        "line",
+        "lo",
+        "match",
+        "points",
+        "source",
+        "starts",
+        "te",
+        "text",
+        "ts",
+        "tv",
+    )
+
+    def __init__(self, source: Source):
+        self.source = source
+        self.text = text = source.text
+        starts = [0]
+        find = text.find
+        i = find("\n")
+        while i >= 0:
+            starts.append(i + 1)
+            i = find("\n", i + 1)
+        starts.append(len(text) + 1)  # a sentinel: the start of a line past the end
+        self.starts = starts
+        self.match = _TOKEN.match
+        self.k, self.ts, self.te, self.tv = "", 0, 0, ""
+        self.depth = 0
+        self.points = 0
+        self.line, self.lo, self.hi = 1, 0, starts[1]
+
+    # -- tokens
+    def advance(self) -> None:
+        """Read the next token into k (kind), ts..te (offsets) and tv (text)."""
+        m = self.match(self.text, self.te)
+        if m is None:
+            raise GiveUp
+        g = m.lastindex
+        if g is None:
+            self.k, self.ts, self.te, self.tv = "", m.end(), m.end(), ""
+            return
+        self.ts, self.te = m.span(g)
+        self.tv = v = m.group(g)
+        self.k = v if g == 4 else _WORD_KIND.get(v, "N") if g == 2 else _GROUP_KIND[g]
+
+    def span(self, start: int, end: int) -> Span:
+        """The span of the token at offsets start..end (a token never holds a line end)."""
+        if not self.lo <= start < self.hi:
+            self.line = line = bisect_right(self.starts, start)
+            self.lo, self.hi = self.starts[line - 1], self.starts[line]
+        line = self.line
+        col = start - self.lo + 1
+        s = _new(Span)
+        a, b, c, d = _SPAN_SET
+        a(s, line)
+        b(s, col)
+        c(s, line)
+        d(s, col + end - start)
+        return s
+
+    def tspan(self) -> Span:
+        return self.span(self.ts, self.te)
+
+    def expect(self, kind: str) -> None:
+        if self.k != kind:
+            raise GiveUp
+        self.advance()
+
+    def name(self) -> tuple[str, Span]:
+        if self.k != "N":
+            raise GiveUp
+        v, sp = self.tv, self.tspan()
+        self.advance()
+        return v, sp
+
+    def open_paren(self) -> Span:
+        """The current '(' (lark counts it as it lexes it, whether or not it fits there)."""
+        sp = self.tspan()
+        self.depth += 1
+        if self.depth > MAX_NESTING:
+            raise nesting_error(self.source, sp)
+        self.advance()
+        return sp
+
+    def close_paren(self) -> Span:
+        if self.k != ")":
+            raise GiveUp
+        sp = self.tspan()
+        self.depth -= 1
+        self.advance()
+        return sp
+
+    # -- statements
+    def program(self) -> ast.Program:
+        out = []
+        add = out.append
+        self.advance()
+        while True:
+            k = self.k
+            if k == "":
+                return ast.Program(tuple(out))
+            start = self.tspan()
+            if k == "let" or k == "param":
+                self.advance()
+                name, nsp = self.name()
+                self.expect("=")
+                e = self.expr()
+                add(ast.Param(name, nsp, e, k == "param", _join(start, e.span)))
+            elif k == "profile":
+                add(self.profile(start))
+            elif k == "solid" or k == "surface":
+                add(self.shape(k, start))
+            elif k == "units":
+                self.advance()
+                unit, usp = self.name()
+                add(ast.Units(unit, usp, _join(start, usp)))
+            elif k == "export":
+                self.advance()
+                name, nsp = self.name()
+                if self.k != '"':
+                    raise GiveUp
+                tok, psp = self.tv, self.tspan()
+                self.advance()
+                if self.k not in _STATEMENT_OR_END:  # lark reduces only on a valid lookahead
+                    raise GiveUp
+                path = unquote(tok, psp.line, psp.column, self.source)
+                add(ast.Export(name, nsp, path, psp, _join(start, psp)))
+            else:
+                raise GiveUp
+
+    def shape(self, kind: str, start: Span) -> ast.ShapeDef:
+        self.advance()
+        name, nsp = self.name()
+        self.expect("=")
+        self.expect("revolve")
+        prof, psp = self.name()
+        opts = []
+        last = psp
+        while self.k in _OPTIONS:
+            key, ksp = self.k, self.tspan()
+            self.advance()
+            if key == "segments" or key == "levels":
+                e = self.expr()
+                opt = ast.Option(key, e, None, e.span, _join(ksp, e.span))
+            else:
+                if not (self.k == "N" or (key == "poles" and self.k == "pi")):
+                    raise GiveUp
+                word, wsp = self.tv, self.tspan()
+                self.advance()
+                opt = ast.Option(key, None, word, wsp, _join(ksp, wsp))
+            opts.append(opt)
+            last = opt.span
+        return ast.ShapeDef(kind, name, nsp, prof, psp, tuple(opts), _join(start, last))
+
+    def profile(self, start: Span) -> ast.ProfileDef:
+        self.advance()
+        name, nsp = self.name()
+        closed = self.k == "closed"
+        if closed:
+            self.advance()
+        self.expect("{")
+        items = []
+        add = items.append
+        simple = _SIMPLE_POINT.match
+        text = self.text
+        while True:
+            k = self.k
+            if k == "(":
+                m = simple(text, self.ts)
+                add(self.simple_point(m) if m is not None else self.point())
+            elif k == "}":
+                end = self.tspan()
+                self.advance()
+                return ast.ProfileDef(name, nsp, closed, tuple(items), _join(start, end))
+            elif k == "default":
+                dsp = self.tspan()
+                self.advance()
+                self.expect("tension")
+                e = self.expr()
+                add(ast.DefaultTension(e, _join(dsp, e.span)))
+            elif k == "circle":
+                add(self.circle())
+            else:
+                raise GiveUp
+
+    def simple_point(self, m: re.Match) -> ast.Point:
+        """The point matched by _SIMPLE_POINT (on one line)."""
+        s, e = m.start(), m.end(5)
+        if not self.lo <= s < self.hi:
+            self.line = line = bisect_right(self.starts, s)
+            self.lo, self.hi = self.starts[line - 1], self.starts[line]
+        lo, line = self.lo, self.line
+        mk, number, a, b, c, d = _new, ast.Number, *_SPAN_SET
+        na, nb, nc = _NUM_SET
+        coords = mk(Span)
+        a(coords, line)
+        b(coords, s - lo + 1)
+        c(coords, line)
+        d(coords, e - lo + 1)
+        xz = []
+        for g in (2, 4):
+            t = m.group(g)
+            col = m.start(g) - lo + 1
+            end = col + len(t)
+            sp = mk(Span)
+            a(sp, line)
+            b(sp, col)
+            c(sp, line)
+            d(sp, end)
+            n = mk(number)
+            na(n, float(t))
+            nb(n, t)
+            nc(n, sp)
+            minus = m.start(g - 1)
+            if minus >= 0:
+                n = Signed(1, n, _mk(line, minus - lo + 1, line, end))
+            xz.append(n)
+        ns, ne = m.span(6)
+        if ns >= 0:  # the next token, read with the point
+            self.ts, self.te = ns, ne
+            self.k = self.tv = m.group(6)
+        else:
+            self.te = e
+            self.advance()
+        return self.finish_point(xz[0], xz[1], coords, coords)
+
+    def point(self) -> ast.Point:
+        first = self.open_paren()
+        x = self.expr()
+        self.expect(",")
+        z = self.expr()
+        close = self.close_paren()
+        coords = _join(first, close)
+        return self.finish_point(x, z, coords, first)
+
+    def finish_point(self, x, z, coords: Span, first: Span) -> ast.Point:
+        mods = ()
+        sharp = False
+        while True:
+            k = self.k
+            if k == "sharp":
+                sp = self.tspan()
+                mods += (ast.Modifier("sharp", None, sp),)
+                sharp = True
+                self.advance()
+            elif k == "tension":
+                sp = self.tspan()
+                self.advance()
+                e = self.expr()
+                mods += (ast.Modifier("tension", e, _join(sp, e.span)),)
+            else:
+                break
+        if k not in _AFTER_POINT:  # lark reduces the point only on a valid lookahead
+            raise GiveUp
+        self.points += 3 if sharp else 1
+        if self.points > MAX_POINTS:
+            raise point_limit_error(self.source, coords)
+        span = _join(first, mods[-1].span) if mods else coords
+        p = _new(ast.Point)
+        a, b, c, d, e = _POINT_SET
+        a(p, x)
+        b(p, z)
+        c(p, mods)
+        d(p, span)
+        e(p, coords)
+        return p
+
+    def circle(self) -> ast.Circle:
+        start = self.tspan()
+        self.advance()
+        self.expect("center")
+        if self.k != "(":
+            raise GiveUp
+        self.open_paren()
+        cx = self.expr()
+        self.expect(",")
+        cz = self.expr()
+        self.close_paren()
+        self.expect("radius")
+        r = self.expr()
+        self.expect("points")
+        n = self.expr()
+        return ast.Circle(cx, cz, r, n, _join(start, n.span))
+
+    # -- expressions: a sum of products of power chains of signed atoms, kept flat
+    def expr(self):
+        """``sum: product ((+|-) product)*``, ``product: power ((*|/) power)*``, ``power: signed
+        (^ signed)*``, ``signed: -* atom``, in one frame (a parenthesis costs two: this and
+        atom), each level a Chain, a Power or a Signed only when it has operators."""
+        sfirst = srest = sop = None
+        while True:
+            pfirst = prest = pop = None
+            while True:
+                items = None
+                while True:
+                    if self.k == "-":
+                        start = self.tspan()
+                        count = 0
+                        while self.k == "-":
+                            count += 1
+                            self.advance()
+                        a = self.atom()
+                        x = Signed(count, a, _join(start, a.span))
+                    else:
+                        x = self.atom()
+                    if self.k != "^":
+                        break
+                    self.advance()
+                    if items is None:
+                        items = [x]
+                    else:
+                        items.append(x)
+                if items is not None:
+                    items.append(x)
+                    x = ast.Power(
+                        tuple((e.count, e.operand) if type(e) is Signed else (0, e)
+                              for e in items),
+                        _join(items[0].span, x.span),
+                    )
+                if pfirst is None:
+                    pfirst = x
+                else:
+                    prest.append((pop, x))
+                k = self.k
+                if k != "*" and k != "/":
+                    break
+                pop = k
+                self.advance()
+                if prest is None:
+                    prest = []
+            if prest:
+                x = ast.Chain(pfirst, tuple(prest), _join(pfirst.span, x.span))
+            else:
+                x = pfirst
+            if sfirst is None:
+                sfirst = x
+            else:
+                srest.append((sop, x))
+            k = self.k
+            if k != "+" and k != "-":
+                break
+            sop = k
+            self.advance()
+            if srest is None:
+                srest = []
+        if srest:
+            return ast.Chain(sfirst, tuple(srest), _join(sfirst.span, x.span))
+        return sfirst
+
+    def atom(self):
+        k = self.k
+        if k == "0" or k == "N":  # the common case, inlined: a number or a name
+            s, t = self.ts, self.tv
+            if not self.lo <= s < self.hi:
+                self.line = line = bisect_right(self.starts, s)
+                self.lo, self.hi = self.starts[line - 1], self.starts[line]
+            line = self.line
+            col = s - self.lo + 1
+            sp = _new(Span)
+            a, b, c, d = _SPAN_SET
+            a(sp, line)
+            b(sp, col)
+            c(sp, line)
+            d(sp, col + self.te - s)
+            self.advance()
+            if k == "N":
+                n = _new(ast.Name)
+                a, b = _NAME_SET
+                a(n, t)
+                b(n, sp)
+                return n
+            n = _new(ast.Number)
+            a, b, c = _NUM_SET
+            a(n, float(t))
+            b(n, t)
+            c(n, sp)
+            return n
+        if k == "(":
+            first = self.open_paren()
+            inner = self.expr()
+            close = self.close_paren()
+            span = _join(first, close)
+            if type(inner) is Signed:  # a parenthesised negation is an ordinary operand
+                return ast.Negate(inner.count, inner.operand, span)
+            return dataclasses.replace(inner, span=span)  # located at its parentheses
+        if k == "pi":
+            sp = self.tspan()
+            self.advance()
+            return ast.Pi(sp)
+        if k == "F":
+            func, fsp = self.tv, self.tspan()
+            self.advance()
+            if self.k != "(":
+                raise GiveUp
+            self.open_paren()
+            args = []
+            if self.k != ")":
+                args.append(self.expr())
+                while self.k == ",":
+                    self.advance()
+                    args.append(self.expr())
+            close = self.close_paren()
+            return ast.Call(func, tuple(args), _join(fsp, close), fsp)
+        raise GiveUp
+
+
+def _mk(line: int, col: int, end_line: int, end_col: int) -> Span:
+    s = _new(Span)
+    a, b, c, d = _SPAN_SET
+    a(s, line)
+    b(s, col)
+    c(s, end_line)
+    d(s, end_col)
+    return s
+
+
+def _join(first: Span, last: Span) -> Span:
+    return _mk(first.line, first.column, last.end_line, last.end_column)
+
+
+def token_count(text: str) -> int:
+    """How many tokens the text holds, up to the first character that starts none (for the
+    benchmark's µs per token)."""
+    n, pos, match = 0, 0, _TOKEN.match
+    while (m := match(text, pos)) is not None and m.lastindex is not None:
+        n += 1
+        pos = m.end()
+    return n
