@@ -150,6 +150,11 @@ EXPRESSIONS = [
     "sin(-(a+b)*c)", "abs(-1)^2", "-abs(1)^2", "(sin(1))", "1e400", ".5", "5.", "1.e3",
     "2.5E+2", "1e-3", "007", "sinus + pie * x1", "levels_1 + _a", "(((((((((1)))))))))",
     "a*(b+c)-(d/e)^f", "r\t*\th", "1 # a comment\n + 2", "(\n1\n+\n2\n)",
+    # runs of operators with lone operands (read a step at a time) and what ends them
+    "1 + 2 ^ 3", "1 + 2 * 3 - 4 / 5 ^ 6", "a + b # c\n * d", "1 + sin(2) + pi + 3 - levels_1",
+    "2 * 3 * 4 ^ 5 * 6", "1 +\n2 -\n3", "x*y*z+1-2", "1-2+3-4+5*6*7/8-9^2", "a/b/c/d+e",
+    "1 + -2 + 3", "1 * -2 * 3", "1+2+3+(4)+5", "2*3*(4)*5", "1 + 2 *sqrt(3)",
+    "+".join(["1"] * 500), "*".join(["r"] * 300) + "-" + "-".join(["1.5"] * 300),
 ]
 
 
@@ -301,8 +306,10 @@ def test_the_point_limit_of_the_real_file():
 
 
 def test_the_nodes_built_through_their_slots_have_no_post_init():
-    for cls in (Span, ast.Number, ast.Name, ast.Point):
+    assert Span in fastparse.FAST_BUILT and ast.Point in fastparse.FAST_BUILT
+    for cls in fastparse.FAST_BUILT:
         assert not hasattr(cls, "__post_init__")
+        assert dataclasses.fields(cls) and "__dict__" not in dir(cls)
 
 
 def test_both_paths_build_the_same_signed_class():

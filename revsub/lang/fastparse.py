@@ -94,14 +94,14 @@ def unquote(token: str, line: int, column: int, source: Source | None) -> str:
 # -- the scanner ---------------------------------------------------------------------------------
 
 # the terminals of grammar/revsub.lark; white space and comments (%ignore) are skipped first
-_SKIP = r"(?>(?:[ \t\n]+|#[^\n]*)*)"
+_SKIP = r"[ \t\n]*+(?:#[^\n]*+[ \t\n]*+)*+"
 _NUMBER = r"(?>(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
 _WORD = r"[A-Za-z_][A-Za-z0-9_]*+"
 _STRING = r'"(?:[^"\\\n]|\\.)*+"'
-#: one token after the skipped text: group 1 a number, 2 a word, 3 a string, 4 punctuation;
+#: one token after the skipped text: group 1 punctuation, 2 a word, 3 a number, 4 a string;
 #: none (the end of the text); no match: a character that starts no token
 _TOKEN = re.compile(
-    _SKIP + rf"(?:({_NUMBER})|({_WORD})|({_STRING})|([(){{}},=+\-*/^])|\Z)"
+    _SKIP + rf"(?:([(){{}},=+\-*/^])|({_WORD})|({_NUMBER})|({_STRING})|\Z)"
 )
 #: a point ``(x, z)`` on one line whose coordinates are numbers, each with at most one minus
 #: sign: the common case, read in one match, with the next token when it is '(' or '}' (groups:
@@ -111,9 +111,14 @@ _SIMPLE_POINT = re.compile(
     rf"(?:{_SKIP}([(}}]))?"
 )
 
+#: a step of a sum: an operator (group 1), then a number (2) or a word (3) that is the whole
+#: operand (no '*', '/' or '^' follows it); and the same for a product (no '^' follows)
+_SUM_STEP = re.compile(rf"([-+]){_SKIP}(?:({_NUMBER})|({_WORD})){_SKIP}(?![*/^])").match
+_PRODUCT_STEP = re.compile(rf"([*/]){_SKIP}(?:({_NUMBER})|({_WORD})){_SKIP}(?!\^)").match
+
 # token kinds: a reserved word is its own kind, a function "F", a name "N", a number "0", a
 # string '"', punctuation its character, the end of the text ""
-_GROUP_KIND = (None, "0", None, '"')
+_GROUP_KIND = (None, None, None, "0", '"')
 _WORD_KIND = {**{w: w for w in KEYWORDS}, **{f: "F" for f in FUNCTIONS}}
 _STATEMENT_OR_END = frozenset(("units", "param", "let", "profile", "solid", "surface", "export",
                                ""))
@@ -128,6 +133,68 @@ _NUM_SET = tuple(getattr(ast.Number, f).__set__ for f in ("value", "text", "span
 _NAME_SET = tuple(getattr(ast.Name, f).__set__ for f in ("id", "span"))
 _POINT_SET = tuple(
     getattr(ast.Point, f).__set__ for f in ("x", "z", "modifiers", "span", "coords_span")
+)
+
+
+def _maker(cls):
+    """A constructor of the frozen slots dataclass ``cls`` (positional, its fields in order) that
+    sets the slots directly: the object its __init__ would make, in half the time."""
+    sets = [getattr(cls, f.name).__set__ for f in dataclasses.fields(cls)]
+    new = _new
+    if len(sets) == 1:
+        (a,) = sets
+
+        def make(x):
+            o = new(cls)
+            a(o, x)
+            return o
+    elif len(sets) == 2:
+        a, b = sets
+
+        def make(x, y):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            return o
+    elif len(sets) == 3:
+        a, b, c = sets
+
+        def make(x, y, z):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            c(o, z)
+            return o
+    elif len(sets) == 4:
+        a, b, c, d = sets
+
+        def make(x, y, z, w):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            c(o, z)
+            d(o, w)
+            return o
+    else:
+        a, b, c, d, e = sets
+
+        def make(x, y, z, w, v):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            c(o, z)
+            d(o, w)
+            e(o, v)
+            return o
+    return make
+
+
+#: the classes built through their slots (tests/test_fastparse.py checks they have no
+#: __post_init__, which this would skip)
+FAST_BUILT = (Span, ast.Number, ast.Name, ast.Pi, ast.Negate, Signed, ast.Chain, ast.Power,
+              ast.Call, ast.Param, ast.Modifier, ast.Point)
+_Number, _Name, _Pi, _Negate, _Signed, _Chain, _Power, _Call, _Param, _Modifier = map(
+    _maker, FAST_BUILT[1:-1]
 )
 
 
@@ -203,10 +270,11 @@ class _Parser:
             return
         self.ts, self.te = m.span(g)
         self.tv = v = m.group(g)
-        self.k = v if g == 4 else _WORD_KIND.get(v, "N") if g == 2 else _GROUP_KIND[g]
+        self.k = v if g == 1 else _WORD_KIND.get(v, "N") if g == 2 else _GROUP_KIND[g]
 
-    def span(self, start: int, end: int) -> Span:
-        """The span of the token at offsets start..end (a token never holds a line end)."""
+    def tspan(self) -> Span:
+        """The span of the current token (span(), inlined)."""
+        start = self.ts
         if not self.lo <= start < self.hi:
             self.line = line = bisect_right(self.starts, start)
             self.lo, self.hi = self.starts[line - 1], self.starts[line]
@@ -217,11 +285,8 @@ class _Parser:
         a(s, line)
         b(s, col)
         c(s, line)
-        d(s, col + end - start)
+        d(s, col + self.te - start)
         return s
-
-    def tspan(self) -> Span:
-        return self.span(self.ts, self.te)
 
     def expect(self, kind: str) -> None:
         if self.k != kind:
@@ -267,7 +332,7 @@ class _Parser:
                 name, nsp = self.name()
                 self.expect("=")
                 e = self.expr()
-                add(ast.Param(name, nsp, e, k == "param", _join(start, e.span)))
+                add(_Param(name, nsp, e, k == "param", _join(start, e.span)))
             elif k == "profile":
                 add(self.profile(start))
             elif k == "solid" or k == "surface":
@@ -346,45 +411,66 @@ class _Parser:
                 raise GiveUp
 
     def simple_point(self, m: re.Match) -> ast.Point:
-        """The point matched by _SIMPLE_POINT (on one line)."""
+        """The point matched by _SIMPLE_POINT (on one line), its modifiers if any."""
         s, e = m.start(), m.end(5)
         if not self.lo <= s < self.hi:
             self.line = line = bisect_right(self.starts, s)
             self.lo, self.hi = self.starts[line - 1], self.starts[line]
         lo, line = self.lo, self.line
-        mk, number, a, b, c, d = _new, ast.Number, *_SPAN_SET
+        new, number, a, b, c, d = _new, ast.Number, *_SPAN_SET
         na, nb, nc = _NUM_SET
-        coords = mk(Span)
+        coords = new(Span)
         a(coords, line)
         b(coords, s - lo + 1)
         c(coords, line)
         d(coords, e - lo + 1)
-        xz = []
-        for g in (2, 4):
-            t = m.group(g)
-            col = m.start(g) - lo + 1
-            end = col + len(t)
-            sp = mk(Span)
-            a(sp, line)
-            b(sp, col)
-            c(sp, line)
-            d(sp, end)
-            n = mk(number)
-            na(n, float(t))
-            nb(n, t)
-            nc(n, sp)
-            minus = m.start(g - 1)
-            if minus >= 0:
-                n = Signed(1, n, _mk(line, minus - lo + 1, line, end))
-            xz.append(n)
+        xt, zt = m.group(2, 4)
+        xs, zs = m.start(2), m.start(4)
+        col = xs - lo + 1
+        sp = new(Span)
+        a(sp, line)
+        b(sp, col)
+        c(sp, line)
+        d(sp, col + len(xt))
+        x = new(number)
+        na(x, float(xt))
+        nb(x, xt)
+        nc(x, sp)
+        col = zs - lo + 1
+        sp = new(Span)
+        a(sp, line)
+        b(sp, col)
+        c(sp, line)
+        d(sp, col + len(zt))
+        z = new(number)
+        na(z, float(zt))
+        nb(z, zt)
+        nc(z, sp)
+        minus = m.start(1)
+        if minus >= 0:
+            x = _Signed(1, x, _mk(line, minus - lo + 1, line, x.span.end_column))
+        minus = m.start(3)
+        if minus >= 0:
+            z = _Signed(1, z, _mk(line, minus - lo + 1, line, z.span.end_column))
         ns, ne = m.span(6)
-        if ns >= 0:  # the next token, read with the point
-            self.ts, self.te = ns, ne
-            self.k = self.tv = m.group(6)
-        else:
+        if ns < 0:
             self.te = e
             self.advance()
-        return self.finish_point(xz[0], xz[1], coords, coords)
+            return self.finish_point(x, z, coords, coords)
+        # the next token, read with the point, is '(' or '}': no modifiers, a valid lookahead
+        self.ts, self.te = ns, ne
+        self.k = self.tv = m.group(6)
+        self.points += 1
+        if self.points > MAX_POINTS:
+            raise point_limit_error(self.source, coords)
+        p = new(ast.Point)
+        a, b, c, d, e = _POINT_SET
+        a(p, x)
+        b(p, z)
+        c(p, ())
+        d(p, coords)
+        e(p, coords)
+        return p
 
     def point(self) -> ast.Point:
         first = self.open_paren()
@@ -402,14 +488,14 @@ class _Parser:
             k = self.k
             if k == "sharp":
                 sp = self.tspan()
-                mods += (ast.Modifier("sharp", None, sp),)
+                mods += (_Modifier("sharp", None, sp),)
                 sharp = True
                 self.advance()
             elif k == "tension":
                 sp = self.tspan()
                 self.advance()
                 e = self.expr()
-                mods += (ast.Modifier("tension", e, _join(sp, e.span)),)
+                mods += (_Modifier("tension", e, _join(sp, e.span)),)
             else:
                 break
         if k not in _AFTER_POINT:  # lark reduces the point only on a valid lookahead
@@ -462,7 +548,7 @@ class _Parser:
                             count += 1
                             self.advance()
                         a = self.atom()
-                        x = Signed(count, a, _join(start, a.span))
+                        x = _Signed(count, a, _join(start, a.span))
                     else:
                         x = self.atom()
                     if self.k != "^":
@@ -474,7 +560,7 @@ class _Parser:
                         items.append(x)
                 if items is not None:
                     items.append(x)
-                    x = ast.Power(
+                    x = _Power(
                         tuple((e.count, e.operand) if type(e) is Signed else (0, e)
                               for e in items),
                         _join(items[0].span, x.span),
@@ -486,12 +572,15 @@ class _Parser:
                 k = self.k
                 if k != "*" and k != "/":
                     break
-                pop = k
-                self.advance()
                 if prest is None:
                     prest = []
+                k = self.steps(_PRODUCT_STEP, prest)
+                if k != "*" and k != "/":
+                    break
+                pop = k
+                self.advance()
             if prest:
-                x = ast.Chain(pfirst, tuple(prest), _join(pfirst.span, x.span))
+                x = _Chain(pfirst, tuple(prest), _join(pfirst.span, prest[-1][1].span))
             else:
                 x = pfirst
             if sfirst is None:
@@ -501,13 +590,56 @@ class _Parser:
             k = self.k
             if k != "+" and k != "-":
                 break
-            sop = k
-            self.advance()
             if srest is None:
                 srest = []
+            k = self.steps(_SUM_STEP, srest)
+            if k != "+" and k != "-":
+                break
+            sop = k
+            self.advance()
         if srest:
-            return ast.Chain(sfirst, tuple(srest), _join(sfirst.span, x.span))
+            return _Chain(sfirst, tuple(srest), _join(sfirst.span, srest[-1][1].span))
         return sfirst
+
+    def steps(self, step, rest: list) -> str:
+        """From the current token, an operator: the run of ``operator operand`` steps whose
+        operand is a lone number or name, each read in one match (`step` is _SUM_STEP or
+        _PRODUCT_STEP), appended to ``rest``; returns the kind of the token after them."""
+        text, pos, end = self.text, self.ts, -1
+        while (m := step(text, pos)) is not None:
+            g = m.lastindex
+            t = m.group(g)
+            if g == 3 and t in _WORD_KIND:
+                break
+            s, e = m.span(g)
+            if not self.lo <= s < self.hi:
+                self.line = line = bisect_right(self.starts, s)
+                self.lo, self.hi = self.starts[line - 1], self.starts[line]
+            line = self.line
+            col = s - self.lo + 1
+            sp = _new(Span)
+            a, b, c, d = _SPAN_SET
+            a(sp, line)
+            b(sp, col)
+            c(sp, line)
+            d(sp, col + e - s)
+            if g == 3:
+                n = _new(ast.Name)
+                a, b = _NAME_SET
+                a(n, t)
+                b(n, sp)
+            else:
+                n = _new(ast.Number)
+                a, b, c = _NUM_SET
+                a(n, float(t))
+                b(n, t)
+                c(n, sp)
+            rest.append((m.group(1), n))
+            pos, end = m.end(), e
+        if end >= 0:
+            self.te = end
+            self.advance()
+        return self.k
 
     def atom(self):
         k = self.k
@@ -543,12 +675,12 @@ class _Parser:
             close = self.close_paren()
             span = _join(first, close)
             if type(inner) is Signed:  # a parenthesised negation is an ordinary operand
-                return ast.Negate(inner.count, inner.operand, span)
-            return dataclasses.replace(inner, span=span)  # located at its parentheses
+                return _Negate(inner.count, inner.operand, span)
+            return _relocated(inner, span)  # located at its parentheses
         if k == "pi":
             sp = self.tspan()
             self.advance()
-            return ast.Pi(sp)
+            return _Pi(sp)
         if k == "F":
             func, fsp = self.tv, self.tspan()
             self.advance()
@@ -562,7 +694,7 @@ class _Parser:
                     self.advance()
                     args.append(self.expr())
             close = self.close_paren()
-            return ast.Call(func, tuple(args), _join(fsp, close), fsp)
+            return _Call(func, tuple(args), _join(fsp, close), fsp)
         raise GiveUp
 
 
@@ -577,7 +709,13 @@ def _mk(line: int, col: int, end_line: int, end_col: int) -> Span:
 
 
 def _join(first: Span, last: Span) -> Span:
-    return _mk(first.line, first.column, last.end_line, last.end_column)
+    s = _new(Span)
+    a, b, c, d = _SPAN_SET
+    a(s, first.line)
+    b(s, first.column)
+    c(s, last.end_line)
+    d(s, last.end_column)
+    return s
 
 
 def token_count(text: str) -> int:
@@ -588,3 +726,20 @@ def token_count(text: str) -> int:
         n += 1
         pos = m.end()
     return n
+
+
+def _relocated(node, span: Span):
+    """``dataclasses.replace(node, span=span)``, as lark's path does for a group, without its
+    cost (a parenthesised number or name is common)."""
+    cls = type(node)
+    if cls is ast.Number:
+        return _Number(node.value, node.text, span)
+    if cls is ast.Name:
+        return _Name(node.id, span)
+    if cls is ast.Chain:
+        return _Chain(node.first, node.rest, span)
+    if cls is ast.Power:
+        return _Power(node.items, span)
+    if cls is ast.Call:
+        return _Call(node.func, node.args, span, node.func_span)
+    return dataclasses.replace(node, span=span)
