@@ -8,16 +8,18 @@ For files of 1k, 10k and 100k control points, a 200 KB expression ``1+1+...`` an
 - the fast path (`parse`, which decides all of these files itself),
 
 and whether the ASTs are equal (every node and span). Then ``revsub check`` of the 100k-point
-file and of the vase example in fresh processes, against ``python -c pass``. The machine may be
-shared: the CPU seconds (time.process_time) are the steadier figure.
+file and of the vase example in fresh processes, against ``python -c pass`` (and, with
+``--before DIR``, the same commands run from another checkout, e.g. one without the fast path).
+The machine may be shared: the CPU seconds (time.process_time) are the steadier figure.
 
-    .venv/bin/python benchmarks/parser_speed.py [--quick]
+    PYTHONPATH=. .venv/bin/python benchmarks/parser_speed.py [--quick] [--before DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import statistics
 import subprocess
 import sys
@@ -80,17 +82,23 @@ def lark_before(src):
 
 
 def in_fresh_process(args, runs=7, env=None):
-    times = []
+    """Best and median wall seconds, and best CPU seconds, of a command in fresh processes."""
+    walls, cpus = [], []
     for _ in range(runs):
-        t = time.perf_counter()
-        subprocess.run(args, check=True, capture_output=True, env=env)
-        times.append(time.perf_counter() - t)
-    return min(times), statistics.median(times)
+        before, t = os.times(), time.perf_counter()
+        subprocess.run(args, check=False, capture_output=True, env=env)
+        walls.append(time.perf_counter() - t)
+        after = os.times()
+        cpus.append(after.children_user - before.children_user
+                    + after.children_system - before.children_system)
+    return min(walls), statistics.median(walls), min(cpus)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one run of each lark parse")
+    ap.add_argument("--before", metavar="DIR",
+                    help="also run the commands with PYTHONPATH=DIR (another checkout)")
     args = ap.parse_args()
     cases = [
         ("1k points", points_file(1_000)),
@@ -119,7 +127,7 @@ def main() -> None:
               f"{lc / fc:>5.1f}× {nc / fc:>5.1f}× | {'yes' if same else 'NO'}")
         del before, now, fast
 
-    print("\nrevsub check in a fresh process (best and median of 7, wall seconds)")
+    print("\nin fresh processes: best and median wall seconds, best CPU seconds (of 7)")
     with tempfile.TemporaryDirectory() as tmp:
         big = Path(tmp) / "points100k.rsub"
         big.write_text(points_file(100_000))
@@ -130,11 +138,14 @@ def main() -> None:
             ("revsub check vase", [py, "-m", "revsub", "check", vase]),
             ("revsub check 100k points", [py, "-m", "revsub", "check", str(big)]),
         ]
-        base = None
+        here = str(Path(parser.__file__).resolve().parents[2])
+        trees = [("this", here)] + ([("before", args.before)] if args.before else [])
         for label, cmd in rows:
-            best, med = in_fresh_process(cmd)
-            base = best if base is None else base
-            print(f"  {label:<26} {best:7.3f} {med:7.3f}   (+{best - base:.3f} over python)")
+            for tree, path in trees:
+                env = dict(os.environ, PYTHONPATH=path)
+                runs = 3 if "100k" in label else 7
+                best, med, cpu = in_fresh_process(cmd, runs, env)
+                print(f"  {label:<26} {tree:<7} {best:7.3f} {med:7.3f}   cpu {cpu:7.3f}")
 
 
 if __name__ == "__main__":
