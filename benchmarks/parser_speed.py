@@ -81,12 +81,12 @@ def lark_before(src):
         return parse_lark(src)
 
 
-def in_fresh_process(args, runs=7, env=None):
+def in_fresh_process(args, runs, env, cwd):
     """Best and median wall seconds, and best CPU seconds, of a command in fresh processes."""
     walls, cpus = [], []
     for _ in range(runs):
         before, t = os.times(), time.perf_counter()
-        subprocess.run(args, check=False, capture_output=True, env=env)
+        subprocess.run(args, check=True, capture_output=True, env=env, cwd=cwd)
         walls.append(time.perf_counter() - t)
         after = os.times()
         cpus.append(after.children_user - before.children_user
@@ -144,7 +144,8 @@ def main() -> None:
             for tree, path in trees:
                 env = dict(os.environ, PYTHONPATH=path)
                 runs = 3 if "100k" in label else 7
-                best, med, cpu = in_fresh_process(cmd, runs, env)
+                # run elsewhere: `python -m` would import the package of the current folder
+                best, med, cpu = in_fresh_process(cmd, runs, env, tmp)
                 print(f"  {label:<26} {tree:<7} {best:7.3f} {med:7.3f}   cpu {cpu:7.3f}")
 
 

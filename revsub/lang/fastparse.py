@@ -606,36 +606,42 @@ class _Parser:
         operand is a lone number or name, each read in one match (`step` is _SUM_STEP or
         _PRODUCT_STEP), appended to ``rest``; returns the kind of the token after them."""
         text, pos, end = self.text, self.ts, -1
+        lo, hi, line = self.lo, self.hi, self.line
+        new, number, name, add = _new, ast.Number, ast.Name, rest.append
+        a, b, c, d = _SPAN_SET
+        na, nb, nc = _NUM_SET
+        ma, mb = _NAME_SET
         while (m := step(text, pos)) is not None:
-            g = m.lastindex
-            t = m.group(g)
-            if g == 3 and t in _WORD_KIND:
-                break
-            s, e = m.span(g)
-            if not self.lo <= s < self.hi:
-                self.line = line = bisect_right(self.starts, s)
-                self.lo, self.hi = self.starts[line - 1], self.starts[line]
-            line = self.line
-            col = s - self.lo + 1
-            sp = _new(Span)
-            a, b, c, d = _SPAN_SET
+            op, num, word = m.groups()
+            if num is None:
+                if word in _WORD_KIND:
+                    break
+                s = m.start(3)
+                e = s + len(word)
+            else:
+                s = m.start(2)
+                e = s + len(num)
+            if not lo <= s < hi:
+                line = bisect_right(self.starts, s)
+                lo, hi = self.starts[line - 1], self.starts[line]
+            col = s - lo + 1
+            sp = new(Span)
             a(sp, line)
             b(sp, col)
             c(sp, line)
             d(sp, col + e - s)
-            if g == 3:
-                n = _new(ast.Name)
-                a, b = _NAME_SET
-                a(n, t)
-                b(n, sp)
+            if num is None:
+                n = new(name)
+                ma(n, word)
+                mb(n, sp)
             else:
-                n = _new(ast.Number)
-                a, b, c = _NUM_SET
-                a(n, float(t))
-                b(n, t)
-                c(n, sp)
-            rest.append((m.group(1), n))
+                n = new(number)
+                na(n, float(num))
+                nb(n, num)
+                nc(n, sp)
+            add((op, n))
             pos, end = m.end(), e
+        self.lo, self.hi, self.line = lo, hi, line
         if end >= 0:
             self.te = end
             self.advance()
