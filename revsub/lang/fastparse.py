@@ -2,7 +2,7 @@
 recursive-descent parser for exactly the language of grammar/revsub.lark.
 
 It builds the very AST that lark's path (revsub/lang/parser.py) builds — the same node classes,
-the same spans, the same flattening — about 10–20 times faster. It decides only what it is sure
+the same spans, the same flattening — 7 to 12 times faster (CPU). It decides only what it is sure
 of: on any syntax problem (a character no token starts with, a token the grammar does not allow
 where it stands, a reserved word where a name is expected, …) it raises `GiveUp`, and `parse()`
 parses the file again with lark, which reports the located error it always has. The errors that
@@ -12,12 +12,16 @@ below, which lark's path calls too, at the same point of the parse as lark would
 (that is, only when every token before them is one the grammar allows there).
 
 Why the token streams agree: lark's contextual lexer matches, in each parser state, only the
-terminals that state accepts, in one fixed order; this scanner matches every terminal in that
-same order (numbers, words, strings, punctuation; a word is a reserved word when it is one, a
-function when it is one, else a name). Where the scanner's token is one the state accepts, the
-contextual lexer yields the same token with the same extent, because every terminal that comes
-before it in the order fails there too. Where it is not accepted, the fast path gives up, so the
-contextual lexer's quirks (``let sin = 1`` is read as a name there) are always lark's to decide.
+terminals that state accepts; this scanner matches all of them with the same patterns, which
+start with disjoint characters (punctuation, words, numbers, strings), a whole word being a
+reserved word when it is one, a function when it is one, else a name. Where the scanner's token
+is one the state accepts, the contextual lexer yields the same token with the same extent; where
+it is not, the fast path gives up, so the contextual lexer's quirks (``let sin = 1`` and
+``revolvexp`` are read as a name and as ``revolve xp`` there) are always lark's to decide.
+
+Two shortcuts read the commonest input in one match each: a point ``(x, z)`` of numbers on one
+line (_SIMPLE_POINT), and an operator with a lone number or name as its operand (_SUM_STEP,
+_PRODUCT_STEP, whose lookahead makes sure nothing binding tighter follows).
 
 The tree is only as deep as the parentheses (bounded by MAX_NESTING), and every parenthesis
 level costs two Python frames here; a RecursionError still only makes the fast path give up.

@@ -4,7 +4,7 @@ LALR(1) parser over grammar/revsub.lark, the specification, for everything else.
 `parse` tries the fast path first; when it gives up (any syntax problem), lark parses the file
 again and reports the error, so every syntax error is lark's, located and translated as below.
 The fast path builds the same AST (tests/test_fastparse.py compares the two on every example,
-error case and fuzzed file) about 10–20 times faster, and lark is only imported, and its parser
+error case and fuzzed file) about 10 times faster, and lark is only imported, and its parser
 built or loaded from the cache, when the fast path gives up.
 
 On lark's path the AST is built while the LALR parser reduces (lark's inline transformer): no
