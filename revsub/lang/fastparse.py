@@ -1,0 +1,755 @@
+"""The fast path of the `.rsub` parser: a regular-expression scanner and a hand-written
+recursive-descent parser for exactly the language of grammar/revsub.lark.
+
+It builds the very AST that lark's path (revsub/lang/parser.py) builds — the same node classes,
+the same spans, the same flattening — 7 to 12 times faster (CPU). It decides only what it is sure
+of: on any syntax problem (a character no token starts with, a token the grammar does not allow
+where it stands, a reserved word where a name is expected, …) it raises `GiveUp`, and `parse()`
+parses the file again with lark, which reports the located error it always has. The errors that
+are not syntax errors but are raised while parsing — parentheses nested deeper than
+MAX_NESTING, more than MAX_POINTS control points, a bad string escape — come from the functions
+below, which lark's path calls too, at the same point of the parse as lark would raise them
+(that is, only when every token before them is one the grammar allows there).
+
+Why the token streams agree: lark's contextual lexer matches, in each parser state, only the
+terminals that state accepts; this scanner matches all of them with the same patterns, which
+start with disjoint characters (punctuation, words, numbers, strings), a whole word being a
+reserved word when it is one, a function when it is one, else a name. Where the scanner's token
+is one the state accepts, the contextual lexer yields the same token with the same extent; where
+it is not, the fast path gives up, so the contextual lexer's quirks (``let sin = 1`` and
+``revolvexp`` are read as a name and as ``revolve xp`` there) are always lark's to decide.
+
+Two shortcuts read the commonest input in one match each: a point ``(x, z)`` of numbers on one
+line (_SIMPLE_POINT), and an operator with a lone number or name as its operand (_SUM_STEP,
+_PRODUCT_STEP, whose lookahead makes sure nothing binding tighter follows).
+
+The tree is only as deep as the parentheses (bounded by MAX_NESTING), and every parenthesis
+level costs two Python frames here; a RecursionError still only makes the fast path give up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gc
+import re
+from bisect import bisect_right
+
+from . import ast
+from .source import RsubError, Source, Span
+from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS
+
+
+class GiveUp(Exception):
+    """The fast path does not decide this file: lark's path parses it and reports the error."""
+
+
+class Signed(ast.Negate):
+    """Leading minus signs of a power-chain item, kept apart from a parenthesised negation:
+    ``-2^2`` is −(2^2) but ``(-2)^2`` is 4. Outside a power chain it is an ordinary Negate."""
+
+    __slots__ = ()
+
+
+# -- the errors raised while parsing (both paths) ----------------------------------------------
+
+
+def nesting_error(source: Source | None, span: Span) -> RsubError:
+    return RsubError.at(source, span, f"parentheses are nested deeper than {MAX_NESTING} levels")
+
+
+def point_limit_error(source: Source | None, span: Span) -> RsubError:
+    return RsubError.at(
+        source,
+        span,
+        f"more than {MAX_POINTS:,} control points in one file (sharp points count three times)",
+    )
+
+
+def unquote(token: str, line: int, column: int, source: Source | None) -> str:
+    """The text of a string token (at ``line``, ``column``): ``\\"`` and ``\\\\`` are its only
+    escapes; any other backslash, and any control character, is an error at that character."""
+    body = token[1:-1]
+    if "\\" not in body and body.isprintable():
+        return body
+    out, i = [], 0
+    while i < len(body):
+        ch = body[i]
+        if ch == "\\":
+            nxt = body[i + 1]  # the token's pattern guarantees a character after a backslash
+            if nxt not in "\"\\":
+                col = column + 1 + i
+                shown = repr(nxt)[1:-1] if not nxt.isprintable() else nxt
+                raise RsubError.at(
+                    source, Span(line, col, line, col + 2),
+                    f"unknown escape '\\{shown}' in a string: only \\\" and \\\\ are escapes",
+                )
+            out.append(nxt)
+            i += 2
+            continue
+        if not ch.isprintable():
+            col = column + 1 + i
+            raise RsubError.at(source, Span(line, col, line, col + 1),
+                               f"a string cannot hold the control character U+{ord(ch):04X}")
+        out.append(ch)
+        i += 1
+    return "".join(out)
+
+
+# -- the scanner ---------------------------------------------------------------------------------
+
+# the terminals of grammar/revsub.lark; white space and comments (%ignore) are skipped first
+_SKIP = r"[ \t\n]*+(?:#[^\n]*+[ \t\n]*+)*+"
+_NUMBER = r"(?>(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)"
+_WORD = r"[A-Za-z_][A-Za-z0-9_]*+"
+_STRING = r'"(?:[^"\\\n]|\\.)*+"'
+#: one token after the skipped text: group 1 punctuation, 2 a word, 3 a number, 4 a string;
+#: none (the end of the text); no match: a character that starts no token
+_TOKEN = re.compile(
+    _SKIP + rf"(?:([(){{}},=+\-*/^])|({_WORD})|({_NUMBER})|({_STRING})|\Z)"
+)
+#: a point ``(x, z)`` on one line whose coordinates are numbers, each with at most one minus
+#: sign: the common case, read in one match, with the next token when it is '(' or '}' (groups:
+#: 1 minus, 2 x, 3 minus, 4 z, 5 the closing parenthesis, 6 the next token)
+_SIMPLE_POINT = re.compile(
+    rf"\([ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+,[ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+(\))"
+    rf"(?:{_SKIP}([(}}]))?"
+)
+
+#: a step of a sum: an operator (group 1), then a number (2) or a word (3) that is the whole
+#: operand (no '*', '/' or '^' follows it); and the same for a product (no '^' follows)
+_SUM_STEP = re.compile(rf"([-+]){_SKIP}(?:({_NUMBER})|({_WORD})){_SKIP}(?![*/^])").match
+_PRODUCT_STEP = re.compile(rf"([*/]){_SKIP}(?:({_NUMBER})|({_WORD})){_SKIP}(?!\^)").match
+
+# token kinds: a reserved word is its own kind, a function "F", a name "N", a number "0", a
+# string '"', punctuation its character, the end of the text ""
+_GROUP_KIND = (None, None, None, "0", '"')
+_WORD_KIND = {**{w: w for w in KEYWORDS}, **{f: "F" for f in FUNCTIONS}}
+_STATEMENT_OR_END = frozenset(("units", "param", "let", "profile", "solid", "surface", "export",
+                               ""))
+_AFTER_POINT = frozenset(("(", "}", "default", "circle"))
+_OPTIONS = frozenset(("segments", "levels", "poles", "ends", "limit"))
+
+# Frozen dataclasses are built through their slots: the same objects as their __init__ makes
+# (no class here has a __post_init__; tests/test_fastparse.py checks), twice as fast.
+_new = object.__new__
+_SPAN_SET = tuple(getattr(Span, f).__set__ for f in ("line", "column", "end_line", "end_column"))
+_NUM_SET = tuple(getattr(ast.Number, f).__set__ for f in ("value", "text", "span"))
+_NAME_SET = tuple(getattr(ast.Name, f).__set__ for f in ("id", "span"))
+_POINT_SET = tuple(
+    getattr(ast.Point, f).__set__ for f in ("x", "z", "modifiers", "span", "coords_span")
+)
+
+
+def _maker(cls):
+    """A constructor of the frozen slots dataclass ``cls`` (positional, its fields in order) that
+    sets the slots directly: the object its __init__ would make, in half the time."""
+    sets = [getattr(cls, f.name).__set__ for f in dataclasses.fields(cls)]
+    new = _new
+    if len(sets) == 1:
+        (a,) = sets
+
+        def make(x):
+            o = new(cls)
+            a(o, x)
+            return o
+    elif len(sets) == 2:
+        a, b = sets
+
+        def make(x, y):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            return o
+    elif len(sets) == 3:
+        a, b, c = sets
+
+        def make(x, y, z):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            c(o, z)
+            return o
+    elif len(sets) == 4:
+        a, b, c, d = sets
+
+        def make(x, y, z, w):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            c(o, z)
+            d(o, w)
+            return o
+    else:
+        a, b, c, d, e = sets
+
+        def make(x, y, z, w, v):
+            o = new(cls)
+            a(o, x)
+            b(o, y)
+            c(o, z)
+            d(o, w)
+            e(o, v)
+            return o
+    return make
+
+
+#: the classes built through their slots (tests/test_fastparse.py checks they have no
+#: __post_init__, which this would skip)
+FAST_BUILT = (Span, ast.Number, ast.Name, ast.Pi, ast.Negate, Signed, ast.Chain, ast.Power,
+              ast.Call, ast.Param, ast.Modifier, ast.Point)
+_Number, _Name, _Pi, _Negate, _Signed, _Chain, _Power, _Call, _Param, _Modifier = map(
+    _maker, FAST_BUILT[1:-1]
+)
+
+
+def parse_fast(source: Source) -> ast.Program:
+    """Parse a whole file the fast way. Raises RsubError for the limits and string escapes
+    (exactly as lark's path), GiveUp for anything else that is not a well-formed file."""
+    with paused_gc():
+        try:
+            return _Parser(source).program()
+        except RecursionError:
+            raise GiveUp from None
+
+
+class paused_gc:
+    """``with paused_gc():`` — Python's cyclic garbage collector paused, for a parse: it makes
+    hundreds of thousands of small acyclic nodes, and each collection would walk all of them
+    again (about half of the parse time). Restored afterwards, as it was."""
+
+    __slots__ = ("enabled",)
+
+    def __enter__(self):
+        self.enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        if self.enabled:
+            gc.enable()
+
+
+class _Parser:
+    __slots__ = (
+        "depth",
+        "hi",
+        "k",
+        "line",
+        "lo",
+        "match",
+        "points",
+        "source",
+        "starts",
+        "te",
+        "text",
+        "ts",
+        "tv",
+    )
+
+    def __init__(self, source: Source):
+        self.source = source
+        self.text = text = source.text
+        starts = [0]
+        find = text.find
+        i = find("\n")
+        while i >= 0:
+            starts.append(i + 1)
+            i = find("\n", i + 1)
+        starts.append(len(text) + 1)  # a sentinel: the start of a line past the end
+        self.starts = starts
+        self.match = _TOKEN.match
+        self.k, self.ts, self.te, self.tv = "", 0, 0, ""
+        self.depth = 0
+        self.points = 0
+        self.line, self.lo, self.hi = 1, 0, starts[1]
+
+    # -- tokens
+    def advance(self) -> None:
+        """Read the next token into k (kind), ts..te (offsets) and tv (text)."""
+        m = self.match(self.text, self.te)
+        if m is None:
+            raise GiveUp
+        g = m.lastindex
+        if g is None:
+            self.k, self.ts, self.te, self.tv = "", m.end(), m.end(), ""
+            return
+        self.ts, self.te = m.span(g)
+        self.tv = v = m.group(g)
+        self.k = v if g == 1 else _WORD_KIND.get(v, "N") if g == 2 else _GROUP_KIND[g]
+
+    def tspan(self) -> Span:
+        """The span of the current token (span(), inlined)."""
+        start = self.ts
+        if not self.lo <= start < self.hi:
+            self.line = line = bisect_right(self.starts, start)
+            self.lo, self.hi = self.starts[line - 1], self.starts[line]
+        line = self.line
+        col = start - self.lo + 1
+        s = _new(Span)
+        a, b, c, d = _SPAN_SET
+        a(s, line)
+        b(s, col)
+        c(s, line)
+        d(s, col + self.te - start)
+        return s
+
+    def expect(self, kind: str) -> None:
+        if self.k != kind:
+            raise GiveUp
+        self.advance()
+
+    def name(self) -> tuple[str, Span]:
+        if self.k != "N":
+            raise GiveUp
+        v, sp = self.tv, self.tspan()
+        self.advance()
+        return v, sp
+
+    def open_paren(self) -> Span:
+        """The current '(' (lark counts it as it lexes it, whether or not it fits there)."""
+        sp = self.tspan()
+        self.depth += 1
+        if self.depth > MAX_NESTING:
+            raise nesting_error(self.source, sp)
+        self.advance()
+        return sp
+
+    def close_paren(self) -> Span:
+        if self.k != ")":
+            raise GiveUp
+        sp = self.tspan()
+        self.depth -= 1
+        self.advance()
+        return sp
+
+    # -- statements
+    def program(self) -> ast.Program:
+        out = []
+        add = out.append
+        self.advance()
+        while True:
+            k = self.k
+            if k == "":
+                return ast.Program(tuple(out))
+            start = self.tspan()
+            if k == "let" or k == "param":
+                self.advance()
+                name, nsp = self.name()
+                self.expect("=")
+                e = self.expr()
+                add(_Param(name, nsp, e, k == "param", _join(start, e.span)))
+            elif k == "profile":
+                add(self.profile(start))
+            elif k == "solid" or k == "surface":
+                add(self.shape(k, start))
+            elif k == "units":
+                self.advance()
+                unit, usp = self.name()
+                add(ast.Units(unit, usp, _join(start, usp)))
+            elif k == "export":
+                self.advance()
+                name, nsp = self.name()
+                if self.k != '"':
+                    raise GiveUp
+                tok, psp = self.tv, self.tspan()
+                self.advance()
+                if self.k not in _STATEMENT_OR_END:  # lark reduces only on a valid lookahead
+                    raise GiveUp
+                path = unquote(tok, psp.line, psp.column, self.source)
+                add(ast.Export(name, nsp, path, psp, _join(start, psp)))
+            else:
+                raise GiveUp
+
+    def shape(self, kind: str, start: Span) -> ast.ShapeDef:
+        self.advance()
+        name, nsp = self.name()
+        self.expect("=")
+        self.expect("revolve")
+        prof, psp = self.name()
+        opts = []
+        last = psp
+        while self.k in _OPTIONS:
+            key, ksp = self.k, self.tspan()
+            self.advance()
+            if key == "segments" or key == "levels":
+                e = self.expr()
+                opt = ast.Option(key, e, None, e.span, _join(ksp, e.span))
+            else:
+                if not (self.k == "N" or (key == "poles" and self.k == "pi")):
+                    raise GiveUp
+                word, wsp = self.tv, self.tspan()
+                self.advance()
+                opt = ast.Option(key, None, word, wsp, _join(ksp, wsp))
+            opts.append(opt)
+            last = opt.span
+        return ast.ShapeDef(kind, name, nsp, prof, psp, tuple(opts), _join(start, last))
+
+    def profile(self, start: Span) -> ast.ProfileDef:
+        self.advance()
+        name, nsp = self.name()
+        closed = self.k == "closed"
+        if closed:
+            self.advance()
+        self.expect("{")
+        items = []
+        add = items.append
+        simple = _SIMPLE_POINT.match
+        text = self.text
+        while True:
+            k = self.k
+            if k == "(":
+                m = simple(text, self.ts)
+                add(self.simple_point(m) if m is not None else self.point())
+            elif k == "}":
+                end = self.tspan()
+                self.advance()
+                return ast.ProfileDef(name, nsp, closed, tuple(items), _join(start, end))
+            elif k == "default":
+                dsp = self.tspan()
+                self.advance()
+                self.expect("tension")
+                e = self.expr()
+                add(ast.DefaultTension(e, _join(dsp, e.span)))
+            elif k == "circle":
+                add(self.circle())
+            else:
+                raise GiveUp
+
+    def simple_point(self, m: re.Match) -> ast.Point:
+        """The point matched by _SIMPLE_POINT (on one line), its modifiers if any."""
+        s, e = m.start(), m.end(5)
+        if not self.lo <= s < self.hi:
+            self.line = line = bisect_right(self.starts, s)
+            self.lo, self.hi = self.starts[line - 1], self.starts[line]
+        lo, line = self.lo, self.line
+        new, number, a, b, c, d = _new, ast.Number, *_SPAN_SET
+        na, nb, nc = _NUM_SET
+        coords = new(Span)
+        a(coords, line)
+        b(coords, s - lo + 1)
+        c(coords, line)
+        d(coords, e - lo + 1)
+        xt, zt = m.group(2, 4)
+        xs, zs = m.start(2), m.start(4)
+        col = xs - lo + 1
+        sp = new(Span)
+        a(sp, line)
+        b(sp, col)
+        c(sp, line)
+        d(sp, col + len(xt))
+        x = new(number)
+        na(x, float(xt))
+        nb(x, xt)
+        nc(x, sp)
+        col = zs - lo + 1
+        sp = new(Span)
+        a(sp, line)
+        b(sp, col)
+        c(sp, line)
+        d(sp, col + len(zt))
+        z = new(number)
+        na(z, float(zt))
+        nb(z, zt)
+        nc(z, sp)
+        minus = m.start(1)
+        if minus >= 0:
+            x = _Signed(1, x, _mk(line, minus - lo + 1, line, x.span.end_column))
+        minus = m.start(3)
+        if minus >= 0:
+            z = _Signed(1, z, _mk(line, minus - lo + 1, line, z.span.end_column))
+        ns, ne = m.span(6)
+        if ns < 0:
+            self.te = e
+            self.advance()
+            return self.finish_point(x, z, coords, coords)
+        # the next token, read with the point, is '(' or '}': no modifiers, a valid lookahead
+        self.ts, self.te = ns, ne
+        self.k = self.tv = m.group(6)
+        self.points += 1
+        if self.points > MAX_POINTS:
+            raise point_limit_error(self.source, coords)
+        p = new(ast.Point)
+        a, b, c, d, e = _POINT_SET
+        a(p, x)
+        b(p, z)
+        c(p, ())
+        d(p, coords)
+        e(p, coords)
+        return p
+
+    def point(self) -> ast.Point:
+        first = self.open_paren()
+        x = self.expr()
+        self.expect(",")
+        z = self.expr()
+        close = self.close_paren()
+        coords = _join(first, close)
+        return self.finish_point(x, z, coords, first)
+
+    def finish_point(self, x, z, coords: Span, first: Span) -> ast.Point:
+        mods = ()
+        sharp = False
+        while True:
+            k = self.k
+            if k == "sharp":
+                sp = self.tspan()
+                mods += (_Modifier("sharp", None, sp),)
+                sharp = True
+                self.advance()
+            elif k == "tension":
+                sp = self.tspan()
+                self.advance()
+                e = self.expr()
+                mods += (_Modifier("tension", e, _join(sp, e.span)),)
+            else:
+                break
+        if k not in _AFTER_POINT:  # lark reduces the point only on a valid lookahead
+            raise GiveUp
+        self.points += 3 if sharp else 1
+        if self.points > MAX_POINTS:
+            raise point_limit_error(self.source, coords)
+        span = _join(first, mods[-1].span) if mods else coords
+        p = _new(ast.Point)
+        a, b, c, d, e = _POINT_SET
+        a(p, x)
+        b(p, z)
+        c(p, mods)
+        d(p, span)
+        e(p, coords)
+        return p
+
+    def circle(self) -> ast.Circle:
+        start = self.tspan()
+        self.advance()
+        self.expect("center")
+        if self.k != "(":
+            raise GiveUp
+        self.open_paren()
+        cx = self.expr()
+        self.expect(",")
+        cz = self.expr()
+        self.close_paren()
+        self.expect("radius")
+        r = self.expr()
+        self.expect("points")
+        n = self.expr()
+        return ast.Circle(cx, cz, r, n, _join(start, n.span))
+
+    # -- expressions: a sum of products of power chains of signed atoms, kept flat
+    def expr(self):
+        """``sum: product ((+|-) product)*``, ``product: power ((*|/) power)*``, ``power: signed
+        (^ signed)*``, ``signed: -* atom``, in one frame (a parenthesis costs two: this and
+        atom), each level a Chain, a Power or a Signed only when it has operators."""
+        sfirst = srest = sop = None
+        while True:
+            pfirst = prest = pop = None
+            while True:
+                items = None
+                while True:
+                    if self.k == "-":
+                        start = self.tspan()
+                        count = 0
+                        while self.k == "-":
+                            count += 1
+                            self.advance()
+                        a = self.atom()
+                        x = _Signed(count, a, _join(start, a.span))
+                    else:
+                        x = self.atom()
+                    if self.k != "^":
+                        break
+                    self.advance()
+                    if items is None:
+                        items = [x]
+                    else:
+                        items.append(x)
+                if items is not None:
+                    items.append(x)
+                    x = _Power(
+                        tuple((e.count, e.operand) if type(e) is Signed else (0, e)
+                              for e in items),
+                        _join(items[0].span, x.span),
+                    )
+                if pfirst is None:
+                    pfirst = x
+                else:
+                    prest.append((pop, x))
+                k = self.k
+                if k != "*" and k != "/":
+                    break
+                if prest is None:
+                    prest = []
+                k = self.steps(_PRODUCT_STEP, prest)
+                if k != "*" and k != "/":
+                    break
+                pop = k
+                self.advance()
+            if prest:
+                x = _Chain(pfirst, tuple(prest), _join(pfirst.span, prest[-1][1].span))
+            else:
+                x = pfirst
+            if sfirst is None:
+                sfirst = x
+            else:
+                srest.append((sop, x))
+            k = self.k
+            if k != "+" and k != "-":
+                break
+            if srest is None:
+                srest = []
+            k = self.steps(_SUM_STEP, srest)
+            if k != "+" and k != "-":
+                break
+            sop = k
+            self.advance()
+        if srest:
+            return _Chain(sfirst, tuple(srest), _join(sfirst.span, srest[-1][1].span))
+        return sfirst
+
+    def steps(self, step, rest: list) -> str:
+        """From the current token, an operator: the run of ``operator operand`` steps whose
+        operand is a lone number or name, each read in one match (`step` is _SUM_STEP or
+        _PRODUCT_STEP), appended to ``rest``; returns the kind of the token after them."""
+        text, pos, end = self.text, self.ts, -1
+        lo, hi, line = self.lo, self.hi, self.line
+        new, number, name, add = _new, ast.Number, ast.Name, rest.append
+        a, b, c, d = _SPAN_SET
+        na, nb, nc = _NUM_SET
+        ma, mb = _NAME_SET
+        while (m := step(text, pos)) is not None:
+            op, num, word = m.groups()
+            if num is None:
+                if word in _WORD_KIND:
+                    break
+                s = m.start(3)
+                e = s + len(word)
+            else:
+                s = m.start(2)
+                e = s + len(num)
+            if not lo <= s < hi:
+                line = bisect_right(self.starts, s)
+                lo, hi = self.starts[line - 1], self.starts[line]
+            col = s - lo + 1
+            sp = new(Span)
+            a(sp, line)
+            b(sp, col)
+            c(sp, line)
+            d(sp, col + e - s)
+            if num is None:
+                n = new(name)
+                ma(n, word)
+                mb(n, sp)
+            else:
+                n = new(number)
+                na(n, float(num))
+                nb(n, num)
+                nc(n, sp)
+            add((op, n))
+            pos, end = m.end(), e
+        self.lo, self.hi, self.line = lo, hi, line
+        if end >= 0:
+            self.te = end
+            self.advance()
+        return self.k
+
+    def atom(self):
+        k = self.k
+        if k == "0" or k == "N":  # the common case, inlined: a number or a name
+            s, t = self.ts, self.tv
+            if not self.lo <= s < self.hi:
+                self.line = line = bisect_right(self.starts, s)
+                self.lo, self.hi = self.starts[line - 1], self.starts[line]
+            line = self.line
+            col = s - self.lo + 1
+            sp = _new(Span)
+            a, b, c, d = _SPAN_SET
+            a(sp, line)
+            b(sp, col)
+            c(sp, line)
+            d(sp, col + self.te - s)
+            self.advance()
+            if k == "N":
+                n = _new(ast.Name)
+                a, b = _NAME_SET
+                a(n, t)
+                b(n, sp)
+                return n
+            n = _new(ast.Number)
+            a, b, c = _NUM_SET
+            a(n, float(t))
+            b(n, t)
+            c(n, sp)
+            return n
+        if k == "(":
+            first = self.open_paren()
+            inner = self.expr()
+            close = self.close_paren()
+            span = _join(first, close)
+            if type(inner) is Signed:  # a parenthesised negation is an ordinary operand
+                return _Negate(inner.count, inner.operand, span)
+            return _relocated(inner, span)  # located at its parentheses
+        if k == "pi":
+            sp = self.tspan()
+            self.advance()
+            return _Pi(sp)
+        if k == "F":
+            func, fsp = self.tv, self.tspan()
+            self.advance()
+            if self.k != "(":
+                raise GiveUp
+            self.open_paren()
+            args = []
+            if self.k != ")":
+                args.append(self.expr())
+                while self.k == ",":
+                    self.advance()
+                    args.append(self.expr())
+            close = self.close_paren()
+            return _Call(func, tuple(args), _join(fsp, close), fsp)
+        raise GiveUp
+
+
+def _mk(line: int, col: int, end_line: int, end_col: int) -> Span:
+    s = _new(Span)
+    a, b, c, d = _SPAN_SET
+    a(s, line)
+    b(s, col)
+    c(s, end_line)
+    d(s, end_col)
+    return s
+
+
+def _join(first: Span, last: Span) -> Span:
+    s = _new(Span)
+    a, b, c, d = _SPAN_SET
+    a(s, first.line)
+    b(s, first.column)
+    c(s, last.end_line)
+    d(s, last.end_column)
+    return s
+
+
+def token_count(text: str) -> int:
+    """How many tokens the text holds, up to the first character that starts none (for the
+    benchmark's µs per token)."""
+    n, pos, match = 0, 0, _TOKEN.match
+    while (m := match(text, pos)) is not None and m.lastindex is not None:
+        n += 1
+        pos = m.end()
+    return n
+
+
+def _relocated(node, span: Span):
+    """``dataclasses.replace(node, span=span)``, as lark's path does for a group, without its
+    cost (a parenthesised number or name is common)."""
+    cls = type(node)
+    if cls is ast.Number:
+        return _Number(node.value, node.text, span)
+    if cls is ast.Name:
+        return _Name(node.id, span)
+    if cls is ast.Chain:
+        return _Chain(node.first, node.rest, span)
+    if cls is ast.Power:
+        return _Power(node.items, span)
+    if cls is ast.Call:
+        return _Call(node.func, node.args, span, node.func_span)
+    return dataclasses.replace(node, span=span)
