@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/render.py
 	$(PY) benchmarks/kernel_speed.py
 	$(PY) benchmarks/text_formats.py
+	$(PY) benchmarks/parser_speed.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

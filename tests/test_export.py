@@ -170,7 +170,7 @@ def test_3mf_carries_units_and_the_mesh(results):
 
 BIG = """
 profile tube closed { circle center (30, 0) radius 10 points 8 }
-solid torus = revolve tube segments 16 levels 5
+solid torus = revolve tube segments 16 levels 6
 """
 
 

@@ -77,10 +77,10 @@ def test_grammar_cache_in_a_folder_others_can_write_is_never_loaded(tmp_path):
     subprocess.run([sys.executable, "-c", code], check=True)
     env = dict(os.environ, XDG_CACHE_HOME=str(cache))
     m = tmp_path / "m.rsub"
-    m.write_text(ONE)
+    m.write_text(ONE + "let x = 1 @\n")  # a syntax error: lark's parser (and its cache) is used
     out = subprocess.run([sys.executable, "-m", "revsub", "check", str(m)], env=env,
                          capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
+    assert out.returncode == 2 and "unexpected character '@'" in out.stderr, out.stderr
     assert not marker.exists()
     # a private folder of the user's own is used, and a planted file in it is replaced
     os.chmod(cache / "revsub", 0o700)
@@ -88,7 +88,7 @@ def test_grammar_cache_in_a_folder_others_can_write_is_never_loaded(tmp_path):
     os.chmod(planted, 0o666)
     out = subprocess.run([sys.executable, "-m", "revsub", "check", str(m)], env=env,
                          capture_output=True, text=True)
-    assert out.returncode == 0 and not marker.exists()
+    assert out.returncode == 2 and not marker.exists()
     assert not planted.stat().st_mode & 0o022
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import tempfile
 import time
 from collections.abc import Callable
@@ -51,6 +52,22 @@ def remove_stale(folder: str, now: float | None = None) -> int:
     return removed
 
 
+@contextlib.contextmanager
+def _no_interrupts():
+    """Hold back the signals that unwind revsub (Ctrl-C, SIGTERM, ...) for a few instructions:
+    a temporary file must not be created without being recorded for removal."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1,
+            signal.SIGUSR2}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def _fsync_folder(folder: str) -> None:
     with contextlib.suppress(OSError):  # make the rename itself durable
         dfd = os.open(folder, os.O_RDONLY)
@@ -82,9 +99,10 @@ class Staging:
         """A new empty temporary file in ``path``'s folder, to be renamed to ``path``."""
         folder = os.path.dirname(os.path.abspath(path))
         remove_stale(folder)
-        fd, tmp = tempfile.mkstemp(prefix=PREFIX, suffix=SUFFIX, dir=folder)
-        os.close(fd)
-        self._files.append((tmp, path))
+        with _no_interrupts():  # created and recorded together, or not at all
+            fd, tmp = tempfile.mkstemp(prefix=PREFIX, suffix=SUFFIX, dir=folder)
+            os.close(fd)
+            self._files.append((tmp, path))
         return tmp
 
     def commit(self) -> None:
@@ -95,10 +113,11 @@ class Staging:
             with open(tmp, "rb+") as fh:
                 os.fsync(fh.fileno())
         folders = set()
-        for tmp, path in self._files:
-            os.replace(tmp, path)
-            folders.add(os.path.dirname(os.path.abspath(path)))
-        self._files = []
+        with _no_interrupts():  # every rename done and recorded, or none
+            for tmp, path in self._files:
+                os.replace(tmp, path)
+                folders.add(os.path.dirname(os.path.abspath(path)))
+            self._files = []
         for folder in folders:
             _fsync_folder(folder)
 
