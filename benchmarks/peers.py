@@ -33,7 +33,8 @@ limit profile at level `REFERENCE_LEVEL` as a dense polyline (`Polyline`), whose
 is measured and printed. `verify` checks the measurement against a closed form first.
 
 Times: the whole process writing the binary STL (start-up and imports included), best of
-``--repeat`` fresh runs (3 for a peer whose run takes more than `SLOW` seconds). The searches run
+``--repeat`` fresh runs (3 for a peer whose run takes more than `SLOW` seconds, 1 above
+`VERY_SLOW`). The searches run
 in persistent processes where a peer allows it (build123d, Blender) and are not timed.
 """
 
@@ -73,6 +74,8 @@ REFERENCE_LEVEL = 12
 GRID = 5e-8
 #: a peer whose single run takes longer than this many seconds is timed 3 times, not --repeat
 SLOW = 5.0
+#: ... and once if it takes longer than this
+VERY_SLOW = 30.0
 MILLION = 1_048_576
 PEERS = ("revsub", "openscad", "build123d", "blender")
 
@@ -565,10 +568,14 @@ def peer_blender(model: Model, bound: float, tmp: Path, setting: dict | None = N
 
 
 def million_build123d(model: Model, tmp: Path, worker: Worker) -> dict:
-    """The build123d tolerance whose torus comes nearest 1,048,576 triangles (bisection)."""
+    """The build123d tolerance whose torus comes nearest 1,048,576 triangles. The count goes
+    about as 1/tolerance: from a small mesh, one step to the million, one more if needed (each
+    million-triangle try takes minutes)."""
     out = tmp / "build123d.stl"
-    tol, best = 1.3e-5, None  # about 1M triangles; each try takes tens of seconds
-    for _ in range(4):  # the count goes about as 1/tolerance
+    worker(build123d_request(model, 1e-3, 0.5, out))
+    n = int(np.frombuffer(out.read_bytes()[80:84], "<u4")[0])
+    tol, best = 1e-3 * n / MILLION, None
+    for _ in range(2):
         worker(build123d_request(model, tol, 0.5, out))
         n = int(np.frombuffer(out.read_bytes()[80:84], "<u4")[0])
         if best is None or abs(n - MILLION) < abs(best[1] - MILLION):
@@ -583,9 +590,16 @@ def million_build123d(model: Model, tmp: Path, worker: Worker) -> dict:
 
 
 def timed(choice: Choice, model: Model, repeat: int) -> Choice:
-    """Run the choice's whole process best-of-repeat (3 if slow), then measure what it wrote."""
+    """Run the choice's whole process best-of-repeat (3 if slow, 1 if very slow), then measure
+    what it wrote."""
     times = []
-    while len(times) < (repeat if not times or times[0] <= SLOW else min(repeat, 3)):
+
+    def runs():
+        if not times or times[0] <= SLOW:
+            return repeat
+        return 1 if times[0] > VERY_SLOW else min(repeat, 3)
+
+    while len(times) < runs():
         t = time.perf_counter()
         subprocess.run(choice.command, check=True, capture_output=True, env=ENV)
         times.append(time.perf_counter() - t)
@@ -737,7 +751,9 @@ def run(args) -> dict:
             if "blender" in found else None
         if b123 and "vase" in [m.name for m in models]:
             result["notes"].append(_spline_error(models[2], tmp))
-        jobs = [(m, b, None) for m in models for b in BOUNDS] + [(models[1], None, MILLION)]
+        jobs = [(m, b, None) for m in models for b in BOUNDS if m.name in args.models]
+        if not args.no_million:
+            jobs.append((models[1], None, MILLION))
         for model, bound, million in jobs:
             row = {"model": model.name, "bound": bound, "size": model.size, "peers": {}}
             if million:
@@ -758,12 +774,17 @@ def run(args) -> dict:
                     "setting": choice.setting, "search seconds": time.perf_counter() - t0,
                 }
             result["rows"].append(row)
+            if args.save:
+                Path(args.save).write_text(json.dumps(result, indent=1, default=float))
             if not args.json:
                 print(f"  ... {model.name} {row['bound']} done", file=sys.stderr, flush=True)
         for w in (b123, blend):
             if w:
                 w.close()
-        sphere_setting = result["rows"][0]["peers"]["revsub"]["setting"]
+        sphere_setting = {"levels": 0, "m": 56, "n": 52}  # the sphere at 1e-3 (as found)
+        for row in result["rows"]:
+            if row["model"] == "sphere" and row["bound"] == BOUNDS[0]:
+                sphere_setting = row["peers"]["revsub"].get("setting", sphere_setting)
         result["startup"] = startup(tmp, models[0], sphere_setting, args.repeat)
     result["benchmark seconds"] = time.perf_counter() - t_start
     return result
@@ -884,6 +905,10 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7, help="fresh runs timed per row (best of)")
     ap.add_argument("--json", action="store_true", help="print one JSON object, no tables")
     ap.add_argument("--skip", nargs="*", default=[], choices=PEERS[1:], help="peers to leave out")
+    ap.add_argument("--models", nargs="*", default=["sphere", "torus", "vase"],
+                    choices=["sphere", "torus", "vase"], help="models to run (all by default)")
+    ap.add_argument("--no-million", action="store_true", help="leave out the 1M-torus row")
+    ap.add_argument("--save", metavar="FILE", help="write the JSON after every row")
     args = ap.parse_args()
     res = run(args)
     if args.json:
