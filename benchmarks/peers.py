@@ -538,7 +538,10 @@ def peer_build123d(model: Model, bound: float, tmp: Path, setting: dict | None =
     return Choice(setting, _json_command(PY, "build123d_peer.py", req, tmp, "build123d"), out)
 
 
-def blender_request(model: Model, a: int, b, out: Path) -> dict:
+def blender_request(model: Model, a: int, b, out: Path, spin: bool = False) -> dict:
+    if spin:  # a closed profile polygon spun (the torus primitive stops at 256 × 256)
+        return {"model": "polygon", "points": profile_polygon(model, b).tolist(), "steps": a,
+                "closed": True, "out": str(out)}
     if model.name == "sphere":
         return {"model": "sphere", "R": 10.0, "u": a, "v": b, "out": str(out)}
     if model.name == "torus":
@@ -563,7 +566,8 @@ def peer_blender(model: Model, bound: float, tmp: Path, setting: dict | None = N
         setting = {"segments": found[0], "profile": found[1]}
         if model.name == "vase":
             setting["points"] = len(profile_polygon(model, found[1]))
-    req = blender_request(model, setting["segments"], setting["profile"], out)
+    req = blender_request(model, setting["segments"], setting["profile"], out,
+                          setting.get("spin", False))
     return Choice(setting, _json_command(python, "blender_peer.py", req, tmp, "blender"), out)
 
 
@@ -795,7 +799,7 @@ def _choose(peer, model, bound, million, sub, b123, blend, found) -> Choice:
         setting = {
             "revsub": {"levels": 6, "m": 16, "n": 8},
             "openscad": {"fn": 1024, "profile": 512, "points": 512},
-            "blender": {"segments": 1024, "profile": 512},
+            "blender": {"segments": 1024, "profile": 512, "spin": True},
         }.get(peer)
         if peer == "build123d":
             setting = million_build123d(model, sub, b123)

@@ -10,9 +10,10 @@ A request is ``{"model": ..., "out": PATH, ...}``:
 - ``"sphere"``, ``R``, ``u``, ``v``: the UV sphere primitive (``u`` segments around the axis,
   ``v`` rings from pole to pole);
 - ``"torus"``, ``R``, ``r``, ``major``, ``minor``: the torus primitive;
-- ``"polygon"``, ``points`` [[x, z], ...] (a profile from axis to axis), ``steps``: the profile
-  polyline spun about the z axis by ``bmesh.ops.spin`` (what the Screw modifier does), the
-  copies of the poles merged.
+- ``"polygon"``, ``points`` [[x, z], ...] (a profile from axis to axis, or with ``"closed":
+  true`` a closed one), ``steps``: the profile polyline spun about the z axis by
+  ``bmesh.ops.spin`` (what the Screw modifier does), the copies of the poles merged. (The torus
+  primitive stops at 256 segments each way: the million-triangle torus is spun.)
 
 Quads are split along their shorter diagonal (the Triangulate modifier's default) and the
 triangles written by Blender's STL exporter. The reply (stdout, one JSON line) gives the count.
@@ -46,7 +47,8 @@ def build(req: dict) -> bmesh.types.BMesh:
         bpy.data.objects.remove(obj)
     elif model == "polygon":
         verts = [bm.verts.new((x, 0.0, z)) for x, z in req["points"]]
-        edges = [bm.edges.new(pair) for pair in itertools.pairwise(verts)]
+        ring = [*verts, verts[0]] if req.get("closed") else verts
+        edges = [bm.edges.new(pair) for pair in itertools.pairwise(ring)]
         bmesh.ops.spin(
             bm,
             geom=verts + edges,
