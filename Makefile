@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo docs test bench lint clean vsix
+.PHONY: demo docs test bench lint clean vsix peers bench-peers
 
 $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: creating $(VENV) with $$($(PYTHON) --version)"
@@ -40,6 +40,14 @@ bench: $(STAMP)
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
+
+# The peers of benchmarks/peers.py: Debian's openscad (apt) and Blender as bpy in .peers/bpy-venv.
+peers:
+	sh benchmarks/peers/install.sh
+
+# revsub beside OpenSCAD, build123d and Blender at the same accuracy (about 15 minutes).
+bench-peers: $(STAMP)
+	$(PY) benchmarks/peers.py --no-million
 
 # The VS Code extension (editors/vscode) as out/revsub-0.1.0.vsix; needs Node.js >= 20 and npm.
 vsix:

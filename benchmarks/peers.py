@@ -386,13 +386,18 @@ def _write(path: Path, text: str) -> Path:
 
 
 def revsub_settings(model: Model, bound: float) -> dict:
-    """revsub's settings for the bound: the hook for ``--tolerance E``.
+    """revsub's settings for the bound: ``--tolerance E`` with E the bound in mm (revsub picks
+    the profile samples and the ring count itself; the model's ``segments m`` is left out so
+    that the ring count is free). ``REVSUB_PEERS_LEVELS=1`` searches uniform levels instead, as
+    before ``--tolerance`` existed (`revsub_levels_settings`)."""
+    if os.environ.get("REVSUB_PEERS_LEVELS") != "1":
+        return {"tolerance": bound * model.size}
+    return revsub_levels_settings(model, bound)
 
-    revsub has only uniform refinement today, so this searches the fewest triangles over levels
-    K and segments m (and the circle's points n), measuring each mesh in process. Once
-    ``revsub build --tolerance E`` exists this becomes ``return {"tolerance": bound *
-    model.size}`` and `revsub_command` passes it on.
-    """
+
+def revsub_levels_settings(model: Model, bound: float) -> dict:
+    """The fewest triangles over levels K and segments m (and the circle's points n), each
+    mesh measured in process: revsub with uniform refinement."""
     circle = bool(model.curve_radius)
     step = 1 if model.name == "torus" else 2  # the π-revolve needs even segments and points
     best = None
@@ -426,7 +431,10 @@ def revsub_settings(model: Model, bound: float) -> dict:
 
 
 def revsub_command(model: Model, setting: dict, out: Path, tmp: Path) -> list[str]:
-    src = _write(tmp / f"{model.name}.rsub", model.rsub)
+    text = model.rsub
+    if "tolerance" in setting:  # the ring count is revsub's to choose
+        text = re.sub(r" segments \w+", "", text)
+    src = _write(tmp / f"{model.name}.rsub", text)
     cmd = [PY, "-m", "revsub", "build", str(src), "-o", str(out)]
     if "tolerance" in setting:
         return [*cmd, "--tolerance", repr(setting["tolerance"])]
