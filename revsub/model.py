@@ -499,7 +499,7 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
         return None
     shape = Shape(
         spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec,
-        tolerance,
+        tolerance if tolerance is not None else spec.tolerance,  # --tolerance overrides
     )
     try:
         shape.size  # noqa: B018 (computed from topology; cached)

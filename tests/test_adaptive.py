@@ -147,3 +147,22 @@ def test_the_command_line_tolerance(tmp_path):
     p = subprocess.run([*run, "build", str(vase), "--tolerance", "1e-300", "-o",
                         str(tmp_path / "v.stl")], capture_output=True, text=True)
     assert p.returncode == 2 and "tolerance is too small" in p.stderr
+
+
+def test_the_tolerance_option_of_the_language():
+    """`tolerance E` is a revolve option; `tolerance` stays a name everywhere else (a v1 model
+    may call a param so); --tolerance on the command line overrides it, --levels too."""
+    from revsub.lang.source import Source
+    from revsub.model import load
+
+    text = ("param tolerance = 0.02\n"
+            "profile body { (0, 0) (16, 0) sharp (26, 15) tension 4 (12, 35) (20, 50) sharp "
+            "(0, 50) }\nsolid vase = revolve body tolerance tolerance\n")
+    shape = load(Source("<t>", text)).shapes["vase"]
+    assert shape.tolerance == 0.02
+    finer = load(Source("<t>", text), tolerance=0.002).shapes["vase"]
+    assert finer.tolerance == 0.002 and finer.size[1] > shape.size[1]
+    levels = load(Source("<t>", text), levels=2).shapes["vase"]
+    assert levels.tolerance is None and levels.levels == 2
+    assert load(Source("<t>", text), overrides={"tolerance": 0.05}).shapes["vase"].size[1] < \
+        shape.size[1]

@@ -252,4 +252,5 @@ def test_the_grammar_agrees_with_the_vocabulary():
     assert set(func) == v.FUNCTIONS
     assert v.KEYWORDS <= literals
     assert set(v.OPTIONS) <= literals and set(v.STATEMENTS) <= literals
-    assert literals <= v.KEYWORDS, literals - v.KEYWORDS
+    assert literals <= v.KEYWORDS | v.CONTEXTUAL, literals - v.KEYWORDS - v.CONTEXTUAL
+    assert not v.CONTEXTUAL & v.KEYWORDS

@@ -91,6 +91,7 @@ class ShapeSpec:
     span: Span
     spans: dict = field(default_factory=dict, compare=False)  # option name → value span
     causes: frozenset = frozenset()  # overridden params its options depend on
+    tolerance: float | None = None  # instead of levels: the mesh's distance from the surface
 
 
 @dataclass(frozen=True)
@@ -525,8 +526,24 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
     if "levels" in opts:
         levels = _whole(opts["levels"].expr, env, d, "levels", 0, MAX_LEVELS)
         ok &= levels is not None
+    tolerance = None
+    if "tolerance" in opts:
+        o = opts["tolerance"]
+        tolerance = _value(o.expr, env, d)
+        if tolerance is not None and not tolerance > 0:
+            d.add(o.value_span, f"tolerance must be a positive length (got {_fmt(tolerance)})",
+                  env.causes_of(o.expr))
+            tolerance = None
+        ok &= tolerance is not None
+        if "levels" in opts:
+            first, second = sorted((opts["levels"], o), key=lambda x: (x.span.line,
+                                                                        x.span.column))
+            d.add(second.span, f"'{second.name}' and '{first.name}' ask for the mesh in two ways: "
+                               "give levels (rounds of subdivision) or tolerance (the largest "
+                               "distance from the exact surface)")
+            ok = False
     if levels_override is not None:
-        levels = levels_override
+        levels, tolerance = levels_override, None  # --levels asks for levels
     words = {k: opts[k].word if k in opts else OPTION_WORDS[k][0] for k in OPTION_WORDS}
     if not ok or any(w not in OPTION_WORDS[k] for k, w in words.items()):
         return None
@@ -543,6 +560,7 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
         st.span,
         spans,
         causes,
+        tolerance,
     )
 
 

@@ -156,6 +156,9 @@ class _Build:
     def segments_opt(self, c):
         return self._option(c, word=False)
 
+    def tolerance_opt(self, c):
+        return self._option(c, word=False)
+
     def levels_opt(self, c):
         return self._option(c, word=False)
 

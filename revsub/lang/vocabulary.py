@@ -18,8 +18,11 @@ FUNCTIONS = frozenset(
 )
 #: statements, as a user writes them
 STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
+#: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
+#: version-1 model that uses one as a name keeps working
+CONTEXTUAL = frozenset(("tolerance",))
 #: revolve options that take a number
-NUMBER_OPTIONS = ("segments", "levels")
+NUMBER_OPTIONS = ("segments", "levels", "tolerance")
 #: revolve options that take a word, with their words (the first is the default)
 OPTION_WORDS = {
     "poles": ("pi", "interpolate"),

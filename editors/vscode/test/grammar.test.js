@@ -273,7 +273,8 @@ test("every keyword of the contract is in the grammar and highlighted in the sam
   const lark = fs.readFileSync(path.join(REPO, 'grammar', 'revsub.lark'), 'utf8').replace(/\/\/.*$/gm, '');
   const literals = new Set([...lark.matchAll(/"([a-z_]+)"/g)].map((m) => m[1]));
   const funcs = lark.match(/FUNC[^:]*:\s*\/\(([^)]*)\)/)[1].split('|');
-  assert.deepEqual([...literals].filter((w) => !V1_KEYWORDS.includes(w)), [], 'a lark keyword missing from this test');
+  // version-2 words enter the grammar as they are built (contextual keywords)
+  assert.deepEqual([...literals].filter((w) => !V1_KEYWORDS.includes(w) && !V2_KEYWORDS.includes(w)), [], 'a lark keyword missing from this test');
   assert.deepEqual(V1_KEYWORDS.filter((w) => !literals.has(w)), [], 'a contract keyword missing from revsub.lark');
   assert.deepEqual([...funcs].sort(), [...FUNCTIONS].sort());
 
