@@ -294,6 +294,8 @@ def _row(result) -> dict:
         "volume": rep.volume if shape.kind == "solid" else None,
         "area": rep.area,
         "bbox": [list(rep.bbox[0]), list(rep.bbox[1])],
+        "limit_volume": shape.limit_measures[0] if shape.kind == "solid" else None,
+        "limit_area": shape.limit_measures[1],
     }
 
 
@@ -326,14 +328,18 @@ def _cmd_check(args) -> int:
             ("triangles", f"{row['triangles']:,}"),
             ("watertight", "yes" if row["watertight"] else "no"),
             ("genus", "-" if row["genus"] is None else str(row["genus"])),
-            ("volume", "-" if row["volume"] is None else _num(row["volume"])),
-            ("area", _num(row["area"])),
+            ("volume (mesh)", "-" if row["volume"] is None else _num(row["volume"])),
+            ("area (mesh)", _num(row["area"])),
+            ("limit volume", "-" if row["limit_volume"] is None else _num(row["limit_volume"])),
+            ("limit area", _num(row["limit_area"])),
             ("bounding box",
              f"({', '.join(_num(x) for x in lo)}) .. ({', '.join(_num(x) for x in hi)})"),
         ]
         print(f"{row['name']}:")
         for k, v in lines:
             print(f"  {k:<15} {v}")
+    if results:
+        print("(volume and area are the mesh's; the limit ones are the exact surface's)")
     if not model.shapes:
         print(f"{_shown(args.file)}: no solids or surfaces")
     return EXIT_OK

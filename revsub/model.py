@@ -96,6 +96,19 @@ class Shape:
         return revolve_size(self.profile.points, self.segments, self.levels, limit=self.limit,
                             **self._args())
 
+    @cached_property
+    def limit_measures(self) -> tuple[float | None, float]:
+        """(volume or None for a surface, area) of the exact limit surface, not of a mesh, to
+        about 1e-12 relative (`revsub.kernel.profile.limit_measures`; a circle's formulas)."""
+        from .kernel.profile import limit_measures
+
+        c = self.profile.spec.circle
+        if c is not None:  # the exact sphere or torus
+            if self.profile.kind == "axis":
+                return 4.0 / 3.0 * np.pi * c.radius**3, 4.0 * np.pi * c.radius**2
+            return (2.0 * np.pi**2 * c.cx * c.radius**2, 4.0 * np.pi**2 * c.cx * c.radius)
+        return limit_measures(self.profile.points, self.profile.tensions, **self._args())
+
     def mesh(self):
         """The subdivided surface, a `revsub.kernel.RevolvedMesh`."""
         if self.tolerance is not None:

@@ -61,7 +61,7 @@ def test_check_json_has_exactly_the_contract_fields(two):
     data = json.loads(out)
     assert set(data) == {"solids", "surfaces"}
     fields = {"name", "kind", "vertices", "triangles", "watertight", "genus", "volume", "area",
-              "bbox"}
+              "bbox", "limit_volume", "limit_area"}  # the last two: contract 7.7
     (ball,), (lip,) = data["solids"], data["surfaces"]
     assert set(ball) == fields and set(lip) == fields
     assert ball["name"] == "ball" and ball["watertight"] is True and ball["genus"] == 0
@@ -69,6 +69,10 @@ def test_check_json_has_exactly_the_contract_fields(two):
     # the sphere: vertices on the exact surface, so the polyhedral volume is a bit smaller
     assert ball["volume"] == pytest.approx(4 / 3 * np.pi * 1000, rel=2e-2)
     assert ball["volume"] < 4 / 3 * np.pi * 1000
+    # the exact surface's own measures (contract 7.7)
+    assert ball["limit_volume"] == pytest.approx(4 / 3 * np.pi * 1000, rel=1e-12)
+    assert ball["limit_area"] == pytest.approx(4 * np.pi * 100, rel=1e-12)
+    assert lip["limit_volume"] is None and lip["limit_area"] > 0
     lo, hi = ball["bbox"]
     assert hi[2] == pytest.approx(10, abs=1e-12) and lo[2] == pytest.approx(-10, abs=1e-12)
     model = load(Source.from_file(str(two)))

@@ -179,3 +179,23 @@ def test_pure_numpy():
         elif isinstance(node, ast.ImportFrom):
             names.add("." if node.level else node.module.split(".")[0])
     assert names <= {"numpy", ".", "__future__"}
+
+
+@pytest.mark.parametrize("name, make, kind, volume, area", [
+    ("sphere", lambda: shapes.half_circle(8, 10.0), "axis", 4 / 3 * np.pi * 1000,
+     4 * np.pi * 100),
+    ("torus", lambda: shapes.circle(8, 30.0, 10.0), "closed", 2 * np.pi**2 * 30 * 100,
+     4 * np.pi**2 * 300),
+    ("cylinder", lambda: shapes.cylinder(1.5, 2.0), "axis", np.pi * 2.25 * 2,
+     2 * np.pi * 1.5 * 2 + 2 * np.pi * 2.25),
+    ("cone", lambda: shapes.cone(1.0, 2.0), "axis", np.pi * 2 / 3,
+     np.pi * np.sqrt(5) + np.pi),
+])
+def test_limit_measures_are_the_exact_surfaces(name, make, kind, volume, area):
+    """The limit surface's volume and area (Richardson on two fine levels of exact limit
+    points) against the formulas, to 1e-9 relative or better."""
+    from revsub.kernel.profile import limit_measures
+
+    p, t = make()
+    v, a = limit_measures(p, t, kind=kind, poles="pi", ends="interpolate")
+    assert v == pytest.approx(volume, rel=1e-12) and a == pytest.approx(area, rel=1e-12)

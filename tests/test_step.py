@@ -448,3 +448,15 @@ def test_extreme_tensions_fit_within_the_tolerance(tmp_path, tension):
     assert info["max_deviation"] <= 1e-8 * info["size"]
     stats = step_stats(read_step(str(path)))
     assert stats["solids"] == 1 and stats["valid"]
+
+
+@pytest.mark.parametrize("name", ["vase", "goblet", "pawn", "bottle"])
+def test_limit_measures_agree_with_the_smooth_brep(name):
+    """`check`'s limit_volume and limit_area (revsub's own extrapolation from exact limit
+    points) against OCC's Gauss-Kronrod measures of the smooth B-rep (fitted to 1e-8 of the
+    size): two independent computations of the exact surface's measures."""
+    shape = example(name)
+    v, a = shape.limit_measures
+    stats = step_stats(occ_shape(shape)[0])
+    assert v == pytest.approx(stats["volume"], rel=1e-9)
+    assert a == pytest.approx(stats["area"], rel=1e-9)

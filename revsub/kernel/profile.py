@@ -47,3 +47,46 @@ def limit_profile(points, tensions, *, kind: str, poles: str, ends: str, levels:
     corners = [int(index[c]) for c in layout.corners if keep[c]]
     corners = [i for i in corners if kind == "closed" or 0 < i < last]
     return samples, params, sorted(set(corners))
+
+
+def polygon_measures(samples: np.ndarray, *, closed: bool) -> tuple[float, float]:
+    """(volume, area) of the solid and surface swept by revolving a polygon of (x, z) points
+    (T, 2) float64 about the z axis: each segment sweeps a frustum, V = π Σ (x₀² + x₀x₁ + x₁²)/3
+    · Δz (closed along the axis for an open polygon, whose ends are then on it) and
+    A = π Σ (x₀ + x₁) · |Δ|. The volume's sign follows the polygon's orientation; it is returned
+    positive."""
+    a = samples
+    b = np.roll(a, -1, axis=0) if closed else a[1:]
+    a = a if closed else a[:-1]
+    x0, z0, x1, z1 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    volume = np.pi * float(np.sum((x0 * x0 + x0 * x1 + x1 * x1) * (z1 - z0))) / 3.0
+    area = np.pi * float(np.sum((x0 + x1) * np.hypot(x1 - x0, z1 - z0)))
+    return abs(volume), area
+
+
+#: exact limit points the measures of `limit_measures` are extrapolated from, at most
+MEASURE_POINTS = 1 << 20
+
+
+def limit_measures(points, tensions, *, kind: str, poles: str, ends: str):
+    """(volume or None, area) of the exact limit surface of a revolved profile — not of a mesh.
+
+    The revolves of the limit polygons at two fine levels K and K + 1 (exact limit points,
+    inscribed in the curve) miss the curve's measures by c·h² + O(h⁴), h = 2^-K, so Richardson
+    extrapolation (4·M_{K+1} − M_K)/3 removes the h² term: the result is within about 1e-12
+    of the exact measures at the levels used (tests/test_limit_profile.py: sphere, torus,
+    cylinder, cone against their formulas). The volume is None for an open profile (a surface).
+    """
+    n = np.asarray(points).shape[0]
+    level = 10
+    while level > 3 and n * 2 ** (level + 1) > MEASURE_POINTS:
+        level -= 1
+    closed = kind != "open"
+    out = []
+    for k in (level, level + 1):
+        s, _, _ = limit_profile(points, tensions, kind=kind, poles=poles, ends=ends, levels=k)
+        out.append(polygon_measures(s, closed=closed))
+    (v0, a0), (v1, a1) = out
+    volume = (4.0 * v1 - v0) / 3.0
+    area = (4.0 * a1 - a0) / 3.0
+    return (volume if kind != "open" else None), area
