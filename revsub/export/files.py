@@ -10,10 +10,10 @@ are removed the next time revsub writes into their folder.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
-import signal
-import tempfile
+import secrets
 import time
 from collections.abc import Callable
 
@@ -52,20 +52,17 @@ def remove_stale(folder: str, now: float | None = None) -> int:
     return removed
 
 
-@contextlib.contextmanager
-def _no_interrupts():
-    """Hold back the signals that unwind revsub (Ctrl-C, SIGTERM, ...) for a few instructions:
-    a temporary file must not be created without being recorded for removal."""
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT, signal.SIGUSR1,
-            signal.SIGUSR2}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+#: every temporary file of this process not yet renamed or removed: removed at exit too, as a
+#: last resort for an interrupt that a `Staging` block did not see through
+_LIVE: set[str] = set()
+
+
+@atexit.register
+def _remove_live() -> None:
+    for tmp in list(_LIVE):
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        _LIVE.discard(tmp)
 
 
 def _fsync_folder(folder: str) -> None:
@@ -99,11 +96,20 @@ class Staging:
         """A new empty temporary file in ``path``'s folder, to be renamed to ``path``."""
         folder = os.path.dirname(os.path.abspath(path))
         remove_stale(folder)
-        with _no_interrupts():  # created and recorded together, or not at all
-            fd, tmp = tempfile.mkstemp(prefix=PREFIX, suffix=SUFFIX, dir=folder)
-            os.close(fd)
+        while True:
+            tmp = os.path.join(folder, f"{PREFIX}{secrets.token_hex(8)}{SUFFIX}")
+            # recorded before it exists: an interrupt at any moment (a signal may reach any of
+            # the process's threads, so it cannot be held back) leaves nothing unrecorded
             self._files.append((tmp, path))
-        return tmp
+            _LIVE.add(tmp)
+            try:
+                fd = os.open(tmp, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o600)
+            except FileExistsError:
+                self._files.pop()
+                _LIVE.discard(tmp)
+                continue
+            os.close(fd)
+            return tmp
 
     def commit(self) -> None:
         """fsync every temporary file, give it the target's mode, and rename it over its
@@ -113,19 +119,21 @@ class Staging:
             with open(tmp, "rb+") as fh:
                 os.fsync(fh.fileno())
         folders = set()
-        with _no_interrupts():  # every rename done and recorded, or none
-            for tmp, path in self._files:
-                os.replace(tmp, path)
-                folders.add(os.path.dirname(os.path.abspath(path)))
-            self._files = []
+        while self._files:
+            tmp, path = self._files[0]
+            os.replace(tmp, path)  # an interrupt now finds tmp gone: nothing to remove
+            folders.add(os.path.dirname(os.path.abspath(path)))
+            self._files.pop(0)
+            _LIVE.discard(tmp)
         for folder in folders:
             _fsync_folder(folder)
 
     def __exit__(self, *exc) -> None:
-        for tmp, _ in self._files:
+        while self._files:
+            tmp, _ = self._files.pop()
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
-        self._files = []
+            _LIVE.discard(tmp)
 
 
 def write_atomic(path: str, fill: Callable) -> None:

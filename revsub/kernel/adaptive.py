@@ -53,6 +53,9 @@ SAFETY = 0.9
 #: the finest profile level tried, and the most exact profile points computed
 MAX_PROFILE_LEVEL = 20
 MAX_PROFILE_POINTS = 1 << 21
+#: the most profile samples a tolerance may keep: the choice is a loop over them, and any
+#: profile needing more is far over a triangle budget once revolved
+MAX_KEPT = 20_000
 
 
 @dataclass(frozen=True)
@@ -147,6 +150,9 @@ def _greedy(s: np.ndarray, budget, keep: set, closed: bool) -> np.ndarray | None
                 hi = mid
         out.append(lo)
         a = lo
+        if len(out) > MAX_KEPT:
+            raise ValueError(f"the tolerance is too small for this profile: it needs more than "
+                             f"{MAX_KEPT:,} samples along it")
     return np.asarray(out[:-1] if closed else out) % T
 
 
