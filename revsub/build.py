@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import errno
 import os
+import shutil
 from dataclasses import dataclass, field
 
 from .errors import EnvironmentFailure, InternalError, MissingDependency, UsageError
@@ -200,6 +201,7 @@ class Run:
                 if FORMATS[t.format].float32:
                     self._float32_ok(t, r)
         written = []
+        formatted: dict[tuple[str, str], str] = {}  # (shape, format) -> its staged file
         units = self.model.units
         current = targets[0].path if targets else ""
         try:
@@ -216,9 +218,15 @@ class Run:
                         written.append(Written(t, (shape,), 0))
                         continue
                     r = self.result(t.shape)
-                    item = MeshItem(shape.name, r.mesh, shape.kind == "solid", r.revolved.normals)
-                    with open(tmp, "wb") as fh:
-                        mesh_writer(t.format)([item], units)(fh)
+                    same = formatted.get((t.shape, t.format))
+                    if same is not None:  # the same shape in the same format: copy its bytes
+                        shutil.copyfile(same, tmp)
+                    else:
+                        item = MeshItem(shape.name, r.mesh, shape.kind == "solid",
+                                        r.revolved.normals)
+                        with open(tmp, "wb") as fh:
+                            mesh_writer(t.format)([item], units)(fh)
+                        formatted[(t.shape, t.format)] = tmp
                     written.append(Written(t, (shape,), int(r.mesh.triangles.shape[0])))
                 current = "the outputs"
                 stage.commit()
