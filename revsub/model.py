@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 import stat
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Literal
 
@@ -24,7 +24,18 @@ import numpy as np
 
 from .errors import UsageError
 from .kernel import revolve, revolve_size
-from .lang.compile import Description, ExportSpec, ProfileSpec, ShapeSpec, override_origins
+from .lang.compile import (
+    ARC_DEGREES_PER_POINT,
+    ARC_MIN_POINTS,
+    ArcSpec,
+    Description,
+    ExportSpec,
+    PointSpec,
+    ProfileSpec,
+    ShapeSpec,
+    SvgSpec,
+    override_origins,
+)
 from .lang.evaluate import cos_deg
 from .lang.source import Diagnostics, Source, Span, suggest
 from .lang.vocabulary import FORMATS, MAX_POINTS, MAX_TRIANGLES
@@ -43,13 +54,25 @@ class ProfileCurve:
     """A profile as the kernel takes it: the control polygon ``points`` (n, 2) float64 (x, z),
     sharp points repeated three times; ``tensions`` (n_seg,) float64 initial tensions
     (n_seg = n closed, n − 1 open); ``kind`` "axis" (both ends on the axis), "closed" or
-    "open"."""
+    "open".
+
+    A version-2 profile with arcs or rounded corners is a chain: ``pieces`` holds its
+    `revsub.kernel.chain.Piece` list (free stretches and exact arcs, joined at corners), and
+    ``points`` is then its polyline for pictures (`chain_polygon`), ``tensions`` all 1."""
 
     name: str
     kind: ProfileKind
     points: np.ndarray
     tensions: np.ndarray
     spec: ProfileSpec
+    #: a shape's chain: `revsub.kernel.chain.Piece`s, through points solved for its poles
+    pieces: tuple | None = None
+    #: a chain profile's stretches (`_Stretch`) and arc pieces, before a shape solves them
+    stretches: tuple | None = None
+    #: the item each row of ``points`` came from (chains and through points), for messages
+    sources: tuple | None = None
+    #: (n,) bool: which rows of ``points`` are through points, not yet solved (v1 polygons)
+    through: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -79,11 +102,20 @@ class Shape:
     def _args(self):
         return dict(kind=self.profile.kind, poles=self.poles, ends=self.ends)
 
+    def _chain_args(self):
+        kind = self.profile.kind
+        pts = self.profile.points
+        return dict(closed=kind == "closed", first_pole=kind != "closed" and pts[0, 0] == 0,
+                    last_pole=kind != "closed" and pts[-1, 0] == 0)
+
     @cached_property
     def _sampling(self):
-        from .kernel.adaptive import adaptive_sampling
+        from .kernel.adaptive import adaptive_chain_sampling, adaptive_sampling
 
         segments = self.segments if "segments" in self.spec.spans else None
+        if self.profile.pieces is not None:
+            return adaptive_chain_sampling(self.profile.pieces, self.tolerance,
+                                           segments=segments, **self._chain_args())
         return adaptive_sampling(self.profile.points, self.profile.tensions, self.tolerance,
                                  segments=segments, **self._args())
 
@@ -93,6 +125,11 @@ class Shape:
         tolerance, from the profile's own sampling (1-D work, bounded)."""
         if self.tolerance is not None:
             return self._sampling.size
+        if self.profile.pieces is not None:
+            from .kernel.chain import chain_size
+
+            return chain_size(self.profile.pieces, self.segments, self.levels, limit=self.limit,
+                              **self._chain_args())
         return revolve_size(self.profile.points, self.segments, self.levels, limit=self.limit,
                             **self._args())
 
@@ -107,6 +144,11 @@ class Shape:
             if self.profile.kind == "axis":
                 return 4.0 / 3.0 * np.pi * c.radius**3, 4.0 * np.pi * c.radius**2
             return (2.0 * np.pi**2 * c.cx * c.radius**2, 4.0 * np.pi**2 * c.cx * c.radius)
+        if self.profile.pieces is not None:
+            from .kernel.chain import chain_measures
+
+            return chain_measures(self.profile.pieces, closed=self.profile.kind == "closed",
+                                  solid=self.profile.kind != "open")
         return limit_measures(self.profile.points, self.profile.tensions, **self._args())
 
     def mesh(self):
@@ -115,6 +157,11 @@ class Shape:
             from .kernel.adaptive import sampled_mesh
 
             return sampled_mesh(self._sampling)
+        if self.profile.pieces is not None:
+            from .kernel.chain import chain_revolve
+
+            return chain_revolve(self.profile.pieces, self.segments, self.levels,
+                                 limit=self.limit, **self._chain_args())
         return revolve(self.profile.points, self.profile.tensions, self.segments, self.levels,
                        limit=self.limit, **self._args())
 
@@ -180,6 +227,8 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if spec.circle is not None:
         p = _circle_profile(spec, d)
         return p, (p.kind if p is not None else None)
+    if spec.chain:
+        return _chain_profile(spec, d)
     pts = spec.points
     if not pts:
         return None, None
@@ -276,7 +325,11 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     tens = np.repeat(np.array([p.tension for p in pts], dtype=np.float64), reps)
     if kind != "closed":
         tens = tens[:-1]
-    return ProfileCurve(spec.name, kind, xz, tens, spec), kind
+    if not spec.through:
+        return ProfileCurve(spec.name, kind, xz, tens, spec), kind
+    through = np.repeat(np.array([p.through for p in pts], dtype=bool), reps)
+    sources = tuple(p for p, k in zip(pts, reps, strict=True) for _ in range(k))
+    return ProfileCurve(spec.name, kind, xz, tens, spec, sources=sources, through=through), kind
 
 
 def _near_note(x: float) -> str:
@@ -499,6 +552,10 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
         where = spec.spans.get("segments", spec.span)
         add(where, f"segments must be even and at least 4 for an axis profile (got {M})")
         ok = False
+    if prof is not None and prof.stretches is not None and spec.ends == "extend":
+        add(spec.spans.get("ends", spec.span), "ends extend applies to profiles of control "
+            "points only: this profile has arcs, whose ends are exact already")
+        return None
     if prof is not None and kind == "open" and spec.ends == "extend":
         for end in (prof.spec.points[0], prof.spec.points[-1]) if prof.spec.points else ():
             if end.sharp:
@@ -509,6 +566,9 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
         add(spec.spans.get("ends", spec.span), "ends extend needs at least 4 control points")
         ok = False
     if not ok or prof is None:
+        return None
+    prof = _resolve(prof, spec.poles, d, causes)
+    if prof is None:
         return None
     shape = Shape(
         spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec,
@@ -541,8 +601,13 @@ def _limit_simple(shape: Shape, d: Diagnostics) -> bool:
     level = max(shape.levels, 4)
     while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
         level -= 1
-    samples, _, _ = limit_profile(prof.points, prof.tensions, kind=prof.kind,
-                                       poles=shape.poles, ends=shape.ends, levels=level)
+    if prof.pieces is not None:
+        from .kernel.chain import chain_samples
+
+        samples, _, _ = chain_samples(prof.pieces, level, closed=prof.kind == "closed")
+    else:
+        samples, _, _ = limit_profile(prof.points, prof.tensions, kind=prof.kind,
+                                      poles=shape.poles, ends=shape.ends, levels=level)
     closed = prof.kind != "open"  # an axis profile is closed along the axis
     crossing = _first_crossing(samples, closed)
     if crossing is None:
@@ -572,7 +637,10 @@ def _crossing_point(p: np.ndarray, i: int, j: int) -> np.ndarray:
 
 
 def _point_near(prof: ProfileCurve, where) -> object:
-    """The PointSpec of the control point nearest to ``where`` (x, z)."""
+    """The item (a PointSpec …) of the control point nearest to ``where`` (x, z)."""
+    if prof.sources is not None:
+        i = int(np.argmin(np.hypot(*(prof.points - np.asarray(where)).T)))
+        return prof.sources[i]
     pts = prof.spec.points
     xz = np.array([(p.x, p.z) for p in pts])
     return pts[int(np.argmin(np.hypot(*(xz - np.asarray(where)).T)))]
@@ -651,6 +719,501 @@ def build_model(
     _check_budget(shapes, desc.shapes if only is None else only, max_triangles, d)
     d.raise_if_any()
     return Model(desc, profiles, shapes, exports)
+
+
+# -- version-2 chain profiles: arcs, rounded corners, through points, SVG items ----------------
+
+
+@dataclass(frozen=True)
+class _Node:
+    """A point of a version-2 profile before it is cut into pieces: a control point (a corner
+    when ``sharp``) or, with ``through``, a point the limit passes through; ``round`` the
+    radius of its fillet; ``src`` the item it came from (its span and causes, for messages)."""
+
+    x: float
+    z: float
+    sharp: bool
+    tension: float
+    through: bool
+    round: float | None
+    src: object
+
+
+@dataclass(frozen=True)
+class _ArcNode:
+    """An exact arc: centre, radius, start and end angles (degrees), its polygon segments, the
+    tension of the segment that leaves its end, and the item it came from."""
+
+    cx: float
+    cz: float
+    r: float
+    a0: float
+    a1: float
+    count: int
+    tension: float
+    src: object
+
+    @property
+    def start(self) -> tuple[float, float]:
+        return _arc_point(self.cx, self.cz, self.r, self.a0)
+
+    @property
+    def end(self) -> tuple[float, float]:
+        return _arc_point(self.cx, self.cz, self.r, self.a1)
+
+    def vertices(self) -> np.ndarray:
+        """(count + 1, 2) float64: the arc's points at its polygon's angles (on the circle)."""
+        ang = np.linspace(self.a0, self.a1, self.count + 1)
+        pts = [_arc_point(self.cx, self.cz, self.r, a) for a in ang]
+        pts[0], pts[-1] = self.start, self.end
+        return np.array(pts, dtype=np.float64)
+
+    def min_x(self) -> float:
+        """The smallest x on the arc."""
+        lo, hi = sorted((self.a0, self.a1))
+        k = np.ceil((lo - 180.0) / 360.0)  # the first angle ≡ 180° (mod 360) from lo on
+        if 180.0 + 360.0 * k <= hi:
+            return self.cx - self.r
+        return min(self.start[0], self.end[0])
+
+
+@dataclass(frozen=True)
+class _Stretch:
+    """A free piece of a chain before a shape solves it: control points (n, 2) float64 with
+    tensions (n − 1,), which rows are through points (n,) bool, each row's item, and the end
+    at which a π-revolve mirrors it ("first", "last" or None)."""
+
+    points: np.ndarray
+    tensions: np.ndarray
+    through: np.ndarray
+    sources: tuple
+    pole: str | None
+
+
+def _arc_point(cx: float, cz: float, r: float, deg: float) -> tuple[float, float]:
+    """The point of a circle at ``deg`` degrees, by revsub's degree functions (exact at the
+    multiples of 90°: an arc to 90° ends exactly above its centre)."""
+    from .lang.evaluate import sin_deg
+
+    return (cx + r * cos_deg(deg), cz + r * sin_deg(deg))
+
+
+def _end(node, last: bool) -> tuple[float, float]:
+    if isinstance(node, _ArcNode):
+        return node.end if last else node.start
+    return (node.x, node.z)
+
+
+def _chain_nodes(spec: ProfileSpec, d: Diagnostics) -> list | None:
+    """The items of a version-2 profile as nodes (SVG items read and converted); None after a
+    reported problem."""
+    nodes: list = []
+    for part in spec.parts:
+        if isinstance(part, PointSpec):
+            nodes.append(_Node(part.x, part.z, part.sharp, part.tension, part.through,
+                               part.round, part))
+        elif isinstance(part, ArcSpec):
+            nodes.append(_ArcNode(part.cx, part.cz, part.radius, part.start, part.end,
+                                  part.points, part.tension, part))
+        elif isinstance(part, SvgSpec):
+            got = _svg_nodes(part, d)
+            if got is None:
+                return None
+            nodes.extend(got)
+    return nodes
+
+
+def _svg_nodes(part: SvgSpec, d: Diagnostics) -> list | None:
+    """The nodes of an ``svg`` item: the file found inside the model's folder (contract 7.6),
+    read by `revsub.svgimport`."""
+    root, problem = export_root(d.source, None) if d.source is not None else (os.getcwd(), None)
+    path = None
+    if problem is None:
+        path, problem = confined_input(root, part.file)
+    if problem is not None:
+        d.add(part.file_span, problem, part.causes)
+        return None
+    try:
+        from .svgimport import SvgArc, SvgCorner, SvgError, SvgThrough, read_svg_items
+    except ImportError:  # pragma: no cover - the importer ships with revsub
+        d.add(part.span, "svg items need revsub.svgimport, which is missing from this install")
+        return None
+    try:
+        svg = read_svg_items(path, path_id=part.path_id, scale=part.scale, move=part.move,
+                             tolerance=part.tolerance)
+    except SvgError as exc:
+        d.add(part.id_span if getattr(exc, "about_id", False) and part.id_span else
+              part.file_span, f"{part.file}: {exc}", part.causes)
+        return None
+    out: list = []
+    for it in svg.items:
+        if isinstance(it, SvgCorner):
+            out.append(_Node(float(it.x), float(it.z), True, part.tension, False, None, part))
+        elif isinstance(it, SvgArc):
+            sweep = abs(it.end_deg - it.start_deg)
+            count = max(ARC_MIN_POINTS, int(np.ceil(sweep / ARC_DEGREES_PER_POINT - 1e-9)))
+            out.append(_ArcNode(float(it.cx), float(it.cz), float(it.r), float(it.start_deg),
+                                float(it.end_deg), count, part.tension, part))
+        elif isinstance(it, SvgThrough):
+            out.extend(_Node(float(x), float(z), False, part.tension, True, None, part)
+                       for x, z in it.points)
+    return out
+
+
+def confined_input(root: str, written: str) -> tuple[str | None, str | None]:
+    """(absolute path, None), or (None, problem) for a file a model reads (an ``svg`` file):
+    inside the model's folder (contract 7.6: no absolute path, no ``..`` or link out), an
+    existing regular file."""
+    if os.path.isabs(written) or (os.sep != "/" and os.path.splitdrive(written)[0]):
+        return None, ("a file a model reads must be named relative to the model's folder: a "
+                      "model reads only inside its own folder")
+    target = os.path.normpath(os.path.join(root, written))
+    real = os.path.realpath(target)
+    for p, what in ((target, "leaves the model's folder"),
+                    (real, "leads out of the model's folder through a symbolic link")):
+        if os.path.commonpath([root, p]) != root:
+            return None, f"'{written}' {what}: a model reads only inside its own folder"
+    try:
+        st = os.stat(real)
+    except FileNotFoundError:
+        return None, f"'{written}' does not exist (looked in {root})"
+    except OSError as exc:
+        return None, f"'{written}' cannot be read ({exc.strerror})"
+    if not stat.S_ISREG(st.st_mode):
+        return None, f"'{written}' is not a regular file"
+    return real, None
+
+
+def _merge_arc_ends(nodes: list, closed: bool, eps: float) -> list:
+    """A point equal to the end of a neighbouring arc is that end (contract 7.1: no
+    zero-length span); a point after an arc gives the arc's end its tension."""
+    out: list = []
+    n = len(nodes)
+    for i, nd in enumerate(nodes):
+        if isinstance(nd, _Node) and not nd.through and nd.round is None:
+            prev = nodes[i - 1] if (i > 0 or closed) else None
+            nxt = nodes[(i + 1) % n] if (i + 1 < n or closed) else None
+            if isinstance(prev, _ArcNode) and _near(prev.end, nd, eps):
+                if i > 0 and out and isinstance(out[-1], _ArcNode):
+                    out[-1] = replace(out[-1], tension=nd.tension)  # the span leaving the arc
+                continue
+            if isinstance(nxt, _ArcNode) and _near(nxt.start, nd, eps):
+                continue
+        out.append(nd)
+    return out
+
+
+def _near(p, nd, eps: float) -> bool:
+    return abs(p[0] - nd.x) <= eps and abs(p[1] - nd.z) <= eps
+
+
+def _rounds(nodes: list, closed: bool, d: Diagnostics) -> list | None:
+    """Each ``round R`` corner replaced by its exact tangent fillet arc; None after an error."""
+    n = len(nodes)
+    plan = {}
+    ok = True
+    for i, nd in enumerate(nodes):
+        if not (isinstance(nd, _Node) and nd.round is not None):
+            continue
+        src = nd.src
+        if not closed and i in (0, n - 1):
+            d.add(src.round_span, "an end of an open profile has one edge only: there is no "
+                  "corner to round", src.causes)
+            ok = False
+            continue
+        u = np.array(_end(nodes[i - 1], last=True))
+        w = np.array(_end(nodes[(i + 1) % n], last=False))
+        v = np.array((nd.x, nd.z))
+        lu, lw = float(np.hypot(*(u - v))), float(np.hypot(*(w - v)))
+        if lu == 0 or lw == 0:
+            d.add(src.round_span, "a rounded corner needs an edge on each side (a neighbour "
+                  "is the same point)", src.causes)
+            ok = False
+            continue
+        e1, e2 = (u - v) / lu, (w - v) / lw
+        theta = float(np.arctan2(abs(e1[0] * e2[1] - e1[1] * e2[0]), float(e1 @ e2)))
+        if theta < 1e-6 or np.pi - theta < 1e-6:
+            d.add(src.round_span, "the two edges at this corner are in line: there is no corner "
+                  "to round", src.causes)
+            ok = False
+            continue
+        plan[i] = (v, e1, e2, theta, nd.round / np.tan(theta / 2), lu, lw)
+    # each edge must hold the tangent lengths of both of its corners
+    for i, (_v, _e1, _e2, theta, t, lu, lw) in plan.items():
+        before = plan[(i - 1) % n][4] if (i - 1) % n in plan else 0.0
+        after = plan[(i + 1) % n][4] if (i + 1) % n in plan else 0.0
+        if t + before > lu * (1 + 1e-12) or t + after > lw * (1 + 1e-12):
+            room = min(lu - before, lw - after)
+            biggest = max(room, 0.0) * np.tan(theta / 2)
+            nd = nodes[i]
+            d.add(nd.src.round_span, f"round {_fmt(nd.round)} is too large for the edges at this "
+                  f"corner: its tangent points would lie {_fmt(t)} from the corner, but the "
+                  f"{'edge before it' if t + before > lu * (1 + 1e-12) else 'edge after it'} "
+                  f"leaves room for {_fmt(max(room, 0.0))} (the largest radius that fits here "
+                  f"is {_fmt(biggest)})", nd.src.causes)
+            ok = False
+    if not ok:
+        return None
+    out: list = []
+    for i, nd in enumerate(nodes):
+        if i not in plan:
+            out.append(nd)
+            continue
+        v, e1, e2, theta, t, _, _ = plan[i]
+        r = nd.round
+        bis = (e1 + e2) / np.linalg.norm(e1 + e2)
+        c = v + bis * (r / np.sin(theta / 2))
+        t1, t2 = v + t * e1, v + t * e2
+        a0 = float(np.degrees(np.arctan2(t1[1] - c[1], t1[0] - c[0])))
+        sweep = 180.0 - float(np.degrees(theta))
+        turn = (t1 - c)[0] * (t2 - c)[1] - (t1 - c)[1] * (t2 - c)[0]  # > 0: counter-clockwise
+        a1 = a0 + (sweep if turn > 0 else -sweep)
+        count = max(ARC_MIN_POINTS, int(np.ceil(sweep / ARC_DEGREES_PER_POINT - 1e-9)))
+        out.append(_ArcNode(float(c[0]), float(c[1]), float(r), a0, a1, count, nd.tension,
+                            nd.src))
+    return out
+
+
+def _display(nodes: list) -> tuple[np.ndarray, list]:
+    """The chain's polyline through its points and its arcs' polygon points on the circle,
+    consecutive duplicates dropped: ((m, 2) float64, the item of each point)."""
+    pts, srcs = [], []
+    for nd in nodes:
+        if isinstance(nd, _ArcNode):
+            v = nd.vertices()
+            pts.extend(map(tuple, v))
+            srcs.extend([nd.src] * v.shape[0])
+        else:
+            pts.append((nd.x, nd.z))
+            srcs.append(nd.src)
+    keep = [0] + [i for i in range(1, len(pts)) if pts[i] != pts[i - 1]]
+    return np.array([pts[i] for i in keep], dtype=np.float64), [srcs[i] for i in keep]
+
+
+def _chain_profile(spec: ProfileSpec, d: Diagnostics):
+    """(ProfileCurve or None, kind or None) of a version-2 profile (arcs, rounds, SVG items):
+    the chain of pieces, with the v1 checks applied to its polyline and arcs."""
+    if not spec.complete or not spec.coords_complete:
+        return None, None
+    nodes = _chain_nodes(spec, d)
+    if not nodes:
+        if nodes is not None:
+            d.add(spec.name_span, f"profile '{spec.name}' has no points")
+        return None, None
+    ok = True
+    for nd in nodes:
+        vals = (nd.x, nd.z) if isinstance(nd, _Node) else (nd.cx, nd.cz, nd.r)
+        if max(abs(v) for v in vals) > MAX_COORDINATE:
+            d.add(nd.src.span, f"coordinates are limited to {MAX_COORDINATE:g} in magnitude",
+                  nd.src.causes)
+            return None, None
+        if isinstance(nd, _ArcNode) and nd.r < MIN_SIZE:
+            d.add(nd.src.span, f"an arc's radius must be at least {MIN_SIZE:g}", nd.src.causes)
+            ok = False
+    if not ok:
+        return None, None
+    poly0, _ = _display(nodes)
+    size = float(np.linalg.norm(poly0.max(axis=0) - poly0.min(axis=0)))
+    if size < MIN_SIZE:
+        d.add(spec.name_span, f"profile '{spec.name}' is {size:.3g} units across, below the "
+              f"smallest size revsub builds ({MIN_SIZE:g}); use other units")
+        return None, None
+    nodes = _merge_arc_ends(nodes, spec.closed, 1e-9 * size)
+    nodes = _rounds(nodes, spec.closed, d)
+    if nodes is None:
+        return None, None
+    if not any(isinstance(nd, _ArcNode) for nd in nodes):
+        return _profile(_as_points(spec, nodes), d)  # an SVG of lines and curves only: v1
+    poly, srcs = _display(nodes)
+    near = MIN_GAP * size
+    first, last = _end(nodes[0], last=False), _end(nodes[-1], last=True)
+    if spec.closed:
+        kind = "closed"
+    else:
+        kind = "axis" if first[0] <= near and last[0] <= near else "open"
+    for i, nd in enumerate(nodes):
+        at_end = not spec.closed and i in (0, len(nodes) - 1)
+        if isinstance(nd, _Node):
+            if nd.x < 0:
+                d.add(nd.src.coords_span if isinstance(nd.src, PointSpec) else nd.src.span,
+                      f"x must not be negative (got {_fmt(nd.x)}): x is the distance from the "
+                      "axis, so a profile stays on one side of it", nd.src.causes)
+                ok = False
+            elif nd.x <= near and not (at_end and kind == "axis"):
+                d.add(nd.src.coords_span if isinstance(nd.src, PointSpec) else nd.src.span,
+                      "a closed profile must not touch the axis (x = 0)" if spec.closed else
+                      "a profile touches the axis (x = 0) only at its ends", nd.src.causes)
+                ok = False
+        else:
+            lo = nd.min_x()
+            ends_on_axis = [e[0] <= near for e in (nd.start, nd.end)]
+            if lo < -near:
+                d.add(nd.src.span, f"this arc crosses the axis (it reaches x = {_fmt(lo)}): x is "
+                      "the distance from the axis, so a profile stays on one side of it",
+                      nd.src.causes)
+                ok = False
+            elif lo <= near and not (at_end and kind == "axis" and any(ends_on_axis)):
+                d.add(nd.src.span, "this arc touches the axis (x = 0), which a profile may "
+                      "only do at its ends", nd.src.causes)
+                ok = False
+    if not ok:
+        return None, kind
+    gaps = np.hypot(*np.diff(np.vstack([poly, poly[:1]]) if spec.closed else poly, axis=0).T)
+    for i, g in enumerate(gaps):
+        if 0 < g < MIN_GAP * size:
+            src = srcs[(i + 1) % len(srcs)]
+            d.add(src.span, f"two points of this profile are {g:.3g} apart, closer than "
+                  f"{MIN_GAP:g} of the profile's size: make them the same point or move them "
+                  "apart", src.causes)
+            return None, kind
+    crossing = _first_crossing(poly, spec.closed)
+    if crossing is not None:
+        i, j = crossing
+        a, b = srcs[i], srcs[j]
+        d.add(b.span, f"the profile '{spec.name}' crosses itself: its polyline from here meets "
+              f"the one from line {a.span.line}, column {a.span.column}", a.causes | b.causes)
+        return None, kind
+    if kind == "axis":  # ends within MIN_GAP of the axis lie on it
+        nodes = _snap_ends(nodes)
+        poly[0, 0] = poly[-1, 0] = 0.0
+    stretches = _stretches(nodes, spec.closed, kind)
+    if sum(s.points.shape[0] for s in stretches) > MAX_POINTS:
+        d.add(spec.name_span, f"profile '{spec.name}' has over {MAX_POINTS:,} control points")
+        return None, kind
+    n_seg = poly.shape[0] if spec.closed else poly.shape[0] - 1
+    return ProfileCurve(spec.name, kind, poly, np.ones(n_seg), spec, None, tuple(stretches),
+                        tuple(srcs)), kind
+
+
+def _as_points(spec: ProfileSpec, nodes: list) -> ProfileSpec:
+    """A chain without arcs as a v1 profile of PointSpecs (an SVG item's points located at
+    the item)."""
+    pts = []
+    for nd in nodes:
+        src = nd.src
+        if isinstance(src, PointSpec) and (src.x, src.z) == (nd.x, nd.z):
+            pts.append(replace(src, round=None))
+        else:
+            pts.append(PointSpec(nd.x, nd.z, nd.sharp, nd.tension, src.span, None, False,
+                                 src.span, src.causes, None, None, nd.through))
+    return replace(spec, points=tuple(pts), parts=tuple(pts))
+
+
+def _snap_ends(nodes: list) -> list:
+    out = list(nodes)
+    for i in (0, -1):
+        nd = out[i]
+        if isinstance(nd, _Node):
+            out[i] = replace(nd, x=0.0)
+    return out
+
+
+def _stretches(nodes: list, closed: bool, kind: str) -> list:
+    """The chain cut at its arcs: kernel arc pieces and free `_Stretch`es (corner ends repeated
+    three times, as v1's sharp), in order; closed: starting with an arc."""
+    from .kernel.chain import arc_piece
+
+    if closed:
+        k = next(i for i, nd in enumerate(nodes) if isinstance(nd, _ArcNode))
+        nodes = nodes[k:] + nodes[:k]
+    out: list = []
+    run: list = []
+    prev_arc = None
+
+    def flush(next_arc):
+        if not run and (prev_arc is None or next_arc is None):
+            return  # the profile starts or ends with an arc
+        rows, tens, thr, srcs = [], [], [], []
+        if prev_arc is not None:
+            rows += [prev_arc.end] * 3
+            tens += [prev_arc.tension] * 3
+            thr += [False] * 3
+            srcs += [prev_arc.src] * 3
+        for nd in run:
+            reps = 3 if nd.sharp else 1
+            rows += [(nd.x, nd.z)] * reps
+            tens += [nd.tension] * reps
+            thr += [nd.through] * reps
+            srcs += [nd.src] * reps
+        if next_arc is not None:
+            rows += [next_arc.start] * 3
+            tens += [tens[-1] if tens else 1.0] * 3
+            thr += [False] * 3
+            srcs += [next_arc.src] * 3
+        if not run and prev_arc is not None and next_arc is not None:
+            if prev_arc.end == next_arc.start:
+                return  # arc to arc, no span between
+            rows, tens, thr, srcs = rows[2:4], tens[2:3], thr[2:4], srcs[2:4]  # a straight span
+        else:
+            tens = tens[:-1]
+        pole = None
+        if kind == "axis" and run:
+            if prev_arc is None and not run[0].sharp:
+                pole = "first"
+            elif next_arc is None and not run[-1].sharp:
+                pole = "last"
+        if len(rows) >= 2:
+            out.append(_Stretch(np.array(rows, dtype=np.float64), np.array(tens),
+                                np.array(thr, dtype=bool), tuple(srcs), pole))
+
+    for nd in nodes:
+        if isinstance(nd, _ArcNode):
+            flush(nd)
+            out.append(arc_piece(nd.cx, nd.cz, nd.r, np.radians(nd.a0), np.radians(nd.a1),
+                                 nd.count, (nd.start, nd.end)))
+            prev_arc, run = nd, []
+        else:
+            run.append(nd)
+    if closed:
+        first = nodes[0]
+        flush(first)
+    else:
+        flush(None)
+    return out
+
+
+def _resolve(prof: ProfileCurve, poles: str, d: Diagnostics, causes) -> ProfileCurve | None:
+    """The profile as one shape builds it: through points solved (`solve_through`) with that
+    shape's pole rule, and a chain's stretches made kernel pieces. None after a located
+    error."""
+    from .kernel.interpolate import ThroughError, solve_through
+
+    def fail(exc: ThroughError, sources):
+        src = sources[exc.index] if 0 <= exc.index < len(sources) else prof.spec
+        d.add(getattr(src, "coords_span", None) or src.span, str(exc),
+              getattr(src, "causes", frozenset()) | causes)
+
+    pi = poles == "pi"
+    if prof.stretches is None:
+        if prof.through is None:
+            return prof
+        axis = prof.kind == "axis"
+        try:
+            pts = solve_through(prof.points, prof.tensions, prof.through,
+                                closed=prof.kind == "closed", mirror_first=axis and pi,
+                                mirror_last=axis and pi)
+        except ThroughError as exc:
+            fail(exc, prof.sources)
+            return None
+        return replace(prof, points=pts)
+    from .kernel.chain import Piece
+
+    pieces = []
+    for st in prof.stretches:
+        if not isinstance(st, _Stretch):
+            pieces.append(st)
+            continue
+        mirror = st.pole if pi else None
+        pts = st.points
+        if st.through.any():
+            try:
+                pts = solve_through(pts, st.tensions, st.through, closed=False,
+                                    mirror_first=mirror == "first", mirror_last=mirror == "last")
+            except ThroughError as exc:
+                fail(exc, st.sources)
+                return None
+        pieces.append(Piece(pts, st.tensions, "interpolate", mirror))
+    return replace(prof, pieces=tuple(pieces))
 
 
 # -- picking a shape ---------------------------------------------------------------------------

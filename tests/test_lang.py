@@ -240,7 +240,8 @@ def test_semantic_errors_are_all_reported():
 def test_the_grammar_agrees_with_the_vocabulary():
     """The words of revsub.lang.vocabulary are the grammar's: every keyword is a literal of
     grammar/revsub.lark, every function is in its FUNC terminal, every option and statement a
-    literal; and the grammar has no literal word the vocabulary does not name."""
+    literal; and the grammar has no literal word the vocabulary does not name (the modifier
+    round is the function's name)."""
     import re as _re
 
     from revsub.lang import vocabulary as v
@@ -252,5 +253,8 @@ def test_the_grammar_agrees_with_the_vocabulary():
     assert set(func) == v.FUNCTIONS
     assert v.KEYWORDS <= literals
     assert set(v.OPTIONS) <= literals and set(v.STATEMENTS) <= literals
-    assert literals <= v.KEYWORDS | v.CONTEXTUAL, literals - v.KEYWORDS - v.CONTEXTUAL
+    # `(X, Z) round R` (version 2) spells the function name round after a point, where no
+    # call can stand
+    words = v.KEYWORDS | v.CONTEXTUAL | {"round"}
+    assert literals <= words, literals - words
     assert not v.CONTEXTUAL & v.KEYWORDS

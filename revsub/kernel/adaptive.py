@@ -172,15 +172,43 @@ def adaptive_sampling(profile, tensions, tolerance: float, *, kind: str = "axis"
     if segments is not None:
         segments = check_segments(segments, pi_revolve=(kind == "axis" and poles == "pi"))
     poly, ptens, closed, rule = profile_polygon(profile, tensions, kind, poles, ends)
-    n = poly.shape[0]
+
+    def fine(level):
+        s, t, layout = _fine(poly, ptens, closed, rule, kind, poles, level)
+        welded = np.cumsum(layout.keep) - 1
+        corners = {int(welded[c]) for c in layout.corners if layout.keep[c]}
+        return s, t, corners, layout.closed, layout.first_pole, layout.last_pole
+
+    return _adapt(fine, poly.shape[0], tolerance, segments)
+
+
+def adaptive_chain_sampling(pieces, tolerance: float, *, closed: bool, first_pole: bool,
+                            last_pole: bool, segments: int | None = None) -> Sampling:
+    """`adaptive_sampling` for a chain profile (`revsub.kernel.chain`): the same choice on the
+    exact samples of `chain_samples`, its joins and corners kept."""
+    from .chain import chain_samples
+
+    if not (isinstance(tolerance, int | float) and np.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance must be a positive number, got {tolerance!r}")
+    if segments is not None:
+        segments = check_segments(segments, pi_revolve=False)
+
+    def fine(level):
+        s, t, corners = chain_samples(pieces, level, closed=closed)
+        return s, t, set(corners), closed, first_pole, last_pole
+
+    return _adapt(fine, sum(np.asarray(p.points).shape[0] for p in pieces), tolerance, segments)
+
+
+def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
+    """The search of `adaptive_sampling` over the exact samples ``fine(level)`` gives:
+    (samples (T, 2), tangents (T, 2), corner indices, closed, first_pole, last_pole)."""
     level = 2
     while True:
         if n * 2 ** (level + 1) > MAX_PROFILE_POINTS or level + 1 > MAX_PROFILE_LEVEL:
             raise ValueError(f"a tolerance of {tolerance:g} needs more than "
                              f"{MAX_PROFILE_POINTS:,} exact profile points: use a larger one")
-        s, t, layout = _fine(poly, ptens, closed, rule, kind, poles, level + 1)
-        welded = np.cumsum(layout.keep) - 1
-        corners = {int(welded[c]) for c in layout.corners if layout.keep[c]}
+        s, t, corners, closed, first_pole, last_pole = fine(level + 1)
         best = None
         rmax = float(s[:, 0].max())
         for f in FRACTIONS:
@@ -193,11 +221,10 @@ def adaptive_sampling(profile, tensions, tolerance: float, *, kind: str = "axis"
                 r = np.maximum(s[lo, 0], s[hi, 0])  # the wider end of the chord's band
                 return SAFETY * (tolerance - r * sag)
 
-            idx = _greedy(s, budget, corners, layout.closed)
+            idx = _greedy(s, budget, corners, closed)
             if idx is None:
                 continue
-            cand = Sampling(s[idx], t[idx], layout.closed, layout.first_pole,
-                            layout.last_pole, R)
+            cand = Sampling(s[idx], t[idx], closed, first_pole, last_pole, R)
             if best is None or cand.size[1] < best.size[1]:
                 best = cand
         if best is not None:

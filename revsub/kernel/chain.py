@@ -32,8 +32,8 @@ from .curve import curve_vertices, limit_curve, subdivide_curve
 from .revolve import (
     RevolvedMesh,
     SampleLayout,
-    _circle_polygon,
     check_segments,
+    circle_polygon,
     sample_layout,
     tensor_mesh,
 )
@@ -50,7 +50,9 @@ class Piece:
     rule "interpolate" (free piece) or "extend" (arc piece: the first and last points are the
     extension, trimmed); mirror None, "first" or "last": the end on the axis about which a
     π-revolve mirrors this piece; arc (cx, cz, r, a0, a1) with angles in radians for an arc
-    piece, else None (kept for exact measures and exact B-rep edges).
+    piece, else None (kept for exact measures and exact B-rep edges); ends ((x, z), (x, z))
+    the exact end points of the piece's limit, written over its end samples (an arc's end
+    computed in degrees is exactly on the axis where the caller says so), or None.
     """
 
     points: np.ndarray
@@ -58,13 +60,15 @@ class Piece:
     rule: str = "interpolate"
     mirror: str | None = None
     arc: tuple[float, float, float, float, float] | None = None
+    ends: tuple | None = None
 
 
-def arc_piece(cx: float, cz: float, r: float, a0: float, a1: float, count: int) -> Piece:
+def arc_piece(cx: float, cz: float, r: float, a0: float, a1: float, count: int,
+              ends=None) -> Piece:
     """The arc piece of the circle (cx, cz), radius r, from angle a0 to a1 (radians, either
     direction, 0 < |a1 − a0| ≤ 2π) with ``count`` polygon segments: count + 3 control points
     at angles a0 + jδ, j = −1 … count + 1, δ = (a1 − a0)/count, radius r·δ/sin δ, tension cos δ.
-    The two limit end points are set exactly to the circle's points at a0 and a1."""
+    ``ends``: the exact end points, if the caller has them (see `Piece`)."""
     delta = (a1 - a0) / count
     if not 0 < abs(delta) <= 2 * np.pi / 3:
         raise ValueError(f"an arc's step must be in (0, 120°], got {np.degrees(delta):.6g}°")
@@ -72,7 +76,8 @@ def arc_piece(cx: float, cz: float, r: float, a0: float, a1: float, count: int) 
     scale = r * delta / np.sin(delta)
     pts = np.column_stack([cx + scale * np.cos(ang), cz + scale * np.sin(ang)])
     tens = np.full(count + 2, np.cos(delta))
-    return Piece(pts, tens, "extend", None, (float(cx), float(cz), float(r), float(a0), float(a1)))
+    return Piece(pts, tens, "extend", None, (float(cx), float(cz), float(r), float(a0), float(a1)),
+                 ends)
 
 
 def _polygon(piece: Piece):
@@ -123,7 +128,10 @@ def _piece_samples(piece: Piece, levels: int, limit: bool):
     keep[lo] = keep[hi - 1] = True  # the piece's ends (a pole is never inside a weld run)
     index = np.cumsum(keep) - 1
     corners = [int(index[c]) for c in layout.corners if lo < c < hi - 1 and keep[c]]
-    return samples[keep].copy(), tangent[keep].copy(), corners
+    s = samples[keep].copy()
+    if piece.ends is not None:
+        s[0], s[-1] = piece.ends
+    return s, tangent[keep].copy(), corners
 
 
 def _kept(piece: Piece, levels: int, limit: bool) -> int:
@@ -234,7 +242,7 @@ def chain_revolve(pieces, segments: int, levels: int, *, closed: bool, first_pol
     levels = check_levels(levels)
     samples, tangent, corners = chain_samples(pieces, levels, closed=closed, limit=limit)
     check_output(M * 2**levels * samples.shape[0], "the revolved mesh")
-    circle, alpha = _circle_polygon(M)
+    circle, alpha = circle_polygon(M)
     cK, ct = subdivide_curve(circle, np.full(M, alpha), levels, closed=True)
     ring, _ = limit_curve(cK, ct, closed=True)
     layout = SampleLayout(samples.shape[0], (), closed, first_pole, last_pole, tuple(corners))
@@ -251,3 +259,22 @@ def chain_polygon(pieces) -> np.ndarray:
             p = p[1:-1]
         out.append(p if i == 0 else p[1:])
     return np.concatenate(out)
+
+
+def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, float]:
+    """(volume or None, area) of the exact limit surface of a revolved chain profile, by the
+    Richardson extrapolation of `revsub.kernel.profile.limit_measures` on `chain_samples` at two
+    fine levels (an arc's inscribed polygon, like a free piece's, misses by c·h² + O(h⁴)).
+    ``solid``: the profile bounds a region (closed, or both ends on the axis)."""
+    from .profile import MEASURE_POINTS, polygon_measures
+
+    n = sum(np.asarray(p.points).shape[0] for p in pieces)
+    level = 10
+    while level > 3 and n * 2 ** (level + 1) > MEASURE_POINTS:
+        level -= 1
+    out = []
+    for k in (level, level + 1):
+        s, _, _ = chain_samples(pieces, k, closed=closed)
+        out.append(polygon_measures(s, closed=closed))
+    (v0, a0), (v1, a1) = out
+    return ((4.0 * v1 - v0) / 3.0 if solid else None), (4.0 * a1 - a0) / 3.0

@@ -159,7 +159,7 @@ class RevolvedMesh:
         return out
 
 
-def _circle_polygon(M: int):
+def circle_polygon(M: int):
     """Eq. (16)'s circle: the regular M-gon of radius c = β csc β, β = 2π/M, and its tension
     cos β. Returns ((M, 2) float64, float)."""
     beta = 2.0 * np.pi / M
@@ -264,7 +264,7 @@ def revolve(
     check_output(M * 2**levels * poly.shape[0] * 2**levels, "the revolved mesh")
     layout = sample_layout(poly, closed, rule, levels, limit, kind, poles)
 
-    circle, alpha = _circle_polygon(M)
+    circle, alpha = circle_polygon(M)
     if ring_tension is not None:
         alpha = float(ring_tension)
     cK, ct = subdivide_curve(circle, np.full(M, alpha), levels, closed=True)
@@ -476,7 +476,7 @@ def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", pol
         raise ValueError("the pi-revolve cage needs at least 6 segments (revolve takes 4)")
     poly, ptens, closed, _ = profile_polygon(profile, tensions, kind, poles, "interpolate")
     n = poly.shape[0]
-    circle, alpha = _circle_polygon(M)
+    circle, alpha = circle_polygon(M)
     copies = M // 2 if pi_revolve else M
     by_point = np.empty((n, copies, 3))
     _outer_rows(by_point, poly[:, 0], circle[:copies], poly[:, 1])

@@ -91,7 +91,7 @@ class Param:
 
 @dataclass(frozen=True, slots=True)
 class Modifier:
-    """A point's ``sharp`` (expr None) or ``tension EXPR``."""
+    """A point's ``sharp`` (expr None), ``tension EXPR`` or ``round EXPR`` (version 2)."""
 
     kind: str
     expr: Expr | None
@@ -122,7 +122,61 @@ class Circle:
     span: Span
 
 
-Item = Point | DefaultTension | Circle
+@dataclass(frozen=True, slots=True)
+class Arc:
+    """``arc center (CX, CZ) radius R from A to B [points N]`` (version 2); points None when
+    not given."""
+
+    cx: Expr
+    cz: Expr
+    radius: Expr
+    start: Expr
+    end: Expr
+    points: Expr | None
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class ThroughPoint:
+    """A point of a ``through`` block: the limit passes through it; ``tension`` of the
+    segment from it to the next (None: the default in effect)."""
+
+    x: Expr
+    z: Expr
+    tension: Modifier | None
+    span: Span
+    coords_span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Through:
+    points: tuple[ThroughPoint, ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class SvgOption:
+    """An option of an ``svg`` item: ``path "ID"`` (text), ``scale E``, ``move (X, Z)`` or
+    ``tolerance E`` (exprs)."""
+
+    name: str
+    text: str | None
+    exprs: tuple[Expr, ...]
+    value_span: Span
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Svg:
+    """``svg "FILE.svg" [path "ID"] [scale E] [move (X, Z)] [tolerance E]`` (version 2)."""
+
+    file: str
+    file_span: Span
+    options: tuple[SvgOption, ...]
+    span: Span
+
+
+Item = Point | DefaultTension | Circle | Arc | Through | Svg
 
 
 @dataclass(frozen=True, slots=True)

@@ -54,6 +54,42 @@ class PointSpec:
     explicit: bool = False  # the tension was written after this point (not a default)
     coords_span: Span | None = None  # "(X, Z)"
     causes: frozenset = frozenset()  # overridden params its coordinates depend on
+    round: float | None = None  # version 2: the radius of the fillet at this corner
+    round_span: Span | None = None
+    through: bool = False  # version 2: the limit passes through it (not a control point)
+
+
+@dataclass(frozen=True)
+class ArcSpec:
+    """An ``arc`` item: centre, radius, start and end angles (degrees), its polygon segments,
+    and the tension of the segment that leaves its end (the default in effect)."""
+
+    cx: float
+    cz: float
+    radius: float
+    start: float
+    end: float
+    points: int
+    span: Span
+    tension: float = 1.0
+    causes: frozenset = frozenset()
+
+
+@dataclass(frozen=True)
+class SvgSpec:
+    """An ``svg`` item: the file as written, the path id, scale, move, tolerance (None: the
+    default, 1e-3 of the path's size), and the tension of the segments it makes."""
+
+    file: str
+    file_span: Span
+    path_id: str | None
+    id_span: Span | None
+    scale: float
+    move: tuple[float, float]
+    tolerance: float | None
+    span: Span
+    tension: float = 1.0
+    causes: frozenset = frozenset()
 
 
 @dataclass(frozen=True)
@@ -76,6 +112,18 @@ class ProfileSpec:
     name_span: Span
     complete: bool = True  # False: some value failed (reported); points keep the ones that did
     coords_complete: bool = True  # every point's coordinates evaluated (the kind is known)
+    #: every item in order (PointSpec, ArcSpec, SvgSpec), through points as PointSpec
+    parts: tuple = ()
+
+    @property
+    def chain(self) -> bool:
+        """The profile has arcs, rounded corners or SVG items (version 2): it is built as a
+        chain of pieces, not as one control polygon."""
+        return any(not isinstance(p, PointSpec) or p.round is not None for p in self.parts)
+
+    @property
+    def through(self) -> bool:
+        return any(isinstance(p, PointSpec) and p.through for p in self.parts)
 
 
 @dataclass(frozen=True)
@@ -156,6 +204,19 @@ def _item_exprs(item):
         yield item.expr
     elif isinstance(item, ast.Circle):
         yield from (item.cx, item.cz, item.radius, item.points)
+    elif isinstance(item, ast.Arc):
+        yield from (item.cx, item.cz, item.radius, item.start, item.end)
+        if item.points is not None:
+            yield item.points
+    elif isinstance(item, ast.Through):
+        for tp in item.points:
+            yield tp.x
+            yield tp.z
+            if tp.tension is not None:
+                yield tp.tension.expr
+    elif isinstance(item, ast.Svg):
+        for o in item.options:
+            yield from o.exprs
 
 
 def _statement_exprs(st):
@@ -281,7 +342,8 @@ def check_items(prog: ast.Program, d: Diagnostics) -> None:
         circles = [it for it in st.items if isinstance(it, ast.Circle)]
         if circles and len(st.items) > 1:
             d.add(circles[0].span, "a circle must be the only item of its profile")
-        if not any(isinstance(it, ast.Point | ast.Circle) for it in st.items):
+        geometric = ast.Point | ast.Circle | ast.Arc | ast.Through | ast.Svg
+        if not any(isinstance(it, geometric) for it in st.items):
             d.add(st.name_span, f"profile '{st.name}' has no points")
         for it in st.items:
             if isinstance(it, ast.Point):
@@ -290,6 +352,17 @@ def check_items(prog: ast.Program, d: Diagnostics) -> None:
                     if m.kind in seen:
                         d.add(m.span, f"'{m.kind}' is given twice for this point")
                     seen.setdefault(m.kind, m)
+                if "round" in seen and "sharp" in seen:
+                    d.add(seen["round"].span, "a rounded corner is not sharp: give either "
+                          "'sharp' or 'round'")
+            elif isinstance(it, ast.Through) and not it.points:
+                d.add(it.span, "a through block needs at least one point")
+            elif isinstance(it, ast.Svg):
+                opts: dict[str, ast.SvgOption] = {}
+                for o in it.options:
+                    if o.name in opts:
+                        d.add(o.span, f"svg option '{o.name}' is given twice")
+                    opts.setdefault(o.name, o)
 
 
 def check_options(prog: ast.Program, d: Diagnostics) -> None:
@@ -470,6 +543,7 @@ def _check_overrides(prog, overrides, source):
 def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | None:
     default, default_span = 1.0, None
     points: list[PointSpec] = []
+    parts: list = []
     circle = None
     ok = coords_ok = True
     for it in st.items:
@@ -479,23 +553,27 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
                 ok = False
             else:
                 default, default_span = v, it.span
-        elif isinstance(it, ast.Point):
-            x, z = _value(it.x, env, d), _value(it.z, env, d)
-            sharp = any(m.kind == "sharp" for m in it.modifiers)
-            t, t_span, explicit = default, default_span, False
-            for m in it.modifiers:
-                if m.kind == "tension":
-                    t, t_span, explicit = _tension(m.expr, env, d, m.span), m.span, True
-                    break
-            if x is None or z is None:
+        elif isinstance(it, ast.Point | ast.Through):
+            for pt in it.points if isinstance(it, ast.Through) else (it,):
+                spec, good = _point(pt, env, d, default, default_span)
+                ok = ok and good
+                if spec is None:
+                    ok = coords_ok = False
+                    continue
+                points.append(spec)
+                parts.append(spec)
+        elif isinstance(it, ast.Arc):
+            a = _arc(it, env, d, default)
+            if a is None:
                 ok = coords_ok = False
-                continue
-            if t is None:
-                ok, t = False, 1.0  # reported; the point still takes part in the checks
-            causes = env.causes_of(it.x, it.z)
-            points.append(
-                PointSpec(x, z, sharp, t, it.span, t_span, explicit, it.coords_span, causes)
-            )
+            else:
+                parts.append(a)
+        elif isinstance(it, ast.Svg):
+            v = _svg(it, env, d, default)
+            if v is None:
+                ok = coords_ok = False
+            else:
+                parts.append(v)
         elif isinstance(it, ast.Circle):
             cx, cz = _value(it.cx, env, d), _value(it.cz, env, d)
             r = _value(it.radius, env, d)
@@ -511,8 +589,112 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
                 )
             circle = CircleSpec(cx, cz, r, n, it.span, causes)
     return ProfileSpec(
-        st.name, st.closed, tuple(points), circle, st.span, st.name_span, ok, coords_ok
+        st.name, st.closed, tuple(points), circle, st.span, st.name_span, ok, coords_ok,
+        tuple(parts),
     )
+
+
+def _point(it, env: _Env, d: Diagnostics, default: float, default_span):
+    """(PointSpec or None if its coordinates failed, whether every value evaluated) of a point
+    or of a through point (``ast.ThroughPoint``)."""
+    x, z = _value(it.x, env, d), _value(it.z, env, d)
+    through = isinstance(it, ast.ThroughPoint)
+    if through:
+        mods = () if it.tension is None else (it.tension,)
+    else:
+        mods = it.modifiers
+    good = True
+    sharp = any(m.kind == "sharp" for m in mods)
+    t, t_span, explicit = default, default_span, False
+    rnd = rnd_span = None
+    for m in mods:  # the first of a repeated modifier (reported by check_items)
+        if m.kind == "tension" and not explicit:
+            t, t_span, explicit = _tension(m.expr, env, d, m.span), m.span, True
+        elif m.kind == "round" and rnd_span is None:
+            rnd, rnd_span = _value(m.expr, env, d), m.span
+            if rnd is not None and rnd <= 0:
+                d.add(m.span, f"a round's radius must be positive (got {_fmt(rnd)})",
+                      env.causes_of(m.expr))
+                rnd = None
+            good = good and rnd is not None
+    if x is None or z is None:
+        return None, False
+    if t is None:
+        good, t = False, 1.0  # reported; the point still takes part in the checks
+    causes = env.causes_of(it.x, it.z)
+    return PointSpec(x, z, sharp, t, it.span, t_span, explicit, it.coords_span, causes, rnd,
+                     rnd_span, through), good
+
+
+#: an arc's default polygon: one segment per this many degrees, at least ARC_MIN_POINTS
+ARC_DEGREES_PER_POINT = 30.0
+ARC_MIN_POINTS = 2
+#: the longest polygon step of an arc (the scheme needs |step| < 180°; 120° keeps c = δ csc δ
+#: and the tension cos δ well away from the degenerate half turn)
+ARC_MAX_STEP = 120.0
+
+
+def _arc(it: ast.Arc, env: _Env, d: Diagnostics, tension: float) -> ArcSpec | None:
+    cx, cz = _value(it.cx, env, d), _value(it.cz, env, d)
+    r = _value(it.radius, env, d)
+    a0, a1 = _value(it.start, env, d), _value(it.end, env, d)
+    causes = env.causes_of(it.cx, it.cz, it.radius, it.start, it.end, it.points)
+    if r is not None and r <= 0:
+        d.add(it.radius.span, f"an arc's radius must be positive (got {_fmt(r)})", causes)
+        r = None
+    sweep = None
+    if a0 is not None and a1 is not None:
+        sweep = abs(a1 - a0)
+        if not 0 < sweep <= 360:
+            d.add(it.end.span, "an arc runs from its start angle to a different end angle at "
+                  f"most 360 degrees away (from {_fmt(a0)} to {_fmt(a1)} is {_fmt(sweep)})",
+                  causes)
+            sweep = None
+    n = None
+    if it.points is not None:
+        n = _whole(it.points, env, d, "the number of arc points", 1, MAX_CIRCLE_POINTS)
+        if n is not None and sweep is not None and sweep / n > ARC_MAX_STEP:
+            least = math.ceil(sweep / ARC_MAX_STEP)
+            d.add(it.points.span, f"an arc of {_fmt(sweep)} degrees needs at least {least} "
+                  f"points (at most {ARC_MAX_STEP:g} degrees each)", causes)
+            n = None
+        if n is None:
+            return None
+    elif sweep is not None:
+        n = max(ARC_MIN_POINTS, math.ceil(sweep / ARC_DEGREES_PER_POINT - 1e-9))
+    if None in (cx, cz, r, a0, a1, n) or sweep is None:
+        return None
+    return ArcSpec(cx, cz, r, a0, a1, n, it.span, tension, causes)
+
+
+def _svg(it: ast.Svg, env: _Env, d: Diagnostics, tension: float) -> SvgSpec | None:
+    opts = {o.name: o for o in reversed(it.options)}  # the first of a repeated one (reported)
+    causes = env.causes_of(*(e for o in it.options for e in o.exprs))
+    good = True
+    scale, move, tol = 1.0, (0.0, 0.0), None
+    if "scale" in opts:
+        scale = _value(opts["scale"].exprs[0], env, d)
+        if scale is not None and scale == 0:
+            d.add(opts["scale"].value_span, "an svg scale must not be 0", causes)
+            scale = None
+        good = good and scale is not None
+    if "move" in opts:
+        mx, mz = (_value(e, env, d) for e in opts["move"].exprs)
+        move = (mx, mz)
+        good = good and None not in move
+    if "tolerance" in opts:
+        tol = _value(opts["tolerance"].exprs[0], env, d)
+        if tol is not None and tol <= 0:
+            d.add(opts["tolerance"].value_span, f"an svg tolerance must be positive (got "
+                  f"{_fmt(tol)})", causes)
+            tol = None
+        good = good and tol is not None
+    if not good:
+        return None
+    pid = opts["path"].text if "path" in opts else None
+    id_span = opts["path"].value_span if "path" in opts else None
+    return SvgSpec(it.file, it.file_span, pid, id_span, scale, move, tol, it.span, tension,
+                   causes)
 
 
 def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> ShapeSpec | None:

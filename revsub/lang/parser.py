@@ -140,6 +140,49 @@ class _Build:
     def tension(self, c):
         return ast.Modifier("tension", c[1], _join(c[0], c[1]))
 
+    def round(self, c):
+        return ast.Modifier("round", c[1], _join(c[0], c[1]))
+
+    def arc(self, c):
+        # arc center ( cx , cz ) radius r from a to b [points n]
+        points = c[13] if len(c) > 13 else None
+        return ast.Arc(c[3], c[5], c[8], c[10], c[12], points, _join(c[0], c[-1]))
+
+    def arc_points(self, c):
+        return c[1]
+
+    def through(self, c):
+        # through { point* }
+        return ast.Through(tuple(c[2:-1]), _join(c[0], c[-1]))
+
+    def through_point(self, c):
+        x, z, close = c[1], c[3], c[4]
+        tension = c[5] if len(c) > 5 else None
+        _nesting.points += 1
+        coords = _join(c[0], close)
+        if _nesting.points > MAX_POINTS:
+            raise point_limit_error(_nesting.source, coords)
+        return ast.ThroughPoint(x, z, tension, _join(c[0], c[-1]), coords)
+
+    def svg(self, c):
+        _kw, path = c[0], c[1]
+        text = unquote(str(path), path.line, path.column, _nesting.source)
+        return ast.Svg(text, _tok(path), tuple(c[2:]), _join(_kw, c[-1]))
+
+    def svg_path(self, c):
+        text = unquote(str(c[1]), c[1].line, c[1].column, _nesting.source)
+        return ast.SvgOption("path", text, (), _tok(c[1]), _join(c[0], c[1]))
+
+    def svg_scale(self, c):
+        return ast.SvgOption("scale", None, (c[1],), c[1].span, _join(c[0], c[1]))
+
+    def svg_move(self, c):
+        # move ( x , z )
+        return ast.SvgOption("move", None, (c[2], c[4]), _join(c[1], c[5]), _join(c[0], c[5]))
+
+    def svg_tolerance(self, c):
+        return ast.SvgOption("tolerance", None, (c[1],), c[1].span, _join(c[0], c[1]))
+
     def default_tension(self, c):
         return ast.DefaultTension(c[2], _join(c[0], c[2]))
 
