@@ -41,20 +41,43 @@ exprs = st.recursive(
     max_leaves=6,
 )
 point = st.tuples(exprs, exprs, st.sampled_from(["", " sharp", " tension 2", " tension -3",
-                                                 " sharp tension 0"]))
+                                                 " sharp tension 0", " round 1",
+                                                 " round 0.5 tension 2", " sharp round 1"]))
 items = st.one_of(
     point.map(lambda p: f"({p[0]}, {p[1]}){p[2]}"),
     exprs.map(lambda e: f"default tension {e}"),
     st.tuples(exprs, exprs, exprs, st.integers(2, 12)).map(
         lambda c: f"circle center ({c[0]}, {c[1]}) radius {c[2]} points {c[3]}"
     ),
+    # version 2
+    st.tuples(exprs, exprs, exprs, exprs, exprs, st.sampled_from(["", " points 3"])).map(
+        lambda c: f"arc center ({c[0]}, {c[1]}) radius {c[2]} from {c[3]} to {c[4]}{c[5]}"
+    ),
+    st.lists(point, max_size=3).map(
+        lambda ps: "through { " + " ".join(f"({p[0]}, {p[1]})" for p in ps) + " }"
+    ),
+    st.sampled_from(['svg "p.svg"', 'svg "p.svg" path "a" scale 2 move (1, 2)',
+                     'svg "../p.svg"', 'svg "p.svg" tolerance 0']),
 )
-axis_profile = st.lists(
-    st.tuples(st.floats(0.5, 20), st.floats(-20, 20), st.sampled_from(["", " sharp",
-                                                                       " tension 3"])),
-    min_size=1, max_size=6,
-).map(lambda pts: "(0, -21) " + " ".join(f"({x:.4g}, {z:.4g}){m}" for x, z, m in
-                                         sorted(pts, key=lambda t: t[1])) + " (0, 21)")
+#: the pieces of an axis profile between its poles, bottom to top: a point (with a modifier)
+#: or an exact arc around it
+_axis_piece = st.tuples(
+    st.floats(0.5, 20), st.floats(-20, 20),
+    st.sampled_from(["", " sharp", " tension 3", " round 0.3", "arc", "through"]),
+)
+
+
+def _axis_item(x: float, z: float, m: str) -> str:
+    if m == "arc":
+        return f"arc center ({x:.4g}, {z:.4g}) radius 0.4 from -90 to 90"
+    if m == "through":
+        return f"through {{ ({x:.4g}, {z:.4g}) }}"
+    return f"({x:.4g}, {z:.4g}){m}"
+
+
+axis_profile = st.lists(_axis_piece, min_size=1, max_size=6).map(
+    lambda pts: "(0, -21) " + " ".join(_axis_item(*p) for p in sorted(pts, key=lambda t: t[1]))
+    + " (0, 21)")
 options = st.lists(
     st.sampled_from(["segments 4", "segments 6", "segments 7", "levels 0", "levels 2",
                      "levels 3", "poles pi", "poles interpolate", "ends extend",

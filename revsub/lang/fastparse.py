@@ -130,6 +130,9 @@ _AFTER_POINT = frozenset(("(", "}", "default", "circle"))
 _OPTIONS = frozenset(("segments", "levels", "poles", "ends", "limit"))
 #: options that are words of version 2, read as names by the scanner (contextual keywords)
 _CONTEXTUAL_OPTIONS = frozenset(("tolerance",))
+#: profile items of version 2 (contextual keywords too), each read by the method of its name
+_V2_ITEMS = frozenset(("arc", "through", "svg"))
+_SVG_OPTIONS = frozenset(("path", "scale", "move", "tolerance"))
 
 # Frozen dataclasses are built through their slots: the same objects as their __init__ makes
 # (no class here has a __post_init__; tests/test_fastparse.py checks), twice as fast.
@@ -413,6 +416,8 @@ class _Parser:
                 add(ast.DefaultTension(e, _join(dsp, e.span)))
             elif k == "circle":
                 add(self.circle())
+            elif k == "N" and self.tv in _V2_ITEMS:
+                add(getattr(self, self.tv)())
             else:
                 raise GiveUp
 
@@ -478,6 +483,96 @@ class _Parser:
         e(p, coords)
         return p
 
+    # -- version-2 items (their words are names to the scanner: contextual keywords)
+    def word(self, w: str) -> Span:
+        if self.k != "N" or self.tv != w:
+            raise GiveUp
+        sp = self.tspan()
+        self.advance()
+        return sp
+
+    def arc(self) -> ast.Arc:
+        start = self.word("arc")
+        self.expect("center")
+        self.open_paren()
+        cx = self.expr()
+        self.expect(",")
+        cz = self.expr()
+        self.close_paren()
+        self.expect("radius")
+        r = self.expr()
+        self.word("from")
+        a = self.expr()
+        self.word("to")
+        b = self.expr()
+        points = None
+        if self.k == "points":
+            self.advance()
+            points = self.expr()
+        return ast.Arc(cx, cz, r, a, b, points, _join(start, (points or b).span))
+
+    def through(self) -> ast.Through:
+        start = self.word("through")
+        self.expect("{")
+        pts = []
+        while self.k == "(":
+            first = self.open_paren()
+            x = self.expr()
+            self.expect(",")
+            z = self.expr()
+            close = self.close_paren()
+            coords = _join(first, close)
+            tension = None
+            if self.k == "tension":
+                sp = self.tspan()
+                self.advance()
+                e = self.expr()
+                tension = _Modifier("tension", e, _join(sp, e.span))
+            self.points += 1
+            if self.points > MAX_POINTS:
+                raise point_limit_error(self.source, coords)
+            pts.append(ast.ThroughPoint(x, z, tension, _join(first, (tension or close).span)
+                                        if tension else coords, coords))
+        if self.k != "}":
+            raise GiveUp
+        end = self.tspan()
+        self.advance()
+        return ast.Through(tuple(pts), _join(start, end))
+
+    def string(self) -> tuple[str, Span]:
+        """A string token with no escapes or control characters (lark decides the others:
+        where their errors come relative to a syntax error is its to say)."""
+        if self.k != '"' or "\\" in self.tv or not self.tv.isprintable():
+            raise GiveUp
+        text, sp = self.tv[1:-1], self.tspan()
+        self.advance()
+        return text, sp
+
+    def svg(self) -> ast.Svg:
+        start = self.word("svg")
+        file, fsp = self.string()
+        opts = []
+        last = fsp
+        while self.k == "N" and self.tv in _SVG_OPTIONS:
+            key, ksp = self.tv, self.tspan()
+            self.advance()
+            if key == "path":
+                text, vsp = self.string()
+                opt = ast.SvgOption("path", text, (), vsp, _join(ksp, vsp))
+            elif key == "move":
+                first = self.open_paren()
+                x = self.expr()
+                self.expect(",")
+                z = self.expr()
+                close = self.close_paren()
+                opt = ast.SvgOption("move", None, (x, z), _join(first, close), _join(ksp, close))
+            else:
+                e = self.expr()
+                opt = ast.SvgOption(key, None, (e,), e.span, _join(ksp, e.span))
+            opts.append(opt)
+            last = opt.span
+        return ast.Svg(file, fsp, tuple(opts), _join(start, last))
+
     def point(self) -> ast.Point:
         first = self.open_paren()
         x = self.expr()
@@ -502,9 +597,15 @@ class _Parser:
                 self.advance()
                 e = self.expr()
                 mods += (_Modifier("tension", e, _join(sp, e.span)),)
+            elif k == "F" and self.tv == "round":
+                sp = self.tspan()
+                self.advance()
+                e = self.expr()
+                mods += (_Modifier("round", e, _join(sp, e.span)),)
             else:
                 break
-        if k not in _AFTER_POINT:  # lark reduces the point only on a valid lookahead
+        # lark reduces the point only on a valid lookahead
+        if k not in _AFTER_POINT and not (k == "N" and self.tv in _V2_ITEMS):
             raise GiveUp
         self.points += 3 if sharp else 1
         if self.points > MAX_POINTS:
