@@ -876,7 +876,7 @@ def confined_input(root: str, written: str) -> tuple[str | None, str | None]:
     try:
         st = os.stat(real)
     except FileNotFoundError:
-        return None, f"'{written}' does not exist (looked in {root})"
+        return None, f"'{written}' does not exist in the model's folder"
     except OSError as exc:
         return None, f"'{written}' cannot be read ({exc.strerror})"
     if not stat.S_ISREG(st.st_mode):
