@@ -65,6 +65,7 @@ from .brep_fit import (
     BrepError,
     Curve,
     EdgeErrors,
+    PieceCurve,
     Spline,
     exact_run,
     find_runs,
@@ -224,6 +225,69 @@ def _circle_pieces(curve: Curve, circle):
     return [_Piece("circle", full, start, start, 0, 0.0, 0.0)], (cx, cz, r)
 
 
+class _ChainCurve:
+    """What `_wire` and the info need of a chain profile: its kind and size."""
+
+    def __init__(self, kind: str, size: float):
+        self.kind, self.size = kind, size
+
+
+def _arc_edge(piece, j: int) -> _Piece:
+    """The exact circular arc of an arc piece (`revsub.kernel.chain.arc_piece`): a trimmed
+    `Geom_Circle` in the (x, z) plane, from its start angle to its end angle, which OCC
+    revolves into a toroidal or spherical face."""
+    from OCP.Geom import Geom_Circle, Geom_TrimmedCurve
+    from OCP.gp import gp_Ax2, gp_Dir
+
+    cx, cz, r, a0, a1 = piece.arc
+    # normal -y and x direction +x: the circle's parameter is the angle from +x towards +z
+    circle = Geom_Circle(gp_Ax2(_pnt((cx, cz)), gp_Dir(0.0, -1.0, 0.0), gp_Dir(1.0, 0.0, 0.0)),
+                         r)
+    if a1 > a0:
+        occ = Geom_TrimmedCurve(circle, a0, a1)
+    else:  # clockwise: the counter-clockwise arc from a1 to a0, reversed
+        occ = Geom_TrimmedCurve(circle, a1, a0)
+        occ.Reverse()
+    first, last = (np.asarray(e, dtype=np.float64) for e in piece.ends)
+    return _Piece("arc", occ, first, last, j, 0.0, 0.0)
+
+
+def _chain_edges(shape, volume_tolerance):
+    """The edges of a chain profile: an exact circle arc for every arc piece, and for every
+    free piece the edges of `_pieces` on its `PieceCurve` (its method: ``"bspline"`` when its
+    tensions are all 1, else ``"fit"``). Returns (curve, edges, max deviation, volume error
+    bound, method: "chain")."""
+    from ..kernel.chain import chain_samples
+
+    prof = shape.profile
+    closed = prof.kind == "closed"
+    s, _, _ = chain_samples(prof.pieces, CHECK_LEVEL, closed=closed)
+    xmax = float(np.abs(s[:, 0]).max())
+    dz = float(s[:, 1].max() - s[:, 1].min())
+    size = math.sqrt(8.0 * xmax * xmax + dz * dz)
+    zc = 0.5 * float(s[:, 1].max() + s[:, 1].min())
+    b = np.roll(s, -1, axis=0)
+    volume = abs(math.pi * float(np.sum((s[:, 0] ** 2 + s[:, 0] * b[:, 0] + b[:, 0] ** 2)
+                                        / 3.0 * (b[:, 1] - s[:, 1]))))
+    free = [pc for pc in prof.pieces if pc.arc is None]
+    share = None if volume_tolerance is None else volume_tolerance / max(len(free), 1)
+    edges, worst, volume_error = [], 0.0, 0.0
+    for j, pc in enumerate(prof.pieces):
+        if pc.arc is not None:
+            edges.append(_arc_edge(pc, j))
+            arc, _, _ = chain_samples([pc], CHECK_LEVEL, closed=False)
+            cx, cz, r = pc.arc[:3]
+            worst = max(worst, float(np.abs(np.hypot(arc[:, 0] - cx, arc[:, 1] - cz) - r).max()))
+            continue
+        curve = PieceCurve(pc, size=size, zc=zc, volume=volume)
+        method = "bspline" if np.all(np.asarray(pc.tensions) == 1.0) else "fit"
+        pieces, err = _pieces(curve, method, FIT_TOLERANCE * size, share)
+        worst = max(worst, _measure(curve, pieces, method))
+        volume_error += err
+        edges.extend(pieces)
+    return _ChainCurve(prof.kind, size), edges, worst, volume_error, "chain"
+
+
 def _method(shape) -> str:
     prof = shape.profile
     circle = getattr(prof.spec, "circle", None)
@@ -371,16 +435,20 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
 
-    curve = Curve(shape)
-    method = _method(shape)
-    circle = None
-    volume_error = 0.0
-    if method == "circle":
-        pieces, circle = _circle_pieces(curve, shape.profile.spec.circle)
+    if shape.profile.pieces is not None:
+        curve, pieces, deviation, volume_error, method = _chain_edges(
+            shape, volume_tolerance if shape.profile.kind != "open" else None)
     else:
-        tolerance = volume_tolerance if curve.kind != "open" else None
-        pieces, volume_error = _pieces(curve, method, FIT_TOLERANCE * curve.size, tolerance)
-    deviation = _measure(curve, pieces, method, circle)
+        curve = Curve(shape)
+        method = _method(shape)
+        circle = None
+        volume_error = 0.0
+        if method == "circle":
+            pieces, circle = _circle_pieces(curve, shape.profile.spec.circle)
+        else:
+            tolerance = volume_tolerance if curve.kind != "open" else None
+            pieces, volume_error = _pieces(curve, method, FIT_TOLERANCE * curve.size, tolerance)
+        deviation = _measure(curve, pieces, method, circle)
     wire = _wire(curve, pieces)
     if curve.kind == "open":
         result = _revolve(wire)
@@ -411,6 +479,7 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
         "edges": len(pieces),
         "lines": sum(p.kind == "line" for p in pieces),
         "knots": sum(p.occ.NbKnots() for p in pieces if p.kind in ("fit", "bspline")),
+        "arcs": sum(p.kind == "arc" for p in pieces),
         "faces": faces,
         "volume_error": volume_error,
     }

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from ..errors import EnvironmentFailure
+from ..kernel import limit_curve, sample_layout, subdivide_curve
 from ..kernel.profile import limit_profile
 from ..kernel.revolve import profile_polygon
 
@@ -162,6 +163,57 @@ class Curve:
         a, b = s, np.roll(s, -1, axis=0)
         x, z, x2, z2 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
         return abs(math.pi * float(np.sum((x * x + x * x2 + x2 * x2) / 3.0 * (z2 - z))))
+
+
+class PieceCurve(Curve):
+    """A free piece of a chain profile (`revsub.kernel.chain`) as a `Curve`: its own polygon
+    (mirrored about the axis at a π-revolve pole, as the kernel builds it) with the
+    interpolating end rule, restricted to the piece's own parameter window; ``size``,
+    ``zc`` and ``volume`` are the whole profile's (the tolerances are relative to them)."""
+
+    def __init__(self, piece, *, size: float, zc: float, volume: float):
+        from ..kernel.chain import piece_polygon
+
+        poly, tens, rule, start, stop = piece_polygon(piece)
+        self.kind, self.poles, self.ends = "open", "pi", rule
+        self.points, self.tensions = poly, tens
+        self.poly, self.poly_closed, self.rule = poly, False, rule
+        self.shift = 0
+        self.period = poly.shape[0]
+        self.window = (float(start), float(stop - 1))
+        self.mirror = piece.mirror
+        self._cache, self._spans = {}, {}
+        self.periodic = False
+        self.size, self.zc, self._volume = size, zc, volume
+
+    def level(self, K: int):
+        if K not in self._cache:
+            # `limit_profile`'s steps on the piece's polygon (which a mirror takes to x < 0)
+            layout = sample_layout(self.poly, False, self.rule, K, True, "open", "pi")
+            pK, tK = subdivide_curve(self.poly, self.tensions, K, closed=False, ends=self.rule)
+            lp, _ = limit_curve(pK, tK, closed=False, ends=self.rule)
+            T = layout.samples
+            keep = layout.keep
+            s = lp[:T][keep]
+            par = (np.arange(T) * 0.5**K)[keep]
+            index = np.cumsum(keep) - 1
+            corners = sorted({int(index[c]) for c in layout.corners if keep[c]})
+            lo, hi = self.window
+            q = 0.25 * 0.5**K
+            sel = np.flatnonzero((par >= lo - q) & (par <= hi + q))
+            first = int(sel[0])
+            inner = [c - first for c in corners if sel[0] < c < sel[-1]]
+            self._cache[K] = (s[sel], par[sel], inner)
+        return self._cache[K]
+
+    def pole_start(self, u: float) -> bool:
+        return self.mirror == "first" and u == self.window[0]
+
+    def pole_end(self, u: float) -> bool:
+        return self.mirror == "last" and u == self.window[1]
+
+    def volume(self) -> float:
+        return self._volume
 
 
 def _straight(curve: Curve, samples, params, size) -> bool:

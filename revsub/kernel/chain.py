@@ -80,7 +80,7 @@ def arc_piece(cx: float, cz: float, r: float, a0: float, a1: float, count: int,
                  ends)
 
 
-def _polygon(piece: Piece):
+def piece_polygon(piece: Piece):
     """(polygon (m, 2), tensions (m − 1,), rule, start, stop): the piece's polygon, mirrored
     about the axis for a π-revolve pole, and the window [start, stop) of its level-0 vertices
     that are the piece's own (before trimming)."""
@@ -116,7 +116,7 @@ def _window(layout: SampleLayout, start: int, stop: int, levels: int, rule: str)
 
 def _piece_samples(piece: Piece, levels: int, limit: bool):
     """Welded samples (T, 2), unit tangents (T, 2) and corner indices of one piece."""
-    poly, tens, rule, start, stop = _polygon(piece)
+    poly, tens, rule, start, stop = piece_polygon(piece)
     layout = sample_layout(poly, False, rule, levels, limit, "open", "pi")
     pK, tK = subdivide_curve(poly, tens, levels, closed=False, ends=rule)
     lp, tangent = limit_curve(pK, tK, closed=False, ends=rule)
@@ -136,7 +136,7 @@ def _piece_samples(piece: Piece, levels: int, limit: bool):
 
 def _kept(piece: Piece, levels: int, limit: bool) -> int:
     """How many welded samples `_piece_samples` gives, from topology alone."""
-    poly, _, rule, start, stop = _polygon(piece)
+    poly, _, rule, start, stop = piece_polygon(piece)
     layout = sample_layout(poly, False, rule, levels, limit, "open", "pi")
     lo, hi = _window(layout, start, stop, levels, rule)
     welded = 0
