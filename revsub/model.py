@@ -151,6 +151,20 @@ class Shape:
                                   solid=self.profile.kind != "open")
         return limit_measures(self.profile.points, self.profile.tensions, **self._args())
 
+    def limit_profile(self, levels: int) -> np.ndarray:
+        """The exact limit profile curve at ``levels``, as the mesh samples it before any
+        tolerance: (T, 2) float64 (x, z), coinciding samples welded — for v1 polygons and
+        chains alike (``profile.points`` of a chain is only its polyline for pictures)."""
+        if self.profile.pieces is not None:
+            from .kernel.chain import chain_samples
+
+            return chain_samples(self.profile.pieces, levels,
+                                 closed=self.profile.kind == "closed")[0]
+        from .kernel.profile import limit_profile
+
+        return limit_profile(self.profile.points, self.profile.tensions, levels=levels,
+                             **self._args())[0]
+
     def mesh(self):
         """The subdivided surface, a `revsub.kernel.RevolvedMesh`."""
         if self.tolerance is not None:

@@ -8,7 +8,7 @@ import pathlib
 import numpy as np
 import pytest
 from cad_extra import need
-from example_models import example, example_solids
+from example_models import example_solids, v1_example
 
 bd = need("build123d")
 from OCP.BRepCheck import BRepCheck_Analyzer  # noqa: E402
@@ -82,7 +82,7 @@ def rolled_off(p, a, b, r, solid):
 
 @pytest.mark.parametrize("name", ["vase", "knob", "goblet"])
 def test_fillet_the_crease_circles(tmp_path, name):
-    shape = example(name)
+    shape = v1_example(name)
     occ, _ = occ_shape(shape)
     part = bd.Solid(occ)
     edges, expected, exact = [], 0.0, True
@@ -121,7 +121,7 @@ def test_fillet_the_crease_circles(tmp_path, name):
 @pytest.mark.parametrize("name", ["vase", "goblet"])
 def test_fillet_radii(name):
     """Any radius up to where the ball leaves the straight faces, and beyond."""
-    shape = example(name)
+    shape = v1_example(name)
     part = bd.Solid(occ_shape(shape)[0])
     crease_z = {round(float(p[1]), 9) for p, _, _ in creases(shape)}
     edges = [

@@ -26,6 +26,7 @@ STEMS = [p.stem for p in FILES]
 
 #: genus of every solid of each example (closed profiles revolve into a torus)
 GENUS = {
+    "bearing_race": 1,
     "bottle": 0,
     "bowl": 0,
     "cylinder": 0,
@@ -35,6 +36,7 @@ GENUS = {
     "pawn": 0,
     "ring": 1,
     "sphere": 0,
+    "teacup": 0,
     "torus": 1,
     "vase": 0,
     "wineglass": 0,
@@ -52,6 +54,7 @@ def axis_box(radius, z0, z1):
 #: dimensions with sharp corners, runs of three collinear control points or exact circles, so
 #: the limit surface meets them exactly (to rounding), at any level.
 EXPECT = {
+    "bearing_race": (lambda p: axis_box(p["D"] / 2, 0, p["B"]), {"D": 52, "B": 15}),
     "bottle": (lambda p: axis_box(p["r"], 0, p["h"]), {"h": 300, "r": 35}),
     "bowl": (lambda p: axis_box(p["rim_r"], 0, p["h"]), {"h": 90, "rim_r": 70}),
     "cylinder": (lambda p: axis_box(p["r"], 0, p["h"]), {"h": 35}),
@@ -64,6 +67,7 @@ EXPECT = {
         {"inner_d": 20, "width": 7, "thickness": 2.5},
     ),
     "sphere": (lambda p: axis_box(p["r"], -p["r"], p["r"]), {"r": 15}),
+    "teacup": (lambda p: axis_box(p["r"], 0, p["h"]), {"r": 40, "h": 55}),
     "torus": (lambda p: axis_box(p["R"] + p["r"], -p["r"], p["r"]), {"R": 40, "r": 5}),
     # the vase's width is the bulge of a tension-4 curve, not a param
     "vase": (lambda p: axis_box(None, 0, p["h"]), {"r": 25}),
@@ -72,14 +76,16 @@ EXPECT = {
 
 #: the default params of the application examples
 PARAMS = {
+    "bearing_race": dict(D=47, B=14, shoulder=20.5, pitch=16.75, groove=4.13, edge=0.6),
     "bottle": dict(h=230, r=30, body_h=125, neck_r=13, ring_r=14.5, bore_r=9, wall=2.5, punt=8,
                    base=4),
     "bowl": dict(h=70, rim_r=80, wall=4, foot_r=35, foot_w=5, foot_h=7, base=5),
     "goblet": dict(h=160, r=40, bowl_h=75, wall=3, foot_r=36, stem_r=6, knop_r=10),
-    "knob": dict(h=25, r=16, base_r=9, base_t=2, neck_r=6, head_t=10),
+    "knob": dict(h=25, r=16, base_r=9, base_t=2, neck_r=6, head_t=10, edge=4),
     "lampshade": dict(h=170, bot_r=110, top_r=55, flare=14),
     "pawn": dict(h=50, base_r=14, head_r=7.5, collar_r=9.5, waist_r=5, neck_r=4),
     "ring": dict(inner_d=18, width=5, thickness=2),
+    "teacup": dict(r=38, h=52, wall=3, foot_r=22, base=5, bend=60),
     "wineglass": dict(h=195, r=45, lip_r=34, bowl_h=105, stem_r=4, foot_r=38, foot_t=3,
                       wall=1.5),
 }

@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from tests.example_models import EXAMPLES, example
+from tests.example_models import EXAMPLES
 
-# -- exact pieces ---------------------------------------------------------------------------------
+# -- exact pieces --------------------------------------------------------------------------
 
 
 def line_integral(p, q) -> float:
@@ -87,7 +87,7 @@ def rounded_polygon(corners, radii, closed):
     return path
 
 
-# -- the parts, from their params -------------------------------------------------------------------
+# -- the parts, from their params -----------------------------------------------------------------
 
 def knob_volume(h=25, r=16, base_r=9, base_t=2, neck_r=6, head_t=10, edge=4):
     zh = h - head_t
@@ -174,7 +174,7 @@ def _model(name):
     return load(Source.from_file(str(EXAMPLES / f"{name}.rsub")))
 
 
-# -- STEP -------------------------------------------------------------------------------------------
+# -- STEP --------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name", sorted(PARTS))
 def test_step_is_exact_lines_and_arcs(name):

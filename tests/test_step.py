@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 from cad_extra import need
-from example_models import example, example_solids
+from example_models import example, example_solids, v1_example
 
 from revsub.export import MissingDependency
 from revsub.export.brep import FIT_TOLERANCE, VOLUME_TOLERANCE, occ_shape
@@ -85,9 +85,7 @@ def pappus(shape, levels=(10, 11)):
     out = []
     p = shape.profile
     for K in levels:
-        s, _, _ = limit_profile(
-            p.points, p.tensions, kind=p.kind, poles=shape.poles, ends=shape.ends, levels=K
-        )
+        s = shape.limit_profile(K)
         a, b = (s, np.roll(s, -1, axis=0)) if p.kind == "closed" else (s[:-1], s[1:])
         x, z, x2, z2 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
         vol = abs(math.pi * np.sum((x * x + x * x2 + x2 * x2) / 3 * (z2 - z)))
@@ -104,10 +102,7 @@ def distances_to(occ, shape, levels=8, count=40):
     from OCP.BRepExtrema import BRepExtrema_DistShapeShape
     from OCP.gp import gp_Pnt
 
-    p = shape.profile
-    s, _, _ = limit_profile(
-        p.points, p.tensions, kind=p.kind, poles=shape.poles, ends=shape.ends, levels=levels
-    )
+    s = shape.limit_profile(levels)
     pick = np.linspace(0, s.shape[0] - 1, count).astype(int) | 1  # odd: between fitted points
     pick = np.minimum(pick, s.shape[0] - 1)
     out = []
@@ -328,7 +323,7 @@ def test_crease_circles_lie_between_faces_of_straight_lines(name):
     from OCP.TopoDS import TopoDS
     from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
-    shape = example(name)
+    shape = v1_example(name)
     occ, _ = occ_shape(shape)
     pts = np.asarray(shape.profile.points)
     sharp = {
@@ -376,7 +371,7 @@ def test_occ_default_volume_is_accurate(stem, name):
 def test_one_edge_per_run_on_request(tmp_path):
     """volume_tolerance=None: the fewest faces, one per straight or curved run (and OCC's default
     volume as it comes)."""
-    shape = example("goblet")
+    shape = v1_example("goblet")
     occ, info = occ_shape(shape, volume_tolerance=None)
     default, default_info = occ_shape(shape)
     assert info["faces"] == info["edges"] == 3  # the flat foot, its edge's cone, the rest
@@ -396,7 +391,7 @@ def test_fits_are_compact():
     """Least-squares fits with knots where the curve needs them (no longer a knot at every
     limit point of some level): the bottle had 1921, the vase 321."""
     for name, most in (("bottle", 200), ("vase", 120), ("knob", 200), ("pawn", 300)):
-        _, info = occ_shape(example(name))
+        _, info = occ_shape(v1_example(name))
         assert info["method"] == "fit" and info["knots"] <= most, (name, info["knots"])
         assert info["max_deviation"] <= FIT_TOLERANCE * info["size"]
 
@@ -410,7 +405,7 @@ def test_mesh_vertices_lie_on_the_brep(name):
     vase's size away)."""
     from revsub.export.exact import distances, measure
 
-    shape = example(name, levels=6)
+    shape = v1_example(name, levels=6)
     occ, info = occ_shape(shape)
     vertices = np.asarray(shape.mesh().vertices)
     pick = np.unique(np.linspace(0, len(vertices) - 1, 400).astype(np.int64))
@@ -425,7 +420,7 @@ def test_mesh_vertices_lie_on_the_brep(name):
     assert d.max() <= FIT_TOLERANCE * info["size"]
 
 
-@pytest.mark.parametrize("name", ["vase", "goblet", "bottle"])
+@pytest.mark.parametrize("name", ["vase", "goblet", "bottle", "teacup", "pawn"])
 def test_limit_points_between_the_measured_ones(name):
     """Level-11 limit points between brep's measured (level-9) ones are within tolerance of the
     surface too."""
