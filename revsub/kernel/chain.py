@@ -264,7 +264,8 @@ def chain_polygon(pieces) -> np.ndarray:
 def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, float]:
     """(volume or None, area) of the exact limit surface of a revolved chain profile, by the
     Richardson extrapolation of `revsub.kernel.profile.limit_measures` on `chain_samples` at two
-    fine levels (an arc's inscribed polygon, like a free piece's, misses by c·h² + O(h⁴)).
+    fine levels (an arc's inscribed polygon, like a free piece's, misses by c·h² + O(h⁴); the
+    coarser level's samples are every other sample of the finer one, joins included).
     ``solid``: the profile bounds a region (closed, or both ends on the axis)."""
     from .profile import MEASURE_POINTS, polygon_measures
 
@@ -272,9 +273,24 @@ def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, 
     level = 10
     while level > 3 and n * 2 ** (level + 1) > MEASURE_POINTS:
         level -= 1
+    s, _, _ = _unwelded(pieces, level + 1, closed)
+    fine, coarse = polygon_measures(s, closed=closed), polygon_measures(s[::2], closed=closed)
+    return ((4.0 * fine[0] - coarse[0]) / 3.0 if solid else None), (4.0 * fine[1] - coarse[1]) / 3.0
+
+
+def _unwelded(pieces, levels: int, closed: bool):
+    """The chain's limit samples with every piece's own samples kept (no welding), so that
+    every other sample is the chain at one level less: (T, 2) float64, and None twice."""
     out = []
-    for k in (level, level + 1):
-        s, _, _ = chain_samples(pieces, k, closed=closed)
-        out.append(polygon_measures(s, closed=closed))
-    (v0, a0), (v1, a1) = out
-    return ((4.0 * v1 - v0) / 3.0 if solid else None), (4.0 * a1 - a0) / 3.0
+    for i, pc in enumerate(pieces):
+        poly, tens, rule, start, stop = piece_polygon(pc)
+        pK, tK = subdivide_curve(poly, tens, levels, closed=False, ends=rule)
+        lp, _ = limit_curve(pK, tK, closed=False, ends=rule)
+        if rule == "interpolate":
+            lp = lp[start * 2**levels : (stop - 1) * 2**levels + 1]
+        lp = lp.copy()
+        if pc.ends is not None:
+            lp[0], lp[-1] = pc.ends
+        out.append(lp if i == 0 else lp[1:])
+    s = np.concatenate(out)
+    return (s[:-1] if closed else s), None, None

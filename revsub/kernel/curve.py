@@ -226,12 +226,16 @@ def _pull_back(mats: np.ndarray, start: np.ndarray, scale: float, limit0) -> np.
 
 def limit_masks(left, right):
     """Limit/tangent masks for many vertices: closed form where left == right, product elsewhere."""
-    from .tension import limit_weight
 
     lim = np.empty((left.shape[0], 3))
     tan = np.empty((left.shape[0], 3))
     uni = left == right
-    w = limit_weight(left[uni])
+    if uni.all():  # the common case: every vertex between segments of one tension
+        w = _weights(left)
+        lim[:, 0], lim[:, 1], lim[:, 2] = w, 1.0 - 2.0 * w, w
+        tan[:] = (-0.5, 0.0, 0.5)
+        return lim, tan
+    w = _weights(left[uni])
     lim[uni, 0], lim[uni, 1], lim[uni, 2] = w, 1.0 - 2.0 * w, w
     tan[uni] = (-0.5, 0.0, 0.5)  # symmetric mask: the tangent is along p_1 − p_{-1}
     if np.any(~uni):
@@ -242,6 +246,17 @@ def limit_masks(left, right):
         lm, tm = vertex_limit_masks(pairs[:, 0], pairs[:, 1])
         lim[~uni], tan[~uni] = lm[inv.ravel()], tm[inv.ravel()]
     return lim, tan
+
+
+def _weights(t: np.ndarray) -> np.ndarray:
+    """`limit_weight` of every entry of t (B,): computed once per distinct tension (a level-K
+    polygon has as many as its coarse polygon), the same values."""
+    from .tension import limit_weight
+
+    vals, inv = np.unique(t, return_inverse=True)
+    if 8 * vals.size > t.size:
+        return limit_weight(t)
+    return limit_weight(vals)[inv.ravel()]
 
 
 def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpolate"):

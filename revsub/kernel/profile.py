@@ -65,7 +65,7 @@ def polygon_measures(samples: np.ndarray, *, closed: bool) -> tuple[float, float
 
 
 #: exact limit points the measures of `limit_measures` are extrapolated from, at most
-MEASURE_POINTS = 1 << 20
+MEASURE_POINTS = 1 << 18
 
 
 def limit_measures(points, tensions, *, kind: str, poles: str, ends: str):
@@ -75,18 +75,26 @@ def limit_measures(points, tensions, *, kind: str, poles: str, ends: str):
     inscribed in the curve) miss the curve's measures by c·h² + O(h⁴), h = 2^-K, so Richardson
     extrapolation (4·M_{K+1} − M_K)/3 removes the h² term: the result is within about 1e-12
     of the exact measures at the levels used (tests/test_limit_profile.py: sphere, torus,
-    cylinder, cone against their formulas). The volume is None for an open profile (a surface).
+    cylinder, cone against their formulas). The level-K samples are every other level-(K + 1)
+    sample (a vertex keeps its limit point when the polygon is refined), so one subdivision
+    serves both; coinciding samples need no welding (their segments measure nothing). The
+    volume is None for an open profile (a surface).
     """
     n = np.asarray(points).shape[0]
     level = 10
     while level > 3 and n * 2 ** (level + 1) > MEASURE_POINTS:
         level -= 1
-    closed = kind != "open"
-    out = []
-    for k in (level, level + 1):
-        s, _, _ = limit_profile(points, tensions, kind=kind, poles=poles, ends=ends, levels=k)
-        out.append(polygon_measures(s, closed=closed))
-    (v0, a0), (v1, a1) = out
-    volume = (4.0 * v1 - v0) / 3.0
-    area = (4.0 * a1 - a0) / 3.0
+    poly, ptens, closed, rule = profile_polygon(points, tensions, kind, poles, ends)
+    layout = sample_layout(poly, closed, rule, level + 1, True, kind, poles)
+    pK, tK = subdivide_curve(poly, ptens, level + 1, closed=closed, ends=rule)
+    lp, _ = limit_curve(pK, tK, closed=closed, ends=rule)
+    s = lp[: layout.samples]
+    if kind == "axis" and poles == "pi":  # the half from pole to pole
+        s = s.copy()
+        s[0, 0] = s[-1, 0] = 0.0
+    shut = kind != "open"
+    fine = polygon_measures(s, closed=shut)
+    coarse = polygon_measures(s[::2], closed=shut)
+    volume = (4.0 * fine[0] - coarse[0]) / 3.0
+    area = (4.0 * fine[1] - coarse[1]) / 3.0
     return (volume if kind != "open" else None), area
