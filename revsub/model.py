@@ -1186,6 +1186,15 @@ def _stretches(nodes: list, closed: bool, kind: str) -> list:
     return out
 
 
+def resolve_profile(prof: ProfileCurve, poles: str, source: Source) -> ProfileCurve:
+    """The profile as a shape with pole rule ``poles`` builds it (through points solved, a
+    chain's pieces made); raises RsubError (located in ``source``) where that fails."""
+    d = Diagnostics(source)
+    out = _resolve(prof, poles, d, frozenset())
+    d.raise_if_any()
+    return out
+
+
 def _resolve(prof: ProfileCurve, poles: str, d: Diagnostics, causes) -> ProfileCurve | None:
     """The profile as one shape builds it: through points solved (`solve_through`) with that
     shape's pole rule, and a chain's stretches made kernel pieces. None after a located

@@ -469,6 +469,38 @@ def _profile_options(model, name: str) -> tuple[str, str]:
     return "pi", "interpolate"
 
 
+def _chain_of(model, name: str, prof, poles: str):
+    """A chain profile with its pieces: those of its first shape, else solved here."""
+    from .model import resolve_profile
+
+    for shape in model.shapes.values():
+        if shape.profile.name == name:
+            return shape.profile
+    return resolve_profile(prof, poles, model.description.source)
+
+
+def _chain_curves(pieces, closed: bool, levels):
+    """`profile_curves` of a chain: each piece's polygon and its subdivisions (an arc's with
+    its two extension points, which the limit does not reach), joined, and the limit."""
+    from .kernel import subdivide_curve
+    from .kernel.chain import chain_samples, piece_polygon
+
+    polygons = {}
+    for k in (0, *levels):
+        parts = []
+        for pc in pieces:
+            poly, tens, rule, start, stop = piece_polygon(pc)
+            if k:
+                poly = subdivide_curve(poly, tens, k, closed=False, ends=rule)[0]
+            if rule == "interpolate":
+                poly = poly[start * 2**k : (stop - 1) * 2**k + 1]
+            parts.append(poly)
+        polygons[k] = np.concatenate(parts)
+    n_seg = sum(np.asarray(pc.points).shape[0] for pc in pieces)
+    limit = chain_samples(pieces, _dense_level(n_seg, levels), closed=closed)[0]
+    return polygons, limit
+
+
 def _dense_level(n_seg: int, levels) -> int:
     """The level `profile_curves` draws the limit curve at: about 2048 points, at least the
     finest polygon's level, at most 10."""
@@ -486,6 +518,8 @@ def profile_curves(profile, *, poles: str = "pi", ends: str = "interpolate", lev
     from .kernel import limit_curve, subdivide_curve
     from .kernel.revolve import profile_polygon
 
+    if profile.pieces is not None:
+        return _chain_curves(profile.pieces, profile.kind == "closed", levels)
     poly, tens, closed, rule = profile_polygon(
         profile.points, profile.tensions, profile.kind, poles, ends
     )
@@ -563,6 +597,8 @@ def plot_profile(model, path, *, profile=None, levels=None) -> None:
     for ax, (name, prof) in zip(axes, profiles.items(), strict=False):
         poles, ends = _profile_options(model, name)
         closed = prof.kind == "closed"
+        if prof.stretches is not None:  # a chain: the pieces as its first shape solves them
+            prof = _chain_of(model, name, prof, poles)
         polygons, limit = profile_curves(prof, poles=poles, ends=ends, levels=ks)
 
         def line(p, closed=closed):
