@@ -126,6 +126,18 @@ def cage_segments(shape) -> np.ndarray:
 
     prof = shape.profile
     M = shape.segments
+    if prof.pieces is not None:  # a chain: each piece's own polygon, its copies around the axis
+        from .kernel.chain import piece_polygon
+
+        parts = []
+        for pc in prof.pieces:
+            poly, _, rule, start, stop = piece_polygon(pc)
+            if rule == "interpolate":
+                poly = poly[start:stop]
+            parts.append(_copies_segments(poly, M, closed=False))
+        seg = np.concatenate(parts)
+        length = np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1)
+        return seg[length > 1e-12 * max(float(np.abs(seg).max(initial=0.0)), 1e-300)]
     pi_revolve = prof.kind == "axis" and shape.poles == "pi"
     if not (prof.kind == "open" and shape.ends == "extend") and not (pi_revolve and M < 6):
         verts, quads, _ = revolution_cage(
