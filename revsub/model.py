@@ -1039,6 +1039,8 @@ def _chain_profile(spec: ProfileSpec, d: Diagnostics):
     if not any(isinstance(nd, _ArcNode) for nd in nodes):
         return _profile(_as_points(spec, nodes), d)  # an SVG of lines and curves only: v1
     poly, srcs = _display(nodes)
+    if spec.closed and poly.shape[0] > 1 and np.array_equal(poly[0], poly[-1]):
+        poly, srcs = poly[:-1], srcs[:-1]  # the end of the last arc is the start again
     near = MIN_GAP * size
     first, last = _end(nodes[0], last=False), _end(nodes[-1], last=True)
     if spec.closed:

@@ -370,3 +370,23 @@ def test_random_chains_are_exact_where_they_say(case):
         assert on_circle(samples[inside], 40, 0, r).max(initial=0) <= 1e-12 * size
     for p in expect["through"]:
         assert np.hypot(*(samples - p).T).min() <= 1e-11 * size
+
+
+@pytest.mark.parametrize("text, volume", [
+    ("profile c closed { arc center (20, 0) radius 5 from 0 to 360 }\nsolid t = revolve c",
+     2 * math.pi**2 * 20 * 25),
+    ("profile c closed { arc center (20, 0) radius 5 from 90 to -270 }\nsolid t = revolve c",
+     2 * math.pi**2 * 20 * 25),
+    ("profile b { arc center (0, 0) radius 10 from -90 to 90 }\nsolid b = revolve b",
+     4 / 3 * math.pi * 1000),
+    ("profile b { arc center (0, 0) radius 10 from -90 to 90 }\n"
+     "solid b = revolve b poles interpolate", 4 / 3 * math.pi * 1000),
+])
+def test_whole_circles_and_spheres_from_arcs(text, volume):
+    s = shape_of(text)
+    assert s.limit_measures[0] == pytest.approx(volume, rel=1e-12)
+    v = s.mesh().vertices
+    rho = np.hypot(v[:, 0], v[:, 1])
+    centre = 20.0 if "closed" in text else 0.0
+    r = 5.0 if "closed" in text else 10.0
+    assert np.abs(np.hypot(rho - centre, v[:, 2]) - r).max() <= 1e-12 * 50
