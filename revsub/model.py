@@ -932,7 +932,7 @@ def _rounds(nodes: list, closed: bool, d: Diagnostics) -> list | None:
         src = nd.src
         if not closed and i in (0, n - 1):
             d.add(src.round_span, "an end of an open profile has one edge only: there is no "
-                  "corner to round", src.causes)
+                  "corner to round", src.causes | src.round_causes)
             ok = False
             continue
         u = np.array(_end(nodes[i - 1], last=True))
@@ -941,14 +941,14 @@ def _rounds(nodes: list, closed: bool, d: Diagnostics) -> list | None:
         lu, lw = float(np.hypot(*(u - v))), float(np.hypot(*(w - v)))
         if lu == 0 or lw == 0:
             d.add(src.round_span, "a rounded corner needs an edge on each side (a neighbour "
-                  "is the same point)", src.causes)
+                  "is the same point)", src.causes | src.round_causes)
             ok = False
             continue
         e1, e2 = (u - v) / lu, (w - v) / lw
         theta = float(np.arctan2(abs(e1[0] * e2[1] - e1[1] * e2[0]), float(e1 @ e2)))
         if theta < 1e-6 or np.pi - theta < 1e-6:
             d.add(src.round_span, "the two edges at this corner are in line: there is no corner "
-                  "to round", src.causes)
+                  "to round", src.causes | src.round_causes)
             ok = False
             continue
         plan[i] = (v, e1, e2, theta, nd.round / np.tan(theta / 2), lu, lw)
@@ -964,7 +964,7 @@ def _rounds(nodes: list, closed: bool, d: Diagnostics) -> list | None:
                   f"corner: its tangent points would lie {_fmt(t)} from the corner, but the "
                   f"{'edge before it' if t + before > lu * (1 + 1e-12) else 'edge after it'} "
                   f"leaves room for {_fmt(max(room, 0.0))} (the largest radius that fits here "
-                  f"is {_fmt(biggest)})", nd.src.causes)
+                  f"is {_fmt(biggest)})", nd.src.causes | nd.src.round_causes)
             ok = False
     if not ok:
         return None

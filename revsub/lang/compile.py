@@ -57,6 +57,7 @@ class PointSpec:
     round: float | None = None  # version 2: the radius of the fillet at this corner
     round_span: Span | None = None
     through: bool = False  # version 2: the limit passes through it (not a control point)
+    round_causes: frozenset = frozenset()  # the overridden params the radius depends on
 
 
 @dataclass(frozen=True)
@@ -607,11 +608,12 @@ def _point(it, env: _Env, d: Diagnostics, default: float, default_span):
     sharp = any(m.kind == "sharp" for m in mods)
     t, t_span, explicit = default, default_span, False
     rnd = rnd_span = None
+    rnd_causes = frozenset()
     for m in mods:  # the first of a repeated modifier (reported by check_items)
         if m.kind == "tension" and not explicit:
             t, t_span, explicit = _tension(m.expr, env, d, m.span), m.span, True
         elif m.kind == "round" and rnd_span is None:
-            rnd, rnd_span = _value(m.expr, env, d), m.span
+            rnd, rnd_span, rnd_causes = _value(m.expr, env, d), m.span, env.causes_of(m.expr)
             if rnd is not None and rnd <= 0:
                 d.add(m.span, f"a round's radius must be positive (got {_fmt(rnd)})",
                       env.causes_of(m.expr))
@@ -623,7 +625,7 @@ def _point(it, env: _Env, d: Diagnostics, default: float, default_span):
         good, t = False, 1.0  # reported; the point still takes part in the checks
     causes = env.causes_of(it.x, it.z)
     return PointSpec(x, z, sharp, t, it.span, t_span, explicit, it.coords_span, causes, rnd,
-                     rnd_span, through), good
+                     rnd_span, through, rnd_causes), good
 
 
 #: an arc's default polygon: one segment per this many degrees, at least ARC_MIN_POINTS
