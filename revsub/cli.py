@@ -3,7 +3,10 @@
     revsub build FILE.rsub [-o OUT] [--solid NAME] [-D NAME=VALUE]... [--levels K]
                            [--max-triangles N]
     revsub check FILE.rsub [-D NAME=VALUE]... [--json] [--levels K] [--max-triangles N]
-    revsub params FILE.rsub [--json]
+    revsub params FILE.rsub [--json | --schema] [-D NAME=VALUE]... [-p FILE.json -P SET]
+    revsub sweep FILE.rsub -o TEMPLATE [-D NAME=LIST]... [-p FILE.json [-P SET]...] [--jobs N]
+                 [--scheduler ADDRESS] [--shard I/N] [--manifest FILE] [--resume]
+                 [--solid NAME]
     revsub compare [--levels A..B] [--json] [--plot FILE.png]
     revsub render FILE.rsub -o FILE.png [--solid NAME] [--view iso|front|top] [--size WxH]
                   [--cage]
@@ -56,6 +59,13 @@ def _parser() -> argparse.ArgumentParser:
     defines = _Parser(add_help=False)
     defines.add_argument("-D", dest="defines", action="append", default=[],
                          metavar="NAME=VALUE", help="override a param (repeatable)")
+    # -- parameter sets (contract 7.4) --
+    sets = _Parser(add_help=False)
+    sets.add_argument("-p", dest="param_file", metavar="FILE.json", default=None,
+                      help="an OpenSCAD parameter-set file")
+    sets.add_argument("-P", dest="param_sets", action="append", default=[], metavar="SET",
+                      help="the parameter set of -p to apply before -D")
+    # --
     build = _Parser(add_help=False, parents=[defines])
     build.add_argument("--levels", type=_levels, metavar="K",
                        help="override the levels of every revolve (0..12)")
@@ -78,7 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     b = sub.add_parser(
-        "build", parents=[model, build, writes],
+        "build", parents=[model, build, writes, sets],
         help="write the model's exports, or one result with -o",
         description="Without -o, run the file's export statements; with -o, "
         "write one solid or surface (pick it with --solid) and ignore them. "
@@ -87,7 +97,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("-o", dest="output", metavar="OUT", help="write one result to this file")
     b.add_argument("--solid", metavar="NAME", help="the solid or surface to write with -o")
     c = sub.add_parser(
-        "check", parents=[model, build],
+        "check", parents=[model, build, sets],
         help="check the model and report every solid and surface",
         description="Check the model, build every solid and surface and report "
         "name, kind, profile points, segments, levels, vertices, triangles, "
@@ -119,8 +129,15 @@ def _parser() -> argparse.ArgumentParser:
                         "subdivided polygons and limit curve (needs matplotlib).")
     pp.add_argument("-o", dest="output", metavar="FILE.png", required=True, help="the picture")
     pp.add_argument("--profile", metavar="NAME", help="only this profile")
-    pr = sub.add_parser("params", parents=[model], help="list the params and their default values")
-    pr.add_argument("--json", action="store_true", help='print {"NAME": value, ...}')
+    pr = sub.add_parser("params", parents=[model, defines, sets],
+                        help="list the params and their default values")
+    pr_out = pr.add_mutually_exclusive_group()
+    pr_out.add_argument("--json", action="store_true", help='print {"NAME": value, ...}')
+    pr_out.add_argument("--schema", action="store_true",
+                        help="print OpenSCAD's parameter-export JSON (for customizer front ends)")
+    from .sweep import add_parser as _sweep_parser  # the sweep command's flags (contract 7.5)
+
+    _sweep_parser(sub, parents=[model, build, writes, sets])
     return p
 
 
@@ -231,12 +248,46 @@ def _terminate_as_interrupt() -> None:
                 pass
 
 
+def set_overrides(args, *, several: bool = False) -> list[tuple[str | None, dict, dict]]:
+    """The parameter sets of ``-p FILE -P SET`` as (set name, overrides, origins), in the order
+    of the -P flags (every set of the file when -P is absent and ``several``; the only one
+    otherwise); [(None, {}, {})] without -p."""
+    path, names = getattr(args, "param_file", None), list(getattr(args, "param_sets", []))
+    if path is None:
+        if names:
+            raise UsageError(f"-P {names[0]}: a parameter set needs its file: -p FILE.json")
+        return [(None, {}, {})]
+    from .lang.paramsets import read_parameter_sets
+
+    ps = read_parameter_sets(path)
+    if not names:
+        names = ps.names()
+        if not names:
+            raise UsageError(f"-p {path}: the file holds no parameter sets")
+        if len(names) > 1 and not several:
+            shown = ", ".join(names)
+            raise UsageError(f"-p {path} holds {len(names)} parameter sets ({shown}): pick one "
+                             "with -P SET")
+    if len(names) > 1 and not several:
+        raise UsageError(f"-P {names[1]}: one parameter set at a time (revsub sweep builds "
+                         "several)")
+    seen = set()
+    out = []
+    for n in names:
+        if n in seen:
+            raise UsageError(f"-P {n} is given twice")
+        seen.add(n)
+        out.append((n, ps.pick(n), ps.origins(n)))
+    return out
+
+
 def _options(args):
     """The run's `revsub.build.Options` from the shared flags."""
     from .build import Options
     from .lang.compile import parse_override
 
-    overrides, origins = {}, {}
+    ((_, overrides, origins),) = set_overrides(args)
+    overrides, origins = dict(overrides), dict(origins)
     for text in getattr(args, "defines", []):
         try:
             name, value = parse_override(text)
@@ -266,16 +317,47 @@ def _load(args, *, only=None):
 
 
 def _cmd_params(args) -> int:
-    from .lang.compile import compile_file
+    from .lang.compile import compile_source
+    from .lang.source import Diagnostics, Source
 
-    desc = compile_file(args.file)
-    if args.json:
+    options = _options(args)
+    source = Source.from_file(args.file)
+    d = Diagnostics(source, options.origins)
+    desc = compile_source(source, options.overrides, diagnostics=d)
+    d.raise_if_any()
+    if args.schema:
+        print(json.dumps(_schema(desc, args.file), sort_keys=True, separators=(",", ":")))
+    elif args.json:
         print(json.dumps(desc.params))
     else:
         width = max((len(k) for k in desc.params), default=0)
         for k, v in desc.params.items():
             print(f"{k:<{width}}  {_num(v)}")
     return EXIT_OK
+
+
+def _schema(desc, path: str) -> dict:
+    """OpenSCAD's parameter-export JSON (its ``export_param``): ``title`` the file's stem;
+    per param ``name``, ``caption`` (the description, when there is one), ``group``
+    ("Parameters" before any ``group``, as OpenSCAD), ``type`` "number", ``initial``, and with
+    a range ``min`` and ``max``; ``step`` when one is written. OpenSCAD leaves out
+    ``parameters`` when there are none, and writes its keys sorted, without spaces."""
+    rows = []
+    for name, info in desc.param_info.items():
+        row = {"name": name, "group": info.group if info.group is not None else "Parameters",
+               "type": "number", "initial": desc.params.get(name, info.default)}
+        if info.description:
+            row["caption"] = info.description
+        if info.lo is not None and info.hi is not None:
+            row["min"], row["max"] = info.lo, info.hi
+        if info.step is not None:
+            row["step"] = info.step
+        rows.append(row)
+    stem = os.path.splitext(os.path.basename(path))[0]
+    out: dict = {"title": stem or "Unnamed"}
+    if rows:
+        out["parameters"] = rows
+    return out
 
 
 def _num(v: float) -> str:
@@ -457,8 +539,15 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import run_command
+
+    return run_command(args)
+
+
 _COMMANDS = {"build": _cmd_build, "check": _cmd_check, "params": _cmd_params,
-             "compare": _cmd_compare, "render": _cmd_render, "plot-profile": _cmd_plot_profile}
+             "compare": _cmd_compare, "render": _cmd_render, "plot-profile": _cmd_plot_profile,
+             "sweep": _cmd_sweep}
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -80,12 +80,35 @@ class Units:
 
 @dataclass(frozen=True, slots=True)
 class Param:
-    """``param`` (overridable, ``overridable=True``) or ``let``."""
+    """``param`` (overridable, ``overridable=True``) or ``let``; a param may carry its
+    ``range LO to HI``, ``step S`` and ``"DESCRIPTION"`` (contract 7.4)."""
 
     name: str
     name_span: Span
     expr: Expr
     overridable: bool
+    span: Span
+    range: ParamRange | None = None
+    step: Expr | None = None
+    step_span: Span | None = None  # "step S"
+    description: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class ParamRange:
+    """``range LO to HI`` of a param."""
+
+    lo: Expr
+    hi: Expr
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Group:
+    """``group "NAME"``: the params after it belong to that group (for the schema)."""
+
+    name: str
+    name_span: Span
     span: Span
 
 
@@ -168,7 +191,7 @@ class Export:
     span: Span
 
 
-Statement = Units | Param | ProfileDef | ShapeDef | Export
+Statement = Units | Param | Group | ProfileDef | ShapeDef | Export
 
 
 @dataclass(frozen=True, slots=True)

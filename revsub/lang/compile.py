@@ -114,6 +114,22 @@ class Declared:
 
 
 @dataclass(frozen=True)
+class ParamInfo:
+    """A ``param``'s declaration for the schema and the viewer (contract 7.4): its default
+    value (the file's own, before any override), its range and step (None: not given), its
+    description and group (the last ``group`` before it; None before any)."""
+
+    name: str
+    default: float | None
+    lo: float | None
+    hi: float | None
+    step: float | None
+    description: str | None
+    group: str | None
+    span: Span
+
+
+@dataclass(frozen=True)
 class Description:
     """What a `.rsub` file says, evaluated: plain data for revsub.model."""
 
@@ -125,6 +141,7 @@ class Description:
     shapes: dict[str, ShapeSpec]  # the shapes whose values all evaluated
     exports: tuple[ExportSpec, ...]
     declared: dict[str, Declared] = field(default_factory=dict)  # every shape statement
+    param_info: dict[str, ParamInfo] = field(default_factory=dict)  # every param, file order
 
 
 def _names_in(expr: ast.Expr):
@@ -161,6 +178,11 @@ def _item_exprs(item):
 def _statement_exprs(st):
     if isinstance(st, ast.Param):
         yield st.expr
+        if st.range is not None:
+            yield st.range.lo
+            yield st.range.hi
+        if st.step is not None:
+            yield st.step
     elif isinstance(st, ast.ProfileDef):
         for it in st.items:
             yield from _item_exprs(it)
@@ -385,6 +407,53 @@ def parse_override(text: str) -> tuple[str, float]:
     return name, v
 
 
+def _on_grid(v: float, lo: float, step: float) -> bool:
+    """Whether ``v`` is ``lo + k * step`` for a whole k, to rounding: a relative 1e-9 of the
+    step and of the magnitudes (0.1 + 0.2 is on the grid of 0.1 from 0)."""
+    k = round((v - lo) / step)
+    slack = 1e-9 * max(step, abs(v), abs(lo))
+    return abs(v - (lo + k * step)) <= slack
+
+
+def _param_limits(st: ast.Param, env: _Env, d: Diagnostics):
+    """(lo, hi, step) of a param's range and step (None where not given or where its value
+    failed, reported), with the checks of their own values."""
+    lo = hi = step = None
+    if st.range is not None:
+        lo, hi = _value(st.range.lo, env, d), _value(st.range.hi, env, d)
+        if lo is not None and hi is not None and lo > hi:
+            d.add(st.range.span, f"the range of '{st.name}' runs from {_fmt(lo)} down to "
+                                 f"{_fmt(hi)}: write the low end first",
+                  env.causes_of(st.range.lo, st.range.hi))
+            lo = hi = None
+    if st.step is not None:
+        step = _value(st.step, env, d)
+        if step is not None and not step > 0:
+            d.add(st.step_span, f"the step of '{st.name}' must be positive (got {_fmt(step)})",
+                  env.causes_of(st.step))
+            step = None
+    return lo, hi, step
+
+
+def _check_param_value(st, v, limits, origin, span, causes, d: Diagnostics) -> bool:
+    """A param's value against its range and its step grid (from ``origin``: LO, or the
+    default for a param without a range): a diagnostic at ``span`` naming the override that
+    caused it. Returns whether the value is good."""
+    lo, hi, step = limits
+    if lo is not None and hi is not None and not lo <= v <= hi:
+        d.add(span, f"'{st.name}' must be from {_fmt(lo)} to {_fmt(hi)} (got {_fmt(v)})", causes)
+        return False
+    if step is not None and origin is not None and not _on_grid(v, origin, step):
+        k = math.floor((v - origin) / step)
+        below, above = origin + k * step, origin + (k + 1) * step
+        start = f"from {_fmt(origin)}" if st.range is not None else \
+            f"from its default {_fmt(origin)}"
+        d.add(span, f"'{st.name}' must be on its grid of step {_fmt(step)} {start} (got "
+                    f"{_fmt(v)}; the nearest are {_fmt(below)} and {_fmt(above)})", causes)
+        return False
+    return True
+
+
 def override_origins(overrides: dict[str, float]) -> dict[str, str]:
     """How each override is named in messages when the caller has no text of its own:
     ``{"r": "-D r=-5"}``."""
@@ -411,7 +480,7 @@ def compile_source(
     check_units(prog, d)
     check_items(prog, d)
     check_options(prog, d)
-    _check_overrides(prog, overrides, source)
+    _check_overrides(prog, overrides, source, d.origins)
     units = next((st.unit for st in prog.statements if isinstance(st, ast.Units)), "mm")
 
     env = _Env()
@@ -419,13 +488,32 @@ def compile_source(
     profiles: dict[str, ProfileSpec] = {}
     shapes: dict[str, ShapeSpec] = {}
     declared: dict[str, Declared] = {}
+    info: dict[str, ParamInfo] = {}
+    group = None
     exports = []
     for st in prog.statements:
-        if isinstance(st, ast.Param):
+        if isinstance(st, ast.Group):
+            group = st.name
+        elif isinstance(st, ast.Param):
             v = _value(st.expr, env, d)  # evaluated even when overridden: it must be valid
             causes = env.causes_of(st.expr)
-            if st.overridable and st.name in overrides:
-                v, causes = overrides[st.name], frozenset([st.name])
+            if st.overridable:
+                limits = _param_limits(st, env, d)
+                info.setdefault(st.name, ParamInfo(st.name, v, *limits, st.description, group,
+                                                   st.span))
+                # the default must satisfy its own range and grid; the grid of a param without
+                # a range starts at its default
+                origin = limits[0] if st.range is not None else v
+                limit_causes = env.causes_of(*(st.range.lo, st.range.hi) if st.range else (),
+                                             st.step)
+                if v is not None and not _check_param_value(st, v, limits, origin, st.expr.span,
+                                                            causes | limit_causes, d):
+                    v = None
+                if st.name in overrides:
+                    v, causes = overrides[st.name], frozenset([st.name])
+                    if not _check_param_value(st, v, limits, origin, st.name_span,
+                                              causes | limit_causes, d):
+                        v = None
             if st.overridable and v is not None:
                 params.setdefault(st.name, v)
             if v is not None and st.name not in env:
@@ -445,11 +533,21 @@ def compile_source(
     if diagnostics is None:
         d.raise_if_any()
     return Description(
-        source, units, params, dict(env.values), profiles, shapes, tuple(exports), declared
+        source, units, params, dict(env.values), profiles, shapes, tuple(exports), declared,
+        info,
     )
 
 
-def _check_overrides(prog, overrides, source):
+def _flag(name: str, origins) -> str:
+    """How the override of ``name`` is named before the '=': ``-D r``, or the origin's own
+    words for a value from a parameter set (``-P large r``)."""
+    origin = (origins or {}).get(name, "")
+    if origin and not origin.startswith("-D "):
+        return origin.rpartition("=")[0] or origin
+    return f"-D {name}"
+
+
+def _check_overrides(prog, overrides, source, origins=None):
     params = {st.name: st for st in prog.statements if isinstance(st, ast.Param)}
     problems = []
     for name in overrides:
@@ -457,11 +555,13 @@ def _check_overrides(prog, overrides, source):
         if st is None:
             known = [k for k, v in params.items() if v.overridable]
             problems.append(
-                f"-D {name}: '{name}' is not a param of this model{suggest(name, known)}"
+                f"{_flag(name, origins)}: '{name}' is not a param of this model"
+                f"{suggest(name, known)}"
             )
         elif not st.overridable:
             problems.append(
-                f"-D {name}: '{name}' is a let (a constant); only params can be overridden"
+                f"{_flag(name, origins)}: '{name}' is a let (a constant); only params can be "
+                "overridden"
             )
     if problems:
         raise RsubError([Diagnostic(m, Source(source.name, "", source.path)) for m in problems])

@@ -198,10 +198,13 @@ def _maker(cls):
 #: the classes built through their slots (tests/test_fastparse.py checks they have no
 #: __post_init__, which this would skip)
 FAST_BUILT = (Span, ast.Number, ast.Name, ast.Pi, ast.Negate, Signed, ast.Chain, ast.Power,
-              ast.Call, ast.Param, ast.Modifier, ast.Point)
-_Number, _Name, _Pi, _Negate, _Signed, _Chain, _Power, _Call, _Param, _Modifier = map(
+              ast.Call, ast.Modifier, ast.Point)
+_Number, _Name, _Pi, _Negate, _Signed, _Chain, _Power, _Call, _Modifier = map(
     _maker, FAST_BUILT[1:-1]
 )
+# a Param has optional fields (range, step, description: version 2), filled by its __init__;
+# the fast path reads only the v1 form and gives up on the rest
+_Param = ast.Param
 
 
 def parse_fast(source: Source) -> ast.Program:

@@ -81,6 +81,14 @@ def _close_paren(tok: Token) -> Token:
     return tok
 
 
+@dataclasses.dataclass(frozen=True)
+class _Step:
+    """``step S`` of a param, while its statement is reduced."""
+
+    expr: ast.Expr
+    span: Span
+
+
 def _start(x) -> Span:
     return _tok(x) if isinstance(x, str) else x.span  # a lark Token is a str
 
@@ -101,7 +109,26 @@ class _Build:
         return ast.Units(str(c[1]), _tok(c[1]), _join(c[0], c[-1]))
 
     def param_stmt(self, c):
-        return ast.Param(str(c[1]), _tok(c[1]), c[3], True, _join(c[0], c[-1]))
+        rng = step = step_span = description = None
+        for x in c[4:]:  # version 2: range, step, "DESCRIPTION", in that order
+            if isinstance(x, ast.ParamRange):
+                rng = x
+            elif isinstance(x, _Step):
+                step, step_span = x.expr, x.span
+            else:
+                description = unquote(str(x), x.line, x.column, _nesting.source)
+        return ast.Param(str(c[1]), _tok(c[1]), c[3], True, _join(c[0], c[-1]), rng, step,
+                         step_span, description)
+
+    def param_range(self, c):
+        return ast.ParamRange(c[1], c[3], _join(c[0], c[3]))
+
+    def param_step(self, c):
+        return _Step(c[1], _join(c[0], c[1]))
+
+    def group_stmt(self, c):
+        text = unquote(str(c[1]), c[1].line, c[1].column, _nesting.source)
+        return ast.Group(text, _tok(c[1]), _join(c[0], c[1]))
 
     def let_stmt(self, c):
         return ast.Param(str(c[1]), _tok(c[1]), c[3], False, _join(c[0], c[-1]))

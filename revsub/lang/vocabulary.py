@@ -20,7 +20,7 @@ FUNCTIONS = frozenset(
 STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
-CONTEXTUAL = frozenset(("tolerance",))
+CONTEXTUAL = frozenset(("tolerance", "range", "to", "step", "group"))
 #: revolve options that take a number
 NUMBER_OPTIONS = ("segments", "levels", "tolerance")
 #: revolve options that take a word, with their words (the first is the default)
