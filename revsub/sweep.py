@@ -59,8 +59,10 @@ SWEEP_MAX_BYTES = 16 * 1024**3
 SWEEP_MAX_TRIANGLES = 500_000_000
 #: most values of one LIST
 MAX_LIST = 100_000
-#: seconds to reach a Dask scheduler before giving up
-CONNECT_SECONDS = 10
+#: seconds to reach a Dask scheduler before giving up (a TCP probe first, then Dask's own
+#: handshake: an unreachable scheduler is reported within 10 s)
+PROBE_SECONDS = 3
+CONNECT_SECONDS = 6
 #: manifest columns, in order (contract 7.5), then revsub's own: the variant's key (for
 #: --resume) and the output file's sha256
 COLUMNS = ("index", "set", "params", "output", "status", "message", "vertices", "triangles",
@@ -273,14 +275,16 @@ _BUSY = False  # a worker is building a variant (SIGTERM then unwinds it: no par
 
 def _worker_init() -> None:
     """A pool worker: Ctrl-C is the parent's to handle (it lets the variant in progress
-    finish); SIGTERM (the parent's second Ctrl-C) unwinds a build, so Staging removes its
-    temporary file. revsub's pipeline is imported once, before the first task."""
+    finish); SIGTERM (the parent's second Ctrl-C) unwinds a build in progress, so Staging
+    removes its temporary file, and is ignored between builds. revsub's pipeline is imported
+    once, before the first task."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def term(signum, frame):
+        # only a build unwinds: between tasks the worker may hold the pool's queue locks, and
+        # the pool's shutdown ends it cleanly after this
         if _BUSY:
             raise KeyboardInterrupt
-        os._exit(0)
 
     signal.signal(signal.SIGTERM, term)
     from . import build, solid  # noqa: F401  (warm: numpy, manifold3d, the writers)
@@ -520,6 +524,7 @@ def plan(args, source, items: list[Variant], template: Template, per: dict, whol
     except RsubError:
         defaults = None  # the file itself has a problem: every variant reports it
     if defaults is not None:
+        _check_names(items, default_model.description)
         template.check(defaults, have_sets=any(v.set is not None for v in items))
     for v in items:
         params = dict(defaults or {})
@@ -585,6 +590,24 @@ def plan(args, source, items: list[Variant], template: Template, per: dict, whol
                              f"over the sweep's budget of {whole[what]:,} (raise {flag}); "
                              "nothing was written")
     return p
+
+
+def _check_names(items: list[Variant], desc) -> None:
+    """Every -D list and every set names params of the model: refused before any work (each
+    variant would fail the same way)."""
+    from .lang.source import suggest
+
+    lets = set(desc.values) - set(desc.params)
+    for v in items[:1] + [w for w in items[1:] if w.set != items[0].set]:
+        for name in v.overrides:
+            if name in desc.params:
+                continue
+            flag = v.origins.get(name, f"-D {name}").rpartition("=")[0] or f"-D {name}"
+            if name in lets:
+                raise UsageError(f"{flag}: '{name}' is a let (a constant); only params can be "
+                                 "overridden")
+            raise UsageError(f"{flag}: '{name}' is not a param of this model"
+                             f"{suggest(name, desc.params)}")
 
 
 def _output_matches(path: str, row: dict) -> bool:
@@ -687,6 +710,11 @@ def _run_pool(tasks, text, jobs: int, on_done, progress: _Progress) -> None:
             raise KeyboardInterrupt
     except BaseException:
         _stop_workers(pool)
+        pool.shutdown(wait=True, cancel_futures=True)
+        # a variant that finished before its worker was stopped has its file: record it
+        for f, t in pending.items():
+            if f.done() and not f.cancelled() and f.exception() is None:
+                on_done(t, f.result()[0], None)
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
@@ -712,11 +740,39 @@ def _connect(address: str):
 
     for name in ("distributed", "distributed.client", "distributed.core", "distributed.comm"):
         logging.getLogger(name).setLevel(logging.CRITICAL)  # its own retries are not errors
+    _probe(address)
     try:
-        return Client(address, timeout=f"{CONNECT_SECONDS}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
+        return Client(address, timeout=f"{CONNECT_SECONDS}s")
+    except (OSError, TimeoutError) as exc:
         raise UsageError(f"--scheduler {address}: cannot reach the Dask scheduler within "
                          f"{CONNECT_SECONDS} s ({exc}); nothing was written") from None
+    except Exception as exc:  # something answered, but not a Dask scheduler (MemoryError too)
+        raise UsageError(f"--scheduler {address}: what answered there is not a Dask scheduler "
+                         f"({type(exc).__name__}); nothing was written") from None
+
+
+def _probe(address: str) -> None:
+    """A plain TCP connection to a ``tcp://HOST:PORT`` (or ``HOST:PORT``) scheduler, so that a
+    refused or unroutable address is reported at once rather than after Dask's retries."""
+    import socket
+    from urllib.parse import urlsplit
+
+    text = address if "://" in address else f"tcp://{address}"
+    parts = urlsplit(text)
+    if parts.scheme != "tcp":
+        return  # tls://, ucx://, inproc://: Dask's own handshake decides
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        raise UsageError(f"--scheduler {address}: expected tcp://HOST:PORT") from None
+    if not host or port is None:
+        raise UsageError(f"--scheduler {address}: expected tcp://HOST:PORT")
+    try:
+        socket.create_connection((host, port), timeout=PROBE_SECONDS).close()
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise UsageError(f"--scheduler {address}: cannot reach the Dask scheduler ({reason}); "
+                         "nothing was written") from None
 
 
 def _run_dask(tasks, text, address: str, on_done) -> None:
