@@ -277,7 +277,7 @@ def set_overrides(args, *, several: bool = False) -> list[tuple[str | None, dict
         if n in seen:
             raise UsageError(f"-P {n} is given twice")
         seen.add(n)
-        out.append((n, ps.pick(n), ps.origins(n)))
+        out.append((n, *ps.pick(n)))
     return out
 
 

@@ -22,7 +22,7 @@ from revsub.cli import main
 HERE = Path(__file__).parent / "errors"
 CASES = sorted(p.stem for p in HERE.glob("*.rsub"))
 REGEN = os.environ.get("REVSUB_REGEN_GOLDEN") == "1"
-COMMANDS = ("check", "build", "params", "render")
+COMMANDS = ("check", "build", "params", "render", "sweep")
 
 #: the errors that section 4 of the contract lists, and the cases that hold them
 CONTRACT = {

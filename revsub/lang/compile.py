@@ -445,7 +445,8 @@ def _check_param_value(st, v, limits, origin, span, causes, d: Diagnostics) -> b
         return False
     if step is not None and origin is not None and not _on_grid(v, origin, step):
         k = math.floor((v - origin) / step)
-        below, above = origin + k * step, origin + (k + 1) * step
+        # shown to 12 digits: 0.3, not 0.30000000000000004
+        below, above = (float(f"{origin + j * step:.12g}") for j in (k, k + 1))
         start = f"from {_fmt(origin)}" if st.range is not None else \
             f"from its default {_fmt(origin)}"
         d.add(span, f"'{st.name}' must be on its grid of step {_fmt(step)} {start} (got "

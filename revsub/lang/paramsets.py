@@ -35,27 +35,29 @@ _NUMBER = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 
 @dataclass(frozen=True)
 class ParameterSets:
-    """The sets of one file, in file order: set name → {param name → value (float)}, and how
-    each value was written (the text, for messages)."""
+    """The sets of one file, in file order: set name → {param name → value as written}. Only
+    the sets a run picks have their values checked (a broken set elsewhere in the file is not
+    this run's problem)."""
 
     path: str
-    sets: dict[str, dict[str, float]]
-    texts: dict[str, dict[str, str]]
+    sets: dict[str, dict[str, object]]
 
     def names(self) -> list[str]:
         return list(self.sets)
 
-    def pick(self, name: str) -> dict[str, float]:
-        """The values of set ``name``. Raises RsubError (at the file) for an unknown set."""
+    def pick(self, name: str) -> tuple[dict[str, float], dict[str, str]]:
+        """The values of set ``name`` and how each is named in messages (``-P large
+        (sets.json) r=30``). Raises RsubError (at the file) for an unknown set or a value that
+        is not a number."""
         if name not in self.sets:
             known = ", ".join(f"'{printable(k)}'" for k in self.sets) or "none"
             raise _error(self.path, None, None, f"-P {name}: no parameter set '{name}' in this "
                          f"file{suggest(name, self.sets)} (its sets: {known})")
-        return dict(self.sets[name])
-
-    def origins(self, name: str) -> dict[str, str]:
-        """How each value of set ``name`` is named in messages: ``-P large (sets.json) r=30``."""
-        return {k: f"-P {name} ({self.path}) {k}={t}" for k, t in self.texts[name].items()}
+        values, origins = {}, {}
+        for key, raw in self.sets[name].items():
+            values[key], text = _number(raw, self.path, name, key)
+            origins[key] = f"-P {name} ({self.path}) {key}={text}"
+        return values, origins
 
 
 def _error(path: str, text: str | None, where: tuple[int, int] | None, message: str):
@@ -141,16 +143,11 @@ def read_parameter_sets(path: str) -> ParameterSets:
     sets_in = root["parameterSets"]
     if not isinstance(sets_in, dict):
         raise _error(path, None, None, "'parameterSets' must be an object of named sets")
-    sets: dict[str, dict[str, float]] = {}
-    texts: dict[str, dict[str, str]] = {}
     for name, values in sets_in.items():
         if not isinstance(values, dict):
             raise _error(path, None, None, f"'parameterSets' / '{name}' must be an object of "
                          "param names and values")
-        sets[name], texts[name] = {}, {}
-        for key, value in values.items():
-            sets[name][key], texts[name][key] = _number(value, path, name, key)
-    return ParameterSets(path, sets, texts)
+    return ParameterSets(path, dict(sets_in))
 
 
 __all__ = ["MAX_SET_FILE_BYTES", "ParameterSets", "read_parameter_sets"]
