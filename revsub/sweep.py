@@ -775,10 +775,9 @@ def _probe(address: str) -> None:
                          "nothing was written") from None
 
 
-def _run_dask(tasks, text, address: str, on_done) -> None:
+def _run_dask(tasks, text, client, on_done) -> None:
     from distributed import as_completed
 
-    client = _connect(address)
     futures = []
     try:
         shared = client.scatter(text, broadcast=True, hash=False)
@@ -797,8 +796,6 @@ def _run_dask(tasks, text, address: str, on_done) -> None:
     finally:
         with contextlib.suppress(Exception):
             client.cancel(futures)
-        with contextlib.suppress(Exception):
-            client.close(timeout=CONNECT_SECONDS)
 
 
 def _write_bytes(path: str, data: bytes) -> None:
@@ -883,6 +880,8 @@ def run_command(args) -> int:
     if shard[1] > 1:
         _check_collisions(template, everything, source)
     p = plan(args, source, mine, template, per, whole, manifest_path, resume_rows)
+    # the cluster is reached before anything is written
+    client = _connect(args.scheduler) if args.scheduler is not None and p.tasks else None
 
     for t in p.tasks:
         os.makedirs(os.path.dirname(t["output"]), exist_ok=True)
@@ -925,8 +924,8 @@ def run_command(args) -> int:
             record(row.as_dict())
         if p.tasks:
             jobs = args.jobs or os.cpu_count() or 1
-            if args.scheduler is not None:
-                _run_dask(p.tasks, source.text, args.scheduler, on_done)
+            if client is not None:
+                _run_dask(p.tasks, source.text, client, on_done)
             elif jobs == 1 or len(p.tasks) == 1:
                 _run_inline(p.tasks, source.text, on_done)
             else:
@@ -934,6 +933,9 @@ def run_command(args) -> int:
     finally:
         progress.close()
         manifest.close()
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close(timeout=CONNECT_SECONDS)
     manifest.finish()
     seconds = time.perf_counter() - began
     built = counts["ok"]

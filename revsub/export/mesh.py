@@ -148,11 +148,20 @@ def threemf_writer(items: list[MeshItem], units: str = "mm"):
         'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/></Relationships>'
     )
 
+    def entry(name):
+        # a fixed time (1980-01-01, ZIP's first day) rather than the clock: the same model gives
+        # the same bytes (reproducible builds; sweeps compare engines byte for byte)
+        zi = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+        zi.compress_type, zi.external_attr = zipfile.ZIP_DEFLATED, 0o600 << 16
+        zi._compresslevel = 1  # what ZipFile(compresslevel=1) gives a named entry
+        return zi
+
     def fill(fh):
         with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
-            z.writestr("[Content_Types].xml", content_types)
-            z.writestr("_rels/.rels", rels)
-            with z.open("3D/3dmodel.model", "w", force_zip64=text > 2**31 - 2**24) as m:
+            z.writestr(entry("[Content_Types].xml"), content_types)
+            z.writestr(entry("_rels/.rels"), rels)
+            with z.open(entry("3D/3dmodel.model"), "w",
+                        force_zip64=text > 2**31 - 2**24) as m:
                 m.write(
                     (
                         '<?xml version="1.0" encoding="UTF-8"?>\n'
