@@ -872,8 +872,6 @@ def run_command(args) -> int:
     manifest_path = args.manifest or default_manifest(template, args.file, shard)
     if same_file(manifest_path, args.file):
         raise UsageError(f"--manifest {manifest_path}: this would overwrite the model file")
-    if not os.path.isdir(os.path.dirname(os.path.abspath(manifest_path))):
-        raise UsageError(f"--manifest {manifest_path}: its folder does not exist")
     resume_rows = Manifest.read(manifest_path) if args.resume else []
     per, whole = _budgets(args)
     # collisions across the whole sweep (another shard's outputs included), then this shard
@@ -891,6 +889,9 @@ def run_command(args) -> int:
         if problem is not None:
             raise UsageError(f"-o {args.output}: variant {t['index']}: {problem}")
 
+    os.makedirs(os.path.dirname(os.path.abspath(manifest_path)), exist_ok=True)
+    if os.path.isdir(manifest_path):
+        raise UsageError(f"--manifest {manifest_path}: a folder, not a file")
     manifest = Manifest(manifest_path)
     manifest.start([_normal_row(r) for r in p.kept])
     progress = _Progress(len(p.tasks) + len(p.failed), 0)
