@@ -924,7 +924,7 @@ def run_command(args) -> int:
         for row in p.failed:
             record(row.as_dict())
         if p.tasks:
-            jobs = args.jobs or os.cpu_count() or 1
+            jobs = args.jobs or _cores()
             if client is not None:
                 _run_dask(p.tasks, source.text, client, on_done)
             elif jobs == 1 or len(p.tasks) == 1:
@@ -953,6 +953,14 @@ def run_command(args) -> int:
     if counts["internal"]:
         return EXIT_INTERNAL
     return EXIT_INPUT if counts["error"] else EXIT_OK
+
+
+def _cores() -> int:
+    """The cores this process may run on (a container's or a taskset's share)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def _varied(lists, sets) -> set:
