@@ -299,7 +299,6 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
     fields and the bytes (or None)."""
     global _BUSY
     import tempfile
-    from dataclasses import replace
 
     from .build import Options, Run, load
     from .lang.source import RsubError, Source
@@ -324,8 +323,7 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
                         data = fh.read()
                 digest = hashlib.sha256(data).hexdigest()
             else:
-                target = ExportTarget(shape.name, task["output"], task["format"], None)
-                run.write([replace(target)])
+                run.write([ExportTarget(shape.name, task["output"], task["format"], None)])
                 digest = _file_sha256(task["output"])
             rep = run.result(shape.name).report
             row.update(vertices=int(rep.vertices), triangles=int(rep.triangles),
@@ -782,7 +780,9 @@ def _run_dask(tasks, text, client, on_done) -> None:
     try:
         shared = client.scatter(text, broadcast=True, hash=False)
         for t in tasks:
-            t["bytes"] = True
+            # the worker may be another machine: it writes into its own folder, and the model
+            # is only text there (this process checked its paths and writes the files)
+            t["bytes"], t["path"] = True, None
         futures = client.map(build_variant, tasks, text=shared, pure=False)
         index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
         for f in as_completed(futures):
