@@ -105,6 +105,16 @@ def test_the_new_words_are_still_names(word):
     assert parse_fast(v1) == parse_lark(v1)
 
 
+def test_step_may_come_before_range():
+    a = parse(Source("m.rsub", "param r = 1 step 0.5 range 0 to 5 \"x\"\n")).statements[0]
+    b = parse(Source("m.rsub", "param r = 1 range 0 to 5 step 0.5 \"x\"\n")).statements[0]
+    assert (a.range.lo.value, a.range.hi.value, a.step.value, a.description) == (
+        b.range.lo.value, b.range.hi.value, b.step.value, b.description) == (0, 5, 0.5, "x")
+    with pytest.raises(RsubError) as info:
+        parse(Source("m.rsub", "param r = 1 range 0 to 5 range 1 to 2\n"))
+    assert "found 'range'" in info.value.message
+
+
 def test_a_let_takes_no_range():
     with pytest.raises(RsubError) as info:
         parse(Source("m.rsub", "let a = 1 range 0 to 2\n"))

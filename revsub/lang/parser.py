@@ -110,7 +110,7 @@ class _Build:
 
     def param_stmt(self, c):
         rng = step = step_span = description = None
-        for x in c[4:]:  # version 2: range, step, "DESCRIPTION", in that order
+        for x in c[4:]:  # version 2: range and step (either first), then "DESCRIPTION"
             if isinstance(x, ast.ParamRange):
                 rng = x
             elif isinstance(x, _Step):
@@ -342,7 +342,7 @@ def parse_lark(source: Source) -> ast.Program:
 _DESCRIBE = {
     "NAME": "a name",
     "NUMBER": "a number",
-    "STRING": 'a quoted path ("...")',
+    "STRING": 'a quoted string ("...")',
     "FUNC": "a function",
     "$END": "the end of the file",
 }

@@ -17,7 +17,7 @@ FUNCTIONS = frozenset(
     "sin cos tan asin acos atan atan2 sqrt abs min max floor ceil round exp log arc_tension".split()
 )
 #: statements, as a user writes them
-STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
+STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export", "group")
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
 CONTEXTUAL = frozenset(("tolerance", "range", "to", "step", "group"))
