@@ -520,7 +520,12 @@ def plan(args, source, items: list[Variant], template: Template, per: dict, whol
         default_model = load(source, Options(**per, **mesh_opts), only=set())
         defaults = dict(default_model.description.params)
     except RsubError:
-        defaults = None  # the file itself has a problem: every variant reports it
+        # a syntax error fails every variant alike: refused before any work; a problem of the
+        # default values may be one that the variants' values do not have
+        from .lang.parser import parse
+
+        parse(source)
+        defaults = None
     if defaults is not None:
         _check_names(items, default_model.description)
         template.check(defaults, have_sets=any(v.set is not None for v in items))

@@ -258,6 +258,23 @@ def test_arguments_refused_before_any_work(model, tmp_path):
     assert (tmp_path / "vase.rsub").read_text() == MODEL
 
 
+def test_a_syntax_error_is_refused_before_any_work(model, tmp_path):
+    model.write_text(MODEL.replace("segments 8", "segments"))
+    status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=10,20", cwd=tmp_path)
+    assert status == 2 and f"{model}:13:" in err and "variant" not in err
+    assert list((tmp_path / "out").iterdir()) == []
+
+
+def test_variants_may_repair_what_the_defaults_break(model, tmp_path):
+    # the default r = 20 gives h = 50, above h's range; r = 10 and 15 are fine
+    model.write_text(MODEL.replace("param h = 2.5 * r", "param h = 2.5 * r range 0 to 40"))
+    status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=10,15,20",
+                         cwd=tmp_path)
+    assert status == 2 and "variant 2 (r=20) failed" in err
+    assert [r["status"] for r in rows_of(tmp_path / "out/vase.manifest.csv")] == [
+        "ok", "ok", "error"]
+
+
 def test_budgets_of_the_whole_sweep_are_checked_before_any_work(model, tmp_path):
     status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=5:1:40",
                          "--max-files", "10", cwd=tmp_path)
