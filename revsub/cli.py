@@ -344,8 +344,10 @@ def _schema(desc, path: str) -> dict:
     ``parameters`` when there are none, and writes its keys sorted, without spaces."""
     rows = []
     for name, info in desc.param_info.items():
-        row = {"name": name, "group": info.group if info.group is not None else "Parameters",
-               "type": "number", "initial": desc.params.get(name, info.default)}
+        group = info.group if info.group is not None else "Parameters"
+        row = {"name": name, "type": "number", "initial": desc.params.get(name, info.default)}
+        if group:  # OpenSCAD leaves out an empty group
+            row["group"] = group
         if info.description:
             row["caption"] = info.description
         if info.lo is not None and info.hi is not None:

@@ -510,6 +510,10 @@ def plan(args, source, items: list[Variant], template: Template, per: dict, whol
     from .model import ExportTarget, pick_name, same_file, target_problem
 
     p = Plan(total=len(items))
+    if len(items) > whole["files"]:  # before the variants are even loaded
+        raise UsageError(f"this sweep would write {len(items):,} files ({len(items):,} "
+                         f"variants), over the sweep's budget of {whole['files']:,} (raise "
+                         "--max-files); nothing was written")
     mesh_opts = {"levels": args.levels, "tolerance": args.tolerance}
     seen: dict[str, int] = {}
     by_output = {}
@@ -886,19 +890,15 @@ def run_command(args) -> int:
     # the cluster is reached before anything is written
     client = _connect(args.scheduler) if args.scheduler is not None and p.tasks else None
 
-    for t in p.tasks:
-        os.makedirs(os.path.dirname(t["output"]), exist_ok=True)
-        from .model import target_problem
-
-        problem = target_problem(t["output"], t["shown"], source.path)
-        if problem is not None:
-            raise UsageError(f"-o {args.output}: variant {t['index']}: {problem}")
-
-    os.makedirs(os.path.dirname(os.path.abspath(manifest_path)), exist_ok=True)
-    if os.path.isdir(manifest_path):
-        raise UsageError(f"--manifest {manifest_path}: a folder, not a file")
-    manifest = Manifest(manifest_path)
-    manifest.start([_normal_row(r) for r in p.kept])
+    try:
+        _prepare_outputs(p, args, source, manifest_path)
+        manifest = Manifest(manifest_path)
+        manifest.start([_normal_row(r) for r in p.kept])
+    except BaseException:
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close(timeout=CONNECT_SECONDS)
+        raise
     progress = _Progress(len(p.tasks) + len(p.failed), 0)
     counts = {"ok": 0, "error": 0, "internal": 0}
     began = time.perf_counter()
@@ -958,6 +958,21 @@ def run_command(args) -> int:
     if counts["internal"]:
         return EXIT_INTERNAL
     return EXIT_INPUT if counts["error"] else EXIT_OK
+
+
+def _prepare_outputs(p: Plan, args, source, manifest_path: str) -> None:
+    """The folders of the outputs and of the manifest (created), and the rules of every
+    output file on disk (`revsub.model.target_problem`: a regular file revsub may replace)."""
+    from .model import target_problem
+
+    for t in p.tasks:
+        os.makedirs(os.path.dirname(t["output"]), exist_ok=True)
+        problem = target_problem(t["output"], t["shown"], source.path)
+        if problem is not None:
+            raise UsageError(f"-o {args.output}: variant {t['index']}: {problem}")
+    os.makedirs(os.path.dirname(os.path.abspath(manifest_path)), exist_ok=True)
+    if os.path.isdir(manifest_path):
+        raise UsageError(f"--manifest {manifest_path}: a folder, not a file")
 
 
 def _cores() -> int:

@@ -279,7 +279,7 @@ def test_budgets_of_the_whole_sweep_are_checked_before_any_work(model, tmp_path)
     status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=5:1:40",
                          "--max-files", "10", cwd=tmp_path)
     assert status == 2
-    assert "this sweep would write about 36 files (36 variants), over the sweep's budget of " \
+    assert "this sweep would write 36 files (36 variants), over the sweep's budget of " \
            "10 (raise --max-files)" in err
     status, _, err = run("sweep", model, "-o", "out/v-{r}.obj", "-D", "r=5:1:40",
                          "--max-bytes", "1000000", cwd=tmp_path)
