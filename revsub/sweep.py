@@ -316,14 +316,26 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
             run = Run(model, options)
             shape = model.shapes[task["solid"]]
             if task["bytes"]:
-                with tempfile.TemporaryDirectory(prefix="revsub-sweep-") as tmp:
+                # a memory file system where there is one: this copy is read back at once
+                shm = "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) \
+                    else None
+                with tempfile.TemporaryDirectory(prefix="revsub-sweep-", dir=shm) as tmp:
                     path = os.path.join(tmp, os.path.basename(task["output"]))
                     run.write([ExportTarget(shape.name, path, task["format"], None)])
                     with open(path, "rb") as fh:
                         data = fh.read()
                 digest = hashlib.sha256(data).hexdigest()
             else:
-                run.write([ExportTarget(shape.name, task["output"], task["format"], None)])
+                before = _identity(task["output"])
+                try:
+                    run.write([ExportTarget(shape.name, task["output"], task["format"], None)])
+                except KeyboardInterrupt:
+                    # stopped after the rename (a new file in place): the output is whole, so
+                    # it gets its row; the interrupt goes on once the row is recorded
+                    now = _identity(task["output"])
+                    if now is None or now == before:
+                        raise
+                    row["interrupted"] = True
                 digest = _file_sha256(task["output"])
             rep = run.result(shape.name).report
             row.update(vertices=int(rep.vertices), triangles=int(rep.triangles),
@@ -344,6 +356,15 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
         _BUSY = False
     row["seconds"] = round(time.perf_counter() - start, 6)
     return row, data
+
+
+def _identity(path: str):
+    """(device, inode, mtime) of a file, or None: a rename over it gives another."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_dev, st.st_ino, st.st_mtime_ns
 
 
 def _file_sha256(path: str) -> str:
@@ -657,6 +678,8 @@ def _run_inline(tasks, text, on_done) -> None:
     for t in tasks:
         row, _ = build_variant(t, text)
         on_done(t, row, None)
+        if row.get("interrupted"):
+            raise KeyboardInterrupt
 
 
 def _mp_context():
@@ -920,7 +943,8 @@ def run_command(args) -> int:
     def on_done(task: dict, result: dict, data: bytes | None) -> None:
         row = Row(task["index"], task["set"], task["params"], task["shown"], key=task["key"])
         for k, v in result.items():
-            setattr(row, k, v)
+            if k != "interrupted":
+                setattr(row, k, v)
         if data is not None and row.status == "ok":
             _write_bytes(task["output"], data)
         record(row.as_dict())
