@@ -381,7 +381,11 @@ def test_an_interrupt_keeps_every_finished_output_and_its_row(model, tmp_path):
     time.sleep(0.1)
     p.send_signal(signal.SIGTERM)  # again: the variants in progress stop too
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
+    # 130: the command unwound; -SIGTERM: the variants in progress had all finished before the
+    # second signal, which then met the interpreter's shutdown (default action restored) —
+    # either way after every row was written, as the checks below show
+    assert p.returncode in (130, -signal.SIGTERM), err
+    assert b"interrupted" in err and b"Traceback" not in err
     rows = rows_of(manifest)
     files = sorted(p.name for p in (tmp_path / "out").glob("*.obj"))
     assert 3 <= len(rows) < 141
