@@ -552,6 +552,7 @@ def plan(args, source, items: list[Variant], template: Template, per: dict, whol
         parse(source)
         defaults = None
     if defaults is not None:
+        pick_name(default_model.description, args.solid)  # which shape: one answer for all
         _check_names(items, default_model.description)
         template.check(defaults, have_sets=any(v.set is not None for v in items))
     for v in items:

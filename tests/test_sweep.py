@@ -275,6 +275,18 @@ def test_variants_may_repair_what_the_defaults_break(model, tmp_path):
         "ok", "ok", "error"]
 
 
+def test_the_shape_is_picked_once_for_every_variant(model, tmp_path):
+    model.write_text(MODEL + "solid other = revolve body segments 8 levels 1\n")
+    status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=10,20", cwd=tmp_path)
+    assert status == 2 and "--solid" in err and "variant" not in err
+    assert list((tmp_path / "out").iterdir()) == []
+    status, _, _ = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=10,20", "--solid",
+                       "other", cwd=tmp_path)
+    assert status == 0
+    rows = rows_of(tmp_path / "out/vase.manifest.csv")
+    assert int(rows[0]["triangles"]) < 1000  # levels 1: the other solid
+
+
 def test_budgets_of_the_whole_sweep_are_checked_before_any_work(model, tmp_path):
     status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=5:1:40",
                          "--max-files", "10", cwd=tmp_path)

@@ -116,8 +116,9 @@ class Declared:
 @dataclass(frozen=True)
 class ParamInfo:
     """A ``param``'s declaration for the schema and the viewer (contract 7.4): its default
-    value (the file's own, before any override), its range and step (None: not given), its
-    description and group (the last ``group`` before it; None before any)."""
+    value (its expression's value, before its own override; None if that failed), its range
+    and step (None: not given or failed), its description and group (the last ``group``
+    before it; None before any)."""
 
     name: str
     default: float | None
