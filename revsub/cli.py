@@ -27,7 +27,15 @@ import sys
 
 from . import __version__
 from .errors import UsageError
-from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
+from .lang.vocabulary import (
+    MAX_BYTES,
+    MAX_FILES,
+    MAX_STEP_POINTS,
+    MAX_TRIANGLES,
+    SWEEP_MAX_BYTES,
+    SWEEP_MAX_FILES,
+    SWEEP_MAX_TRIANGLES,
+)
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
@@ -135,9 +143,35 @@ def _parser() -> argparse.ArgumentParser:
     pr_out.add_argument("--json", action="store_true", help='print {"NAME": value, ...}')
     pr_out.add_argument("--schema", action="store_true",
                         help="print OpenSCAD's parameter-export JSON (for customizer front ends)")
-    from .sweep import add_parser as _sweep_parser  # the sweep command's flags (contract 7.5)
-
-    _sweep_parser(sub, parents=[model, build, writes, sets])
+    # -- sweep (contract 7.5; revsub/sweep.py runs it) --
+    sw = sub.add_parser(
+        "sweep", parents=[model, build, writes, sets],
+        help="build every variant of a model: lists of -D values and parameter sets",
+        description="Build the product of every -D NAME=LIST (V, V1,V2,... or START:STEP:END, "
+        "inclusive) and every -P set (every set of -p when -P is absent), each to the path of "
+        "TEMPLATE ({NAME} of a param, {set}, {index}), with one manifest row per variant. "
+        "--max-files, --max-bytes and --max-triangles bound the whole sweep (defaults "
+        f"{SWEEP_MAX_FILES:,} files, {SWEEP_MAX_BYTES // 2**30} GiB, {SWEEP_MAX_TRIANGLES:,} "
+        "triangles) and each variant.",
+        epilog="Exit status: 0 every variant built, 2 a variant failed on its input (the others "
+        "are built), 1 an internal error.",
+    )
+    sw.add_argument("-o", dest="output", metavar="TEMPLATE", required=True,
+                    help="output path of each variant, with {NAME}, {set} and {index} fields")
+    sw.add_argument("--solid", metavar="NAME", help="the solid or surface to write")
+    sw.add_argument("--jobs", type=_positive, metavar="N", default=None,
+                    help="local worker processes (default: the cores)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                    help="run on a Dask distributed cluster (tcp://HOST:PORT; needs "
+                    "revsub[distributed])")
+    sw.add_argument("--shard", metavar="I/N", default=None,
+                    help="build every N-th variant from the I-th (I from 1 to N)")
+    sw.add_argument("--manifest", metavar="FILE", default=None,
+                    help="the manifest (.csv, or .jsonl for JSON lines; default "
+                    "MODEL.manifest.csv in the template's folder)")
+    sw.add_argument("--resume", action="store_true",
+                    help="skip variants whose output and manifest row match the model and params")
+    # --
     return p
 
 

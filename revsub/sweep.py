@@ -34,7 +34,6 @@ stays fast); numpy, manifold3d and the writers are imported where a variant is b
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import csv
 import hashlib
@@ -49,14 +48,11 @@ from dataclasses import dataclass, field
 from decimal import Decimal, InvalidOperation
 
 from .errors import EnvironmentFailure, RevsubError, UsageError
+from .lang.vocabulary import SWEEP_MAX_BYTES, SWEEP_MAX_FILES, SWEEP_MAX_TRIANGLES
 
 #: most variants of one sweep (before the budgets of files and bytes are even looked at): a
 #: product of lists is refused at this size before it is enumerated
 MAX_VARIANTS = 1_000_000
-#: the whole sweep's default budgets (``--max-files``, ``--max-bytes``, ``--max-triangles``)
-SWEEP_MAX_FILES = 10_000
-SWEEP_MAX_BYTES = 16 * 1024**3
-SWEEP_MAX_TRIANGLES = 500_000_000
 #: most values of one LIST
 MAX_LIST = 100_000
 #: seconds to reach a Dask scheduler before giving up (a TCP probe first, then Dask's own
@@ -1050,47 +1046,6 @@ def _check_collisions(template: Template, everything: list[Variant], source) -> 
                              f"both write {full}; add {{index}} or a field that varies. "
                              "Nothing was written")
         seen[full] = v.index
-
-
-def add_parser(sub, parents) -> None:
-    """The ``sweep`` command's parser (cli._parser calls this with the shared flags)."""
-    sw = sub.add_parser(
-        "sweep", parents=parents,
-        help="build every variant of a model: lists of -D values and parameter sets",
-        description="Build the product of every -D NAME=LIST (V, V1,V2,... or START:STEP:END, "
-        "inclusive) and every -P set (every set of -p when -P is absent), each to the path of "
-        "TEMPLATE ({NAME} of a param, {set}, {index}), with one manifest row per variant. "
-        "--max-files, --max-bytes and --max-triangles bound the whole sweep (defaults "
-        f"{SWEEP_MAX_FILES:,} files, {SWEEP_MAX_BYTES:,} bytes, {SWEEP_MAX_TRIANGLES:,} "
-        "triangles) and each variant.",
-        epilog="Exit status: 0 every variant built, 2 a variant failed on its input (the others "
-        "are built), 1 an internal error.",
-    )
-    sw.add_argument("-o", dest="output", metavar="TEMPLATE", required=True,
-                    help="output path of each variant, with {NAME}, {set} and {index} fields")
-    sw.add_argument("--solid", metavar="NAME", help="the solid or surface to write")
-    sw.add_argument("--jobs", type=_jobs, metavar="N", default=None,
-                    help="local worker processes (default: the cores)")
-    sw.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                    help="run on a Dask distributed cluster (tcp://HOST:PORT; needs "
-                    "revsub[distributed])")
-    sw.add_argument("--shard", metavar="I/N", default=None,
-                    help="build every N-th variant from the I-th (I from 1 to N)")
-    sw.add_argument("--manifest", metavar="FILE", default=None,
-                    help="the manifest (.csv, or .jsonl for JSON lines; default "
-                    "MODEL.manifest.csv in the template's folder)")
-    sw.add_argument("--resume", action="store_true",
-                    help="skip variants whose output and manifest row match the model and params")
-
-
-def _jobs(text: str) -> int:
-    try:
-        k = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if k < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1 (got {k})")
-    return k
 
 
 __all__ = ["COLUMNS", "Manifest", "Template", "Variant", "build_variant", "parse_list",

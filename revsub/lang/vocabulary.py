@@ -66,3 +66,8 @@ MAX_FILES = 64
 #: the B-rep's fit and OCC's work grow faster than them (1,000 points: about 9 s; 2,000:
 #: 52 s and 750 MB measured on two loaded cores), so the default stays at what is quick
 MAX_STEP_POINTS = 1_000
+#: the default budgets of a whole ``revsub sweep`` (``--max-files``, ``--max-bytes``,
+#: ``--max-triangles``; each variant also stays within the budgets of one run)
+SWEEP_MAX_FILES = 10_000
+SWEEP_MAX_BYTES = 16 * 1024**3
+SWEEP_MAX_TRIANGLES = 500_000_000
