@@ -544,7 +544,7 @@ def _flag(name: str, origins) -> str:
     """How the override of ``name`` is named before the '=': ``-D r``, or the origin's own
     words for a value from a parameter set (``-P large r``)."""
     origin = (origins or {}).get(name, "")
-    if origin and not origin.startswith("-D "):
+    if origin.startswith("-P "):
         return origin.rpartition("=")[0] or origin
     return f"-D {name}"
 
