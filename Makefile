@@ -38,6 +38,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/text_formats.py
 	$(PY) benchmarks/parser_speed.py
 	$(PY) benchmarks/profile_items.py
+	$(PY) benchmarks/sweep_speed.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

@@ -17,11 +17,11 @@ FUNCTIONS = frozenset(
     "sin cos tan asin acos atan atan2 sqrt abs min max floor ceil round exp log arc_tension".split()
 )
 #: statements, as a user writes them
-STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
+STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export", "group")
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
 CONTEXTUAL = frozenset(
-    "tolerance arc from to through svg path scale move".split()
+    "tolerance arc from to through svg path scale move range step group".split()
 )
 #: revolve options that take a number
 NUMBER_OPTIONS = ("segments", "levels", "tolerance")
@@ -68,3 +68,8 @@ MAX_FILES = 64
 #: the B-rep's fit and OCC's work grow faster than them (1,000 points: about 9 s; 2,000:
 #: 52 s and 750 MB measured on two loaded cores), so the default stays at what is quick
 MAX_STEP_POINTS = 1_000
+#: the default budgets of a whole ``revsub sweep`` (``--max-files``, ``--max-bytes``,
+#: ``--max-triangles``; each variant also stays within the budgets of one run)
+SWEEP_MAX_FILES = 10_000
+SWEEP_MAX_BYTES = 16 * 1024**3
+SWEEP_MAX_TRIANGLES = 500_000_000
