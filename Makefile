@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo docs test bench lint clean vsix peers bench-peers
+.PHONY: demo docs test bench lint clean vsix peers bench-peers three
 
 $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: creating $(VENV) with $$($(PYTHON) --version)"
@@ -52,6 +52,14 @@ bench-peers: $(STAMP)
 # The VS Code extension (editors/vscode) as out/revsub-0.1.0.vsix; needs Node.js >= 20 and npm.
 vsix:
 	cd editors/vscode && npm ci --no-audit --no-fund && npm run package
+
+# three.js for `revsub view`, refreshed from npm: the version pinned in web/package.json and
+# web/package-lock.json, copied into revsub/view/static/vendor/three/ (committed, so that a clone
+# and a wheel need no Node.js). To move to another version: edit web/package.json, run
+# `cd web && npm install --package-lock-only`, then `make three` and commit the copies.
+three:
+	cd web && npm ci --no-audit --no-fund
+	sh web/vendor.sh
 
 clean:
 	rm -rf $(VENV) out build *.egg-info
