@@ -8,6 +8,7 @@
     revsub render FILE.rsub -o FILE.png [--solid NAME] [--view iso|front|top] [--size WxH]
                   [--cage]
     revsub plot-profile FILE.rsub -o FILE.png [--profile NAME]
+    revsub view FILE.rsub [--solid NAME] [-D NAME=VALUE]... [--port P] [--no-browser]
     revsub --version | --help
 
 Exit status: 0 success, 2 a problem with the input, the arguments or the output path, 1 an
@@ -119,6 +120,15 @@ def _parser() -> argparse.ArgumentParser:
                         "subdivided polygons and limit curve (needs matplotlib).")
     pp.add_argument("-o", dest="output", metavar="FILE.png", required=True, help="the picture")
     pp.add_argument("--profile", metavar="NAME", help="only this profile")
+    vw = sub.add_parser("view", parents=[model, build],
+                        help="show the model in the browser, rebuilt on every save",
+                        description="Serve a page on 127.0.0.1 that shows every solid and "
+                        "surface (orbit, pan, zoom, fit, cage, section), a control per param, "
+                        "and rebuilds on every save of the model. Ctrl-C stops it.")
+    vw.add_argument("--solid", metavar="NAME", help="show only this solid or surface")
+    vw.add_argument("--port", type=_port, default=0, metavar="P",
+                    help="the port (default: a free one)")
+    vw.add_argument("--no-browser", action="store_true", help="print the URL, open no browser")
     pr = sub.add_parser("params", parents=[model], help="list the params and their default values")
     pr.add_argument("--json", action="store_true", help='print {"NAME": value, ...}')
     return p
@@ -142,6 +152,12 @@ def _tolerance(text: str) -> float:
     if not (e > 0 and e < float("inf")):
         raise argparse.ArgumentTypeError(f"the tolerance must be a positive number (got {text})")
     return e
+
+
+def _port(text: str) -> int:
+    if not text.isdigit() or not 1 <= int(text) <= 65535:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a port (1 to 65535)")
+    return int(text)
 
 
 def _positive(text: str) -> int:
@@ -457,8 +473,16 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def _cmd_view(args) -> int:
+    from .view import serve
+
+    return serve(args.file, solid=args.solid, options=_options(args), port=args.port,
+                 open_browser=not args.no_browser, quiet=not getattr(args, "debug", False))
+
+
 _COMMANDS = {"build": _cmd_build, "check": _cmd_check, "params": _cmd_params,
-             "compare": _cmd_compare, "render": _cmd_render, "plot-profile": _cmd_plot_profile}
+             "compare": _cmd_compare, "render": _cmd_render, "plot-profile": _cmd_plot_profile,
+             "view": _cmd_view}
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,401 @@
+// The page of `revsub view`: renders the meshes revsub sends (three.js, served by revsub),
+// listens for new ones (server-sent events), and sends the params' values back.
+// Model text (names, messages) only ever reaches the page through textContent.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { formatNumber, meshViews, paramControl, sameControls, snapToStep } from './payload.js';
+
+const $ = (id) => document.getElementById(id);
+const token = document.querySelector('meta[name="revsub-token"]').content;
+const BACKGROUND = 0xf4f6fa;
+const PALETTE = [0xa8bbd9, 0xd9b48f, 0x9fcfb0, 0xd9a0b8, 0xc7c28a, 0x9ec9d6];
+
+// What the tests read (tests/test_view_browser.py): nothing here is needed by the page itself.
+const probe = (window.__revsub = { meshRevision: 0, stateRevision: 0, renders: 0, errors: [] });
+
+// -- three.js ------------------------------------------------------------------------------
+const container = $('view');
+const renderer = new THREE.WebGLRenderer({ antialias: true });
+renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+renderer.localClippingEnabled = true;
+container.appendChild(renderer.domElement);
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(BACKGROUND);
+const camera = new THREE.PerspectiveCamera(35, 1, 0.1, 1000);
+camera.up.set(0, 0, 1); // CAD: z is up
+camera.position.set(1, -1.4, 0.9);
+const controls = new OrbitControls(camera, renderer.domElement);
+controls.enableDamping = false;
+scene.add(new THREE.HemisphereLight(0xffffff, 0x7a8496, 1.1));
+const headlight = new THREE.DirectionalLight(0xffffff, 2.4);
+headlight.position.set(-0.5, 0.7, 0); // upper left of the viewer, shining along the view
+headlight.target.position.set(0, 0, -1);
+camera.add(headlight, headlight.target); // lit from the viewer's side wherever it orbits to
+scene.add(camera);
+const world = new THREE.Group();
+scene.add(world);
+
+let renderPending = false;
+function requestRender() {
+  if (renderPending) return;
+  renderPending = true;
+  requestAnimationFrame(() => {
+    renderPending = false;
+    renderer.render(scene, camera);
+    probe.renders++;
+  });
+}
+controls.addEventListener('change', requestRender);
+new ResizeObserver(() => {
+  const w = Math.max(1, container.clientWidth), h = Math.max(1, container.clientHeight);
+  renderer.setSize(w, h, false);
+  camera.aspect = w / h;
+  camera.updateProjectionMatrix();
+  requestRender();
+}).observe(container);
+
+// -- the section cut -----------------------------------------------------------------------
+const plane = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
+const clipping = [];
+let materials = [];
+function updateSection() {
+  const on = $('section').checked;
+  clipping.length = 0;
+  const box = shownBox();
+  if (on && !box.isEmpty()) {
+    const axis = { x: 0, y: 1, z: 2 }[$('section-axis').value];
+    const t = Number($('section-at').value) / 1000;
+    const lo = box.min.getComponent(axis), hi = box.max.getComponent(axis);
+    const n = new THREE.Vector3().setComponent(axis, $('section-flip').checked ? 1 : -1);
+    // keeps the points with n·p + constant ≥ 0: the side away from the viewer's default
+    plane.normal.copy(n);
+    plane.constant = -n.getComponent(axis) * (lo + t * (hi - lo));
+    clipping.push(plane);
+  }
+  for (const m of materials) m.needsUpdate = true;
+  requestRender();
+}
+for (const id of ['section', 'section-axis', 'section-flip', 'section-at']) {
+  $(id).addEventListener('input', updateSection);
+}
+
+// -- the shapes ----------------------------------------------------------------------------
+let shapes = []; // {name, group, cage}
+function disposeWorld() {
+  world.traverse((o) => { if (o.geometry) o.geometry.dispose(); });
+  for (const m of materials) m.dispose();
+  materials = [];
+  world.clear();
+  shapes = [];
+}
+
+function buildWorld(mesh, buffer) {
+  const built = mesh.shapes.map((s) => ({ s, v: meshViews(buffer, s) })); // throws before any change
+  const hidden = new Set(shapes.filter((x) => !x.group.visible).map((x) => x.name));
+  disposeWorld();
+  const cageOn = $('cage').checked;
+  built.forEach(({ s, v }, i) => {
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute('position', new THREE.BufferAttribute(v.positions, 3));
+    if (v.normals) geometry.setAttribute('normal', new THREE.BufferAttribute(v.normals, 3));
+    geometry.setIndex(new THREE.BufferAttribute(v.indices, 1));
+    if (!v.normals) geometry.computeVertexNormals();
+    geometry.computeBoundingSphere();
+    const colour = PALETTE[i % PALETTE.length];
+    const front = new THREE.MeshStandardMaterial({
+      color: colour, roughness: 0.45, metalness: 0.05, side: THREE.FrontSide, clippingPlanes: clipping,
+    });
+    // a solid's inside is only seen through the section: a flat colour reads as the cut wall;
+    // a surface's back is its other side, shaded in a warmer tone
+    const back = s.kind === 'solid'
+      ? new THREE.MeshBasicMaterial({ color: 0xc0504d, side: THREE.BackSide, clippingPlanes: clipping })
+      : new THREE.MeshStandardMaterial({ color: 0xe0c8a4, roughness: 0.6, side: THREE.BackSide, clippingPlanes: clipping });
+    materials.push(front, back);
+    const group = new THREE.Group();
+    group.position.set(s.center[0], s.center[1], s.center[2]); // float64 centre, float32 offsets
+    group.add(new THREE.Mesh(geometry, front), new THREE.Mesh(geometry, back));
+    let cage = null;
+    if (v.cage) {
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.BufferAttribute(v.cage, 3));
+      const seen = new THREE.LineBasicMaterial({ color: 0x1a1f33, transparent: true, opacity: 0.85 });
+      const behind = new THREE.LineBasicMaterial({ color: 0x1a1f33, transparent: true, opacity: 0.18, depthTest: false });
+      materials.push(seen, behind);
+      cage = new THREE.Group();
+      cage.add(new THREE.LineSegments(g, behind), new THREE.LineSegments(g, seen));
+      cage.visible = cageOn;
+      group.add(cage);
+    }
+    group.visible = !hidden.has(s.name);
+    world.add(group);
+    shapes.push({ name: s.name, group, cage, info: s });
+  });
+  showShapeList(mesh);
+  updateSection();
+}
+
+function showShapeList(mesh) {
+  const list = $('shapes');
+  list.replaceChildren();
+  shapes.forEach((x, i) => {
+    const li = document.createElement('li');
+    const label = document.createElement('label');
+    const box = document.createElement('input');
+    box.type = 'checkbox';
+    box.checked = x.group.visible;
+    box.addEventListener('input', () => { x.group.visible = box.checked; updateSection(); });
+    const swatch = document.createElement('span');
+    swatch.className = 'swatch';
+    swatch.style.background = `#${PALETTE[i % PALETTE.length].toString(16).padStart(6, '0')}`;
+    label.append(box, swatch, document.createTextNode(
+      `${x.name} (${x.info.kind}, ${x.info.triangles.toLocaleString('en')} triangles)`));
+    li.append(label);
+    list.append(li);
+  });
+  if (!shapes.length) list.textContent = 'no solids or surfaces';
+  void mesh;
+}
+
+$('cage').addEventListener('input', () => {
+  for (const x of shapes) if (x.cage) x.cage.visible = $('cage').checked;
+  requestRender();
+});
+
+function shownBox() {
+  const box = new THREE.Box3();
+  for (const x of shapes) {
+    if (!x.group.visible) continue;
+    const [lo, hi] = x.info.bbox;
+    box.union(new THREE.Box3(new THREE.Vector3(...lo), new THREE.Vector3(...hi)));
+  }
+  return box;
+}
+
+function fit() {
+  const box = shownBox();
+  if (box.isEmpty()) return;
+  const sphere = box.getBoundingSphere(new THREE.Sphere());
+  const r = Math.max(sphere.radius, 1e-9);
+  const dir = camera.position.clone().sub(controls.target);
+  if (dir.lengthSq() === 0) dir.set(1, -1.4, 0.9);
+  dir.normalize();
+  const half = THREE.MathUtils.degToRad(camera.fov / 2);
+  const dist = (r / Math.sin(Math.min(half, half * camera.aspect))) * 1.08;
+  controls.target.copy(sphere.center);
+  camera.position.copy(sphere.center).addScaledVector(dir, dist);
+  camera.near = dist / 100;
+  camera.far = dist * 100;
+  camera.updateProjectionMatrix();
+  controls.update();
+  requestRender();
+}
+$('fit').addEventListener('click', fit);
+window.addEventListener('keydown', (e) => {
+  if (e.key === 'f' && !(e.target instanceof HTMLInputElement)) fit();
+});
+
+// -- params --------------------------------------------------------------------------------
+let paramRows = null;
+const controlsByName = new Map();
+let pending = {};
+let sendTimer = null;
+let dragging = null;
+
+async function post(path, body) {
+  const r = await fetch(path, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json', 'X-Revsub-Token': token },
+    body: JSON.stringify(body),
+  });
+  const answer = await r.json().catch(() => ({ ok: false, message: `HTTP ${r.status}` }));
+  if (!answer.ok) throw new Error(answer.message || `HTTP ${r.status}`);
+  return answer;
+}
+
+function queueValue(name, value) {
+  pending[name] = value;
+  clearTimeout(sendTimer);
+  // a slider sends while it is dragged, at most every 40 ms; the server merges what it cannot
+  // build at once
+  sendTimer = setTimeout(() => {
+    const values = pending;
+    pending = {};
+    post('/api/params', { values }).catch((e) => note(`params: ${e.message}`));
+  }, 40);
+}
+
+function showParams(rows) {
+  const box = $('params');
+  if (sameControls(paramRows, rows)) {
+    for (const row of rows) {
+      const c = controlsByName.get(row.name);
+      if (c && dragging !== row.name && c.input !== document.activeElement) c.set(row.value);
+    }
+    paramRows = rows;
+    return;
+  }
+  paramRows = rows;
+  controlsByName.clear();
+  box.replaceChildren();
+  if (!rows.length) { box.textContent = 'no params'; return; }
+  let group = '';
+  for (const row of rows) {
+    const c = paramControl(row);
+    if (c.group && c.group !== group) {
+      group = c.group;
+      const g = document.createElement('div');
+      g.className = 'group';
+      g.textContent = group;
+      box.append(g);
+    }
+    const div = document.createElement('div');
+    div.className = 'param';
+    const label = document.createElement('label');
+    const name = document.createElement('span');
+    name.className = 'name';
+    name.textContent = c.name;
+    label.append(name);
+    const input = document.createElement('input');
+    input.type = c.kind === 'slider' ? 'range' : 'number';
+    input.step = String(c.step);
+    input.dataset.param = c.name;
+    if (c.kind === 'slider') {
+      input.min = String(c.min);
+      input.max = String(c.max);
+      const out = document.createElement('output');
+      label.append(out);
+      const set = (v) => { input.value = String(v); out.textContent = formatNumber(v); };
+      set(c.value);
+      input.addEventListener('pointerdown', () => { dragging = c.name; });
+      input.addEventListener('pointerup', () => { dragging = null; });
+      input.addEventListener('input', () => {
+        const v = snapToStep(input.value, c);
+        out.textContent = formatNumber(v);
+        queueValue(c.name, v);
+      });
+      controlsByName.set(c.name, { input, set });
+    } else {
+      input.value = String(c.value);
+      input.addEventListener('change', () => {
+        const v = snapToStep(input.value, c);
+        if (v === null) { note(`${c.name}: not a number`); return; }
+        queueValue(c.name, v);
+      });
+      controlsByName.set(c.name, { input, set: (v) => { input.value = String(v); } });
+    }
+    div.append(label, input);
+    if (c.description) {
+      const d = document.createElement('div');
+      d.className = 'desc';
+      d.textContent = c.description;
+      div.append(d);
+      input.title = c.description;
+    }
+    box.append(div);
+  }
+}
+
+$('reset').addEventListener('click', () => {
+  pending = {};
+  post('/api/params', { values: {}, reset: true }).catch((e) => note(`reset: ${e.message}`));
+});
+$('save-set').addEventListener('click', () => {
+  const name = $('set-name').value.trim();
+  if (!name) { note('give the set a name first'); return; }
+  post('/api/save-set', { name }).then((a) => note(`saved set ${name} in ${a.file}`),
+    (e) => note(`not saved: ${e.message}`));
+});
+
+function note(text) { $('save-result').textContent = text; }
+
+// -- the state from the server ---------------------------------------------------------------
+let shownMesh = 0;
+let fitted = false;
+let latest = null;
+let working = false;
+
+async function apply(state) {
+  probe.stateRevision = state.revision;
+  $('file').textContent = state.file;
+  document.title = `${state.file} · revsub view`;
+  const status = $('status');
+  status.classList.toggle('error', state.status !== 'ok');
+  if (state.status === 'ok' && state.mesh) {
+    const tris = state.mesh.shapes.reduce((n, s) => n + s.triangles, 0);
+    const ms = Math.round(1000 * ((state.timing.build || 0) + (state.timing.encode || 0)));
+    status.textContent = `${tris.toLocaleString('en')} triangles · built in ${ms} ms`;
+  } else if (state.status === 'missing') {
+    status.textContent = 'the file is missing: showing the last good model';
+  } else if (state.status === 'error') {
+    status.textContent = state.mesh ? 'error: showing the last good model' : 'error';
+  }
+  $('error').hidden = !state.message;
+  $('error-text').textContent = state.message || '';
+  showParams(state.params || []);
+  if (state.mesh && state.mesh.revision !== shownMesh) {
+    const r = await fetch(state.mesh.url);
+    if (!r.ok) return; // replaced by a newer one meanwhile: its event follows
+    const buffer = await r.arrayBuffer();
+    buildWorld(state.mesh, buffer);
+    shownMesh = state.mesh.revision;
+    if (!fitted) { fitted = true; fit(); }
+    requestRender();
+    // the picture of this revision is on the canvas after the next frame
+    await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+    probe.meshRevision = shownMesh;
+  }
+}
+
+// one state at a time, always the newest: a burst of saves shows the last one
+async function pump() {
+  if (working) return;
+  working = true;
+  try {
+    while (latest) {
+      const s = latest;
+      latest = null;
+      try { await apply(s); } catch (e) { probe.errors.push(String(e)); note(String(e)); }
+    }
+  } finally {
+    working = false;
+  }
+}
+
+const events = new EventSource('/api/events');
+events.addEventListener('state', (e) => { latest = JSON.parse(e.data); pump(); });
+events.addEventListener('error', () => {
+  if (events.readyState !== EventSource.OPEN) {
+    $('status').textContent = 'disconnected from revsub view (is it still running?); retrying…';
+    $('status').classList.add('error');
+  }
+});
+
+// Pixels of the current picture, for the tests: how many differ from the background, and
+// their bounding box (in drawing-buffer pixels, y up).
+probe.pixels = () => {
+  renderer.render(scene, camera);
+  const gl = renderer.getContext();
+  const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
+  const px = new Uint8Array(w * h * 4);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  // the background hex is sRGB, and so is the drawing buffer
+  const ref = [(BACKGROUND >> 16) & 255, (BACKGROUND >> 8) & 255, BACKGROUND & 255];
+  let covered = 0, x0 = w, x1 = -1, y0 = h, y1 = -1, red = 0;
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      const i = 4 * (y * w + x);
+      const d = Math.abs(px[i] - ref[0]) + Math.abs(px[i + 1] - ref[1]) + Math.abs(px[i + 2] - ref[2]);
+      if (d > 24) {
+        covered++;
+        if (x < x0) x0 = x; if (x > x1) x1 = x; if (y < y0) y0 = y; if (y > y1) y1 = y;
+        if (px[i] > 150 && px[i + 1] < 110 && px[i + 2] < 110) red++;
+      }
+    }
+  }
+  return { width: w, height: h, covered, red, box: [x0, y0, x1, y1] };
+};
+probe.setView = (name) => {
+  const dirs = { front: [0, -1, 0], iso: [1, -1.4, 0.9], top: [0, -1e-3, 1] };
+  camera.position.copy(controls.target).add(new THREE.Vector3(...dirs[name]));
+  fit();
+};
