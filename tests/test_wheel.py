@@ -21,6 +21,15 @@ def test_wheel_carries_the_grammar_and_parses(tmp_path):
 
     with zipfile.ZipFile(wheel) as z:
         shipped = z.read("revsub/grammar/revsub.lark")
+        names = set(z.namelist())
+        # `revsub view` serves its page and three.js from the package (no Node, no network)
+        static = ROOT / "revsub" / "view" / "static"
+        files = sorted(p for p in static.rglob("*") if p.is_file())
+        assert any(p.name == "LICENSE" for p in files) and len(files) >= 9, files
+        for p in files:
+            inside = "revsub/view/" + p.relative_to(ROOT / "revsub" / "view").as_posix()
+            assert inside in names, inside
+            assert z.read(inside) == p.read_bytes(), inside
     assert shipped == (ROOT / "grammar" / "revsub.lark").read_bytes()
 
     env = tmp_path / "env"

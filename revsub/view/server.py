@@ -100,6 +100,7 @@ class Session:
     """
 
     def __init__(self, path: str, *, solid: str | None = None, options: Options | None = None):
+        self.given = path  # read by the name the user gave, so messages name it as the CLI does
         self.path = os.path.abspath(path)
         self.shown = _shown(self.path)
         self.solid = solid
@@ -185,7 +186,7 @@ class Session:
         t0 = time.perf_counter()
         try:
             options = self.options()
-            source = Source.from_file(self.path)
+            source = Source.from_file(self.given)
             if self.solid is not None:
                 from ..model import pick_name
 
@@ -205,7 +206,7 @@ class Session:
             with contextlib.suppress(Exception):
                 from ..lang.compile import compile_source
 
-                params = param_rows(compile_source(Source.from_file(self.path),
+                params = param_rows(compile_source(Source.from_file(self.given),
                                                    self.options().overrides))
             changes = {"status": "error", "message": error_text(exc)}
             if params is not None:

@@ -1,0 +1,395 @@
+"""`revsub view` without a browser: the server (page, static files, state, mesh block, events),
+its security rules (Host, paths, token), reloading on every save (in place and by rename), errors
+in the page with the CLI's text while the last good mesh stays, and the command line."""
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from view_client import ROOT, VASE, Events, get, model_dir, post, raw, running, state
+
+from revsub.build import Options, Run, load
+from revsub.lang.source import Source
+from revsub.view.payload import param_rows
+
+STATIC = ROOT / "revsub" / "view" / "static"
+BAD = VASE.replace("tension 4", "tension -3")
+
+
+def _mesh(viewer, st):
+    status, headers, block = get(viewer, st["mesh"]["url"])
+    assert status == 200 and headers["content-type"] == "application/octet-stream"
+    assert len(block) == st["mesh"]["bytes"]
+    return block
+
+
+def _arrays(block: bytes, shape: dict) -> dict:
+    out = {}
+    for key, e in shape["arrays"].items():
+        dtype = np.dtype("<u4") if key == "indices" else np.dtype("<f4")
+        out[key] = np.frombuffer(block, dtype=dtype, count=e["count"], offset=e["offset"])
+    return out
+
+
+def _cli_error(path: Path) -> str:
+    r = subprocess.run([sys.executable, "-m", "revsub", "check", str(path)], capture_output=True,
+                       text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == 2, r
+    return r.stderr.rstrip("\n")
+
+
+def test_page_static_files_and_headers(tmp_path):
+    with running(model_dir(tmp_path)) as v:
+        status, headers, page = get(v, "/")
+        assert status == 200 and headers["content-type"].startswith("text/html")
+        csp = headers["content-security-policy"]
+        assert "default-src 'none'" in csp and "connect-src 'self'" in csp
+        assert "http" not in csp and "*" not in csp  # no remote source of anything
+        assert headers["x-content-type-options"] == "nosniff"
+        assert headers["cross-origin-resource-policy"] == "same-origin"
+        html = page.decode()
+        assert v.token in html and "{{TOKEN}}" not in html
+        # every file the page names is served, with the bytes of the package
+        names = re.findall(r'(?:href|src)="/static/([^"]+)"', html)
+        names += [m for m in re.findall(r'"(/static/[^"]+)"', html)]
+        assert "viewer.js" in names and "viewer.css" in names
+        for rel in ["viewer.js", "viewer.css", "payload.js", "vendor/three/three.module.js",
+                    "vendor/three/three.core.js", "vendor/three/addons/controls/OrbitControls.js",
+                    "vendor/three/LICENSE"]:
+            status, headers, body = get(v, f"/static/{rel}")
+            assert status == 200, rel
+            assert body == (STATIC / rel).read_bytes(), rel
+            if rel.endswith(".js"):
+                assert headers["content-type"].startswith("text/javascript"), rel
+        # revsub's own page code names no other host (three.js' comments may)
+        for rel in ["index.html", "viewer.js", "viewer.css", "payload.js"]:
+            assert "://" not in (STATIC / rel).read_text(encoding="utf-8"), rel
+
+
+def test_the_mesh_block_is_the_pipelines_mesh(tmp_path):
+    path = model_dir(tmp_path)
+    with running(path) as v:
+        st = state(v)
+        assert st["status"] == "ok" and st["message"] is None
+        assert st["params"] == [{"name": "r", "value": 20.0}, {"name": "h", "value": 50.0}]
+        block = _mesh(v, st)
+        (shape,) = st["mesh"]["shapes"]
+        assert get(v, f"/api/mesh?r={st['mesh']['revision'] - 1}")[0] == 404  # only the current
+    model = load(Source.from_file(str(path)))
+    r = Run(model).result("vase")
+    a = _arrays(block, shape)
+    center = np.array(shape["center"])
+    verts = a["positions"].reshape(-1, 3).astype(np.float64) + center
+    size = np.ptp(r.mesh.vertices, axis=0).max()
+    assert shape["vertices"] == r.mesh.vertices.shape[0]
+    assert shape["triangles"] == r.mesh.triangles.shape[0] == r.report.triangles
+    assert np.abs(verts - r.mesh.vertices).max() <= 1e-7 * size  # float32 offsets from centre
+    assert np.array_equal(a["indices"].reshape(-1, 3), r.mesh.triangles)
+    n = a["normals"].reshape(-1, 3)
+    assert np.abs(n - r.revolved.normals).max() < 1e-6
+    assert np.allclose(shape["bbox"], r.report.bbox, rtol=0, atol=1e-12 * size)
+    assert shape["cage"] and a["cage"].size % 6 == 0 and a["cage"].size > 0
+
+
+def test_host_header_must_name_this_server(tmp_path):
+    with running(model_dir(tmp_path)) as v:
+        assert get(v, "/api/state", host=f"localhost:{v.port}")[0] == 200
+        for host in (f"evil.example:{v.port}", f"127.0.0.1:{v.port + 1}", "127.0.0.1",
+                     f"attacker.127.0.0.1.nip.io:{v.port}", ""):
+            status, _, body = get(v, "/api/state", host=host)
+            assert status == 403, host
+            assert b"mesh" not in body
+        status, _, _ = raw(v, b"GET / HTTP/1.0\r\n\r\n")  # no Host at all
+        assert status == 403
+
+
+def test_only_the_page_static_files_and_api_are_served(tmp_path):
+    (tmp_path / "secret.txt").write_text("secret")
+    with running(model_dir(tmp_path)) as v:
+        for path in ["/static/../server.py", "/static/..%2fserver.py", "/static/%2e%2e/server.py",
+                     "/../../../../etc/passwd", "/etc/passwd", "/static//etc/passwd",
+                     "/static/vendor/three", "/static/vendor/three/", "/vase.rsub",
+                     "/secret.txt", "/static/index.html", "/api/mesh?r=999", "/api/mesh?r=x",
+                     "/static/viewer.js/..", "//etc/passwd", "/server.py", "/__init__.py"]:
+            status, _, body = raw(v, f"GET {path} HTTP/1.1\r\nHost: 127.0.0.1:{v.port}\r\n"
+                                  "Connection: close\r\n\r\n".encode())
+            assert status == 404, (path, status)
+            assert b"secret" not in body and b"import" not in body, path
+
+
+def test_changes_need_the_token_and_this_origin(tmp_path):
+    with running(model_dir(tmp_path)) as v:
+        assert post(v, "/api/params", {"values": {"r": 25}}, token=None)[0] == 403
+        assert post(v, "/api/params", {"values": {"r": 25}}, token="wrong")[0] == 403
+        assert post(v, "/api/params", {"values": {"r": 25}},
+                    origin="http://evil.example")[0] == 403
+        assert state(v)["values"] == {}
+        status, body = post(v, "/api/params", {"values": {"nope": 1}})
+        assert status == 400 and b"no param named" in body
+        status, body = post(v, "/api/params", {"values": {"r": "25"}})
+        assert status == 400 and b"finite number" in body
+
+
+def test_params_from_the_page_rebuild(tmp_path):
+    with running(model_dir(tmp_path)) as v:
+        ev = Events(v)
+        try:
+            _, first = ev.next(lambda s: s["status"] == "ok")
+            status, _ = post(v, "/api/params", {"values": {"r": 25}},
+                             origin=f"http://127.0.0.1:{v.port}")
+            assert status == 200
+            _, s = ev.next(lambda s: s["mesh"]["revision"] > first["mesh"]["revision"])
+            assert s["values"] == {"r": 25.0}
+            assert {p["name"]: p["value"] for p in s["params"]} == {"r": 25.0, "h": 62.5}
+            assert s["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(62.5, abs=1e-9)
+            # a value the model refuses: the page gets the located message naming it
+            post(v, "/api/params", {"values": {"r": -5}})
+            _, s = ev.next(lambda s: s["status"] == "error")
+            assert "r=-5 (set in the viewer): x must not be negative" in s["message"]
+            assert s["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(62.5, abs=1e-9)
+            post(v, "/api/params", {"values": {}, "reset": True})
+            _, s = ev.next(lambda s: s["status"] == "ok")
+            assert s["values"] == {} and s["mesh"]["shapes"][0]["bbox"][1][2] == 50.0
+        finally:
+            ev.close()
+
+
+def _in_place(path: Path, text: str) -> None:
+    with open(path, "r+", encoding="utf-8") as fh:  # the same inode, as most editors save
+        fh.seek(0)
+        fh.write(text)
+        fh.truncate()
+
+
+def _by_rename(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".swp")  # vim, gedit, JetBrains: a new file renamed over
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+@pytest.mark.parametrize("save", [_in_place, _by_rename], ids=["in place", "by rename"])
+def test_each_save_reloads_and_an_error_keeps_the_last_good_mesh(tmp_path, save):
+    path = model_dir(tmp_path)
+    with running(path) as v:
+        ev = Events(v)
+        try:
+            _, s0 = ev.next(lambda s: s["status"] == "ok")
+            rev0 = s0["mesh"]["revision"]
+            t = time.perf_counter()
+            save(path, VASE.replace("param r = 20", "param r = 30"))
+            at, s1 = ev.next(lambda s: s["mesh"] and s["mesh"]["revision"] > rev0, timeout=5)
+            assert at - t < 3.0, f"{at - t:.2f} s from save to the new mesh"
+            assert s1["status"] == "ok"
+            assert s1["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(75.0)  # h = 2.5 r
+            block = _mesh(v, s1)
+
+            save(path, BAD)
+            _, s2 = ev.next(lambda s: s["status"] == "error", timeout=5)
+            assert s2["message"] == _cli_error(path)  # the CLI's text, located
+            assert ":12:20: error: tension must be at least -1 (got -3)" in s2["message"]
+            assert s2["mesh"]["revision"] == s1["mesh"]["revision"]  # the last good one stays
+            assert _mesh(v, s2) == block
+
+            save(path, VASE)
+            _, s3 = ev.next(lambda s: s["status"] == "ok", timeout=5)
+            assert s3["message"] is None and s3["mesh"]["revision"] > s1["mesh"]["revision"]
+            assert s3["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(50.0)
+        finally:
+            ev.close()
+
+
+def test_a_deleted_file_is_waited_for(tmp_path):
+    path = model_dir(tmp_path)
+    with running(path) as v:
+        ev = Events(v)
+        try:
+            _, s0 = ev.next(lambda s: s["status"] == "ok")
+            path.unlink()
+            _, s = ev.next(lambda s: s["status"] == "missing", timeout=5)
+            assert "the file is missing" in s["message"]
+            assert s["mesh"]["revision"] == s0["mesh"]["revision"]
+            path.write_text(VASE.replace("param r = 20", "param r = 22"), encoding="utf-8")
+            _, s = ev.next(lambda s: s["status"] == "ok", timeout=5)
+            assert s["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(55.0)
+        finally:
+            ev.close()
+
+
+def test_a_model_that_fails_at_start_waits_for_a_fix(tmp_path):
+    path = model_dir(tmp_path, BAD)
+    with running(path) as v:
+        st = state(v)
+        assert st["status"] == "error" and st["mesh"] is None
+        assert st["message"] == _cli_error(path)
+        ev = Events(v)
+        try:
+            _in_place(path, VASE)
+            _, s = ev.next(lambda s: s["status"] == "ok", timeout=5)
+            assert s["mesh"]["shapes"][0]["name"] == "vase"
+        finally:
+            ev.close()
+
+
+def test_the_budgets_of_build_apply(tmp_path):
+    with running(model_dir(tmp_path), options=Options(max_triangles=1000)) as v:
+        st = state(v)
+        assert st["status"] == "error" and "over the budget of 1,000" in st["message"]
+
+
+def test_solid_picks_one_shape(tmp_path):
+    two = VASE + "\nsolid small = revolve body segments 6 levels 1\n"
+    with running(model_dir(tmp_path, two)) as v:
+        assert [s["name"] for s in state(v)["mesh"]["shapes"]] == ["vase", "small"]
+    with running(model_dir(tmp_path, two), solid="small") as v:
+        assert [s["name"] for s in state(v)["mesh"]["shapes"]] == ["small"]
+    with running(model_dir(tmp_path, two), solid="smal") as v:
+        st = state(v)
+        assert st["status"] == "error" and "did you mean" in st["message"]
+
+
+def test_model_names_reach_the_page_as_data(tmp_path):
+    """A name or message is JSON data; the page writes it with textContent only."""
+    evil = VASE.replace("solid vase", "solid vase</script><img_src_x_onerror_alert_1>", 1)
+    with running(model_dir(tmp_path, evil)) as v:
+        st = state(v)
+        assert st["status"] == "error" and "<img_src_x" in st["message"]
+    js = (STATIC / "viewer.js").read_text(encoding="utf-8")
+    assert "innerHTML" not in js and "insertAdjacentHTML" not in js and "eval(" not in js
+
+
+def test_save_a_parameter_set(tmp_path):
+    path = model_dir(tmp_path)
+    with running(path) as v:
+        ev = Events(v)
+        try:
+            ev.next(lambda s: s["status"] == "ok")
+            post(v, "/api/params", {"values": {"r": 25}})
+            ev.next(lambda s: s["values"] == {"r": 25.0} and s["mesh"]["revision"] > 1)
+            status, body = post(v, "/api/save-set", {"name": "big"})
+            assert status == 200, body
+            data = json.loads((tmp_path / "vase.json").read_text())
+            assert data == {"fileFormatVersion": "1",
+                            "parameterSets": {"big": {"r": "25", "h": "62.5"}}}
+            post(v, "/api/params", {"values": {}, "reset": True})
+            ev.next(lambda s: s["values"] == {} and s["params"][0]["value"] == 20.0)
+        finally:
+            ev.close()
+        assert post(v, "/api/save-set", {"name": "default"})[0] == 200
+        sets = json.loads((tmp_path / "vase.json").read_text())["parameterSets"]
+        assert sets == {"big": {"r": "25", "h": "62.5"}, "default": {"r": "20", "h": "50"}}
+        assert post(v, "/api/save-set", {"name": ""})[0] == 400
+        assert post(v, "/api/save-set", {"name": "a\x1bb"})[0] == 400
+        (tmp_path / "vase.json").write_text("not json")
+        status, body = post(v, "/api/save-set", {"name": "x"})
+        assert status == 400 and b"not a parameter file" in body
+        assert (tmp_path / "vase.json").read_text() == "not json"
+    assert path.read_text() == VASE  # the model is never written
+
+
+def test_param_rows_carry_ranges_where_the_compiler_gives_them():
+    spec = SimpleNamespace
+    desc = SimpleNamespace(
+        params={"r": 20.0, "h": 50.0, "n": 3.0, "bad": 1.0},
+        param_specs={"r": spec(lo=10, hi=40.0, step=0.5, description="radius", group="size"),
+                     "h": spec(lo=None, hi=None, step=None, description=None, group=None),
+                     "bad": spec(lo=5, hi=1, step=None, description=None, group=None)},
+    )
+    assert param_rows(desc) == [
+        {"name": "r", "value": 20.0, "min": 10.0, "max": 40.0, "step": 0.5,
+         "description": "radius", "group": "size"},
+        {"name": "h", "value": 50.0},
+        {"name": "n", "value": 3.0},
+        {"name": "bad", "value": 1.0},  # not a usable range: a number box
+    ]
+    assert param_rows(SimpleNamespace(params={"r": 1.0})) == [{"name": "r", "value": 1.0}]
+
+
+def _start_cli(path: Path, *args):
+    return subprocess.Popen([sys.executable, "-m", "revsub", "view", str(path), "--no-browser",
+                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+
+
+def test_the_command_serves_prints_the_url_and_stops_on_ctrl_c(tmp_path):
+    path = model_dir(tmp_path)
+    p = _start_cli(path)
+    try:
+        line = p.stdout.readline()
+        m = re.search(r"at (http://127\.0\.0\.1:(\d+)/)", line)
+        assert m, line
+        port = int(m.group(2))
+        v = SimpleNamespace(port=port)
+        st = state(v)
+        assert st["status"] == "ok"
+        # a second server on the same port: a clear error, exit status 2
+        q = _start_cli(path, "--port", str(port))
+        out, err = q.communicate(timeout=30)
+        assert q.returncode == 2
+        assert f"--port {port}: the port is in use" in err and "Traceback" not in err
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=10)
+        assert p.returncode == 0, err
+        assert "stopped" in out and "Traceback" not in err
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
+def test_the_command_refuses_what_it_cannot_serve(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "revsub", "view", str(tmp_path / "none.rsub"),
+                        "--no-browser"], capture_output=True, text=True, timeout=30,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == 2 and "no such file" in r.stderr and "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "revsub", "view", str(model_dir(tmp_path)),
+                        "--port", "70000"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "not a port" in r.stderr
+
+
+def test_the_page_logic_under_node():
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("node is not on PATH: the page's payload tests (tests/view_js) need Node.js")
+    tests = sorted(str(p) for p in (ROOT / "tests" / "view_js").glob("*.test.mjs"))
+    assert tests
+    r = subprocess.run([node, "--test", "--test-reporter=tap", *tests], capture_output=True,
+                       text=True, timeout=120, cwd=ROOT)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert re.search(r"^# fail 0$", out, re.M) and int(re.search(r"^# pass (\d+)$", out,
+                                                                   re.M).group(1)) >= 5, out
+
+
+def test_the_vendored_three_is_the_locked_npm_package(tmp_path):
+    """revsub/view/static/vendor/three holds exactly the files of the three.js version that
+    web/package-lock.json pins (`make three` copies them from `npm ci`)."""
+    npm = shutil.which("npm")
+    if npm is None or shutil.which("node") is None:
+        pytest.skip("npm is not on PATH: checking the vendored three.js against the npm "
+                    "registry needs Node.js and npm")
+    lock = json.loads((ROOT / "web" / "package-lock.json").read_text())
+    version = lock["packages"]["node_modules/three"]["version"]
+    vendor = STATIC / "vendor" / "three"
+    assert (vendor / "VERSION").read_text().strip() == version
+    web = tmp_path / "web"
+    shutil.copytree(ROOT / "web", web, ignore=shutil.ignore_patterns("node_modules"))
+    r = subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=web, capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = tmp_path / "out"
+    r = subprocess.run(["sh", str(web / "vendor.sh")], env={**os.environ, "DEST": str(out)},
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    fresh = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+    ours = sorted(p.relative_to(vendor).as_posix() for p in vendor.rglob("*") if p.is_file())
+    assert fresh == ours
+    for rel in ours:
+        assert (out / rel).read_bytes() == (vendor / rel).read_bytes(), rel
