@@ -66,8 +66,11 @@ function updateSection() {
     const axis = { x: 0, y: 1, z: 2 }[$('section-axis').value];
     const t = Number($('section-at').value) / 1000;
     const lo = box.min.getComponent(axis), hi = box.max.getComponent(axis);
-    const n = new THREE.Vector3().setComponent(axis, $('section-flip').checked ? 1 : -1);
-    // keeps the points with n·p + constant ≥ 0: the side away from the viewer's default
+    // three.js keeps the points with n·p + constant ≥ 0: keep the half away from the camera,
+    // so that the cut faces the viewer (Flip keeps the other half)
+    const toward = camera.position.getComponent(axis) - controls.target.getComponent(axis);
+    const sign = (toward > 0 ? -1 : 1) * ($('section-flip').checked ? -1 : 1);
+    const n = new THREE.Vector3().setComponent(axis, sign);
     plane.normal.copy(n);
     plane.constant = -n.getComponent(axis) * (lo + t * (hi - lo));
     clipping.push(plane);

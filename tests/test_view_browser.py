@@ -1,0 +1,212 @@
+"""`revsub view` in a real browser: headless Chromium (Debian's ``chromium`` package) driven by
+Playwright, rendering with SwiftShader (WebGL on the CPU).
+
+Checked: the page loads with no request leaving 127.0.0.1 and no error, the canvas shows the
+model (pixels differ from the background), saving the file changes the picture, a slider and a
+number box rebuild the model, an error appears in the page with the CLI's text while the last
+good picture stays, and the section cut and the cage change the picture.
+
+Skipped, with the reason, where /usr/bin/chromium or Playwright is missing: Chromium is an apt
+package (``apt-get install -y chromium``), which a clean clone with only Python and the package
+registries (CI) does not have. ``playwright install`` is not used: it downloads browsers from a
+CDN, which revsub does not depend on.
+"""
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+from view_client import ROOT, VASE, chromium, model_dir, running
+
+CHROMIUM = chromium()
+if CHROMIUM is None:
+    pytest.skip("Debian's chromium is not installed (apt-get install -y chromium): the browser "
+                "tests of revsub view need it; a clean clone with only Python and the package "
+                "registries (CI) has no apt packages, so they are skipped there",
+                allow_module_level=True)
+try:
+    from playwright.sync_api import sync_playwright
+except ImportError as exc:
+    pytest.skip(f"playwright is not installed (the [test] extra brings it): {exc}",
+                allow_module_level=True)
+
+ARGS = ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+BAD = VASE.replace("tension 4", "tension -3")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+class Page:
+    """A page of the viewer with what it requested and every console error."""
+
+    def __init__(self, browser, viewer):
+        self.viewer = viewer
+        self.page = browser.new_page(viewport={"width": 900, "height": 640})
+        self.requests, self.problems = [], []
+        self.page.on("request", lambda r: self.requests.append(r.url))
+        self.page.on("console", lambda m: m.type == "error" and self.problems.append(m.text))
+        self.page.on("pageerror", lambda e: self.problems.append(str(e)))
+        t = time.perf_counter()
+        self.page.goto(viewer.url)
+        self.wait_mesh(0)
+        self.load_seconds = time.perf_counter() - t
+
+    def probe(self, what: str):
+        return self.page.evaluate(f"() => window.__revsub.{what}")
+
+    def pixels(self) -> dict:
+        return self.probe("pixels()")
+
+    def wait_mesh(self, after: int, timeout: float = 20_000) -> int:
+        self.page.wait_for_function("(r) => window.__revsub && window.__revsub.meshRevision > r",
+                                    arg=after, timeout=timeout)
+        return self.probe("meshRevision")
+
+    def close(self):
+        self.page.close()
+
+
+@pytest.fixture
+def viewed(browser, tmp_path):
+    path = model_dir(tmp_path)
+    with running(path) as viewer:
+        page = Page(browser, viewer)
+        try:
+            yield path, page
+        finally:
+            page.close()
+
+
+def _cli_error(path) -> str:
+    r = subprocess.run([sys.executable, "-m", "revsub", "check", str(path)], capture_output=True,
+                       text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    return r.stderr.rstrip("\n")
+
+
+def test_the_page_renders_the_model_offline(viewed):
+    _, page = viewed
+    px = page.pixels()
+    assert px["covered"] > 0.05 * px["width"] * px["height"], px  # the vase, not a blank canvas
+    x0, y0, x1, y1 = px["box"]
+    assert 0 < x0 < x1 < px["width"] - 1 and 0 < y0 < y1 < px["height"] - 1, px  # fitted
+    origin = page.viewer.url
+    assert page.requests and all(u.startswith(origin) or u.startswith("data:")
+                                 for u in page.requests), page.requests
+    assert not page.problems, page.problems
+    assert page.page.locator("#file").text_content().endswith("vase.rsub")
+    assert "54,912 triangles" in page.page.locator("#status").text_content()
+    print(f"\npage load to first picture: {page.load_seconds:.2f} s")
+
+
+def test_saving_the_file_changes_the_picture(viewed):
+    path, page = viewed
+    before = page.pixels()
+    rev = page.probe("meshRevision")
+    t = time.perf_counter()
+    path.write_text(VASE.replace("param r = 20", "param r = 26"), encoding="utf-8")
+    page.wait_mesh(rev)
+    seconds = time.perf_counter() - t
+    after = page.pixels()
+    # wider and taller (h = 2.5 r) in the same camera: more pixels and a larger box
+    assert after["covered"] > 1.3 * before["covered"], (before, after)
+    assert after["box"][3] - after["box"][1] > before["box"][3] - before["box"][1]
+    print(f"\nsave to new picture: {1000 * seconds:.0f} ms (polling, debounce, build, page)")
+
+
+def test_an_error_shows_in_the_page_and_the_last_picture_stays(viewed):
+    path, page = viewed
+    before = page.pixels()
+    assert page.page.locator("#error").is_hidden()
+    path.write_text(BAD, encoding="utf-8")
+    page.page.locator("#error").wait_for(state="visible", timeout=10_000)
+    text = page.page.locator("#error-text").text_content()
+    assert text == _cli_error(path)
+    assert "tension must be at least -1 (got -3)" in text
+    assert page.pixels() == before  # the last good model is still drawn
+    path.write_text(VASE, encoding="utf-8")
+    page.page.locator("#error").wait_for(state="hidden", timeout=10_000)
+
+
+def test_the_section_cut_and_the_cage_change_the_picture(viewed):
+    _, page = viewed
+    before = page.pixels()
+    assert before["red"] == 0
+    page.page.locator("#section").check()
+    cut = page.pixels()
+    assert cut["red"] > 500, cut  # the inside of the wall, seen through the cut
+    assert cut["covered"] < before["covered"]  # half of the vase is gone
+    page.page.locator("#section").uncheck()
+    assert page.pixels() == before
+    page.page.locator("#cage").check()
+    caged = page.pixels()
+    assert caged["box"] != before["box"] or caged["covered"] != before["covered"]
+
+
+def test_a_slider_and_a_number_box_rebuild_the_model(browser, tmp_path, monkeypatch):
+    """The param ranges of contract 7.4 come from the compiler; here the rows the server sends
+    are given a range for r, as `param r = 20 range 10 to 40 step 1` will."""
+    import revsub.view.server as server
+
+    rows = server.param_rows
+
+    def ranged(desc):
+        out = rows(desc)
+        for row in out:
+            if row["name"] == "r":
+                row.update(min=10.0, max=40.0, step=1.0, description="the radius")
+        return out
+
+    monkeypatch.setattr(server, "param_rows", ranged)
+    with running(model_dir(tmp_path)) as viewer:
+        page = Page(browser, viewer)
+        try:
+            slider = page.page.locator('input[data-param="r"]')
+            assert slider.get_attribute("type") == "range"
+            assert page.page.locator(".param .desc").first.text_content() == "the radius"
+            before = page.pixels()
+            rev = page.probe("meshRevision")
+            slider.focus()
+            for _ in range(6):
+                page.page.keyboard.press("ArrowRight")
+            rev = page.wait_mesh(rev)
+            page.page.wait_for_function(
+                "() => window.__revsub.meshRevision > 0 && "
+                "document.querySelector('.param output').textContent === '26'")
+            page.page.wait_for_function("(r) => window.__revsub.meshRevision >= r", arg=rev)
+            # the last of the moves arrives (the server merges the ones it could not build)
+            page.page.wait_for_function(
+                "() => fetch('/api/state').then(r => r.json()).then(s => s.values.r === 26 && "
+                "s.mesh.shapes[0].bbox[1][2] === 65 && s.mesh.revision === "
+                "window.__revsub.meshRevision)", timeout=20_000)
+            after = page.pixels()
+            assert after["covered"] > 1.3 * before["covered"], (before, after)
+            page.page.click("#fit")
+            fitted = page.pixels()
+            box = page.page.locator('input[data-param="h"]')
+            assert box.get_attribute("type") == "number"
+            rev = page.probe("meshRevision")
+            box.fill("90")
+            box.press("Enter")
+            page.wait_mesh(rev)
+            page.page.wait_for_function(
+                "() => fetch('/api/state').then(r => r.json()).then(s => s.values.h === 90 && "
+                "s.mesh.revision === window.__revsub.meshRevision)", timeout=20_000)
+            page.page.click("#fit")
+            taller = page.pixels()
+
+            def aspect(px):
+                x0, y0, x1, y1 = px["box"]
+                return (y1 - y0) / (x1 - x0)
+
+            assert aspect(taller) > 1.15 * aspect(fitted), (fitted, taller)  # h 65 -> 90
+            assert not page.problems, page.problems
+        finally:
+            page.close()
