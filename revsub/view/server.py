@@ -50,8 +50,8 @@ from .payload import encode, param_rows
 
 STATIC = Path(__file__).resolve().parent / "static"
 #: seconds between two looks at the watched files, and of quiet after a change before a build
-POLL = 0.05
-DEBOUNCE = 0.08
+POLL = 0.03
+DEBOUNCE = 0.05
 #: seconds between two keep-alive comments on an idle event stream
 KEEPALIVE = 15.0
 #: the largest request body (POST) accepted, in bytes

@@ -11,7 +11,9 @@ const BACKGROUND = 0xf4f6fa;
 const PALETTE = [0xa8bbd9, 0xd9b48f, 0x9fcfb0, 0xd9a0b8, 0xc7c28a, 0x9ec9d6];
 
 // What the tests read (tests/test_view_browser.py): nothing here is needed by the page itself.
-const probe = (window.__revsub = { meshRevision: 0, stateRevision: 0, renders: 0, errors: [] });
+const probe = (window.__revsub = {
+  meshRevision: 0, stateRevision: 0, renders: 0, errors: [], times: { module: performance.now() },
+});
 
 // -- three.js ------------------------------------------------------------------------------
 const container = $('view');
@@ -336,15 +338,21 @@ async function apply(state) {
   $('error-text').textContent = state.message || '';
   showParams(state.params || []);
   if (state.mesh && state.mesh.revision !== shownMesh) {
+    const t = (probe.last = { state: performance.now() });
     const r = await fetch(state.mesh.url);
     if (!r.ok) return; // replaced by a newer one meanwhile: its event follows
     const buffer = await r.arrayBuffer();
+    probe.times.fetched ??= performance.now();
+    t.fetched = performance.now();
     buildWorld(state.mesh, buffer);
+    t.built = performance.now();
     shownMesh = state.mesh.revision;
     if (!fitted) { fitted = true; fit(); }
     requestRender();
     // the picture of this revision is on the canvas after the next frame
     await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+    probe.times.drawn ??= performance.now();
+    t.drawn = performance.now();
     probe.meshRevision = shownMesh;
   }
 }
@@ -365,7 +373,11 @@ async function pump() {
 }
 
 const events = new EventSource('/api/events');
-events.addEventListener('state', (e) => { latest = JSON.parse(e.data); pump(); });
+events.addEventListener('state', (e) => {
+  probe.times.state ??= performance.now();
+  latest = JSON.parse(e.data);
+  pump();
+});
 events.addEventListener('error', () => {
   if (events.readyState !== EventSource.OPEN) {
     $('status').textContent = 'disconnected from revsub view (is it still running?); retrying…';
