@@ -393,3 +393,38 @@ def test_the_vendored_three_is_the_locked_npm_package(tmp_path):
     assert fresh == ours
     for rel in ours:
         assert (out / rel).read_bytes() == (vendor / rel).read_bytes(), rel
+
+
+def test_show_gives_a_self_contained_page_for_notebooks(tmp_path):
+    import html as html_module
+
+    import revsub
+    from revsub.lang.source import RsubError
+
+    shown = revsub.show(VASE, r=25)
+    (shape,) = shown.state["mesh"]["shapes"]
+    assert shape["bbox"][1][2] == pytest.approx(62.5)
+    assert shown.state["values"] == {"r": 25.0}
+    outer = shown._repr_html_()
+    assert outer.startswith('<iframe sandbox="allow-scripts" srcdoc="')
+    page = html_module.unescape(outer.split('srcdoc="', 1)[1].split('"', 1)[0])
+    assert page == shown.html
+    # everything inside: modules as data: URLs, no address of any server
+    imports = json.loads(re.search(r'<script type="importmap">(.*?)</script>', page).group(1))
+    assert set(imports["imports"]) >= {"three", "three/core", "revsub/viewer", "revsub/payload"}
+    assert all(u.startswith("data:text/javascript;base64,") for u in imports["imports"].values())
+    outside = re.sub(r"data:[^\"']+", "", page)
+    assert "http:" not in outside and "https:" not in outside and "src=\"/" not in outside
+    data = re.search(r'<script type="application/json" id="revsub-data">(.*?)</script>',
+                     page, re.S).group(1)
+    assert "<" not in data  # "<model>" is escaped: no model text can end the element
+    assert json.loads(data)["state"]["file"] == "<model>"
+    # the same from a file, and an error is raised with the CLI's located message
+    path = model_dir(tmp_path)
+    assert revsub.show(path).state["mesh"]["shapes"][0]["bbox"][1][2] == 50.0
+    with pytest.raises(RsubError) as err:
+        revsub.show(BAD)
+    assert "<model>:12:20: error: tension must be at least -1 (got -3)" in str(err.value)
+    out = tmp_path / "vase.html"
+    shown.save(str(out))
+    assert out.read_text(encoding="utf-8") == shown.html

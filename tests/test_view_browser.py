@@ -210,3 +210,26 @@ def test_a_slider_and_a_number_box_rebuild_the_model(browser, tmp_path, monkeypa
             assert not page.problems, page.problems
         finally:
             page.close()
+
+
+def test_the_notebook_page_renders_with_nothing_but_itself(browser, tmp_path):
+    import revsub
+
+    shown = revsub.show(VASE)
+    page = browser.new_page(viewport={"width": 900, "height": 700})
+    try:
+        requests, problems = [], []
+        page.on("request", lambda r: requests.append(r.url))
+        page.on("console", lambda m: m.type == "error" and problems.append(m.text))
+        page.on("pageerror", lambda e: problems.append(str(e)))
+        page.set_content(f"<h1>a notebook</h1>{shown._repr_html_()}")
+        frame = page.frames[1]
+        frame.wait_for_function("() => window.__revsub && window.__revsub.meshRevision >= 1",
+                                timeout=30_000)
+        px = frame.evaluate("() => window.__revsub.pixels()")
+        assert px["covered"] > 0.05 * px["width"] * px["height"], px
+        assert all(u.startswith(("data:", "about:")) for u in requests), requests
+        assert not problems, problems
+        assert frame.locator("#params-section").is_hidden()
+    finally:
+        page.close()

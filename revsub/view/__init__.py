@@ -8,6 +8,7 @@ itself from static/vendor/three (pinned in web/package.json, refreshed by ``make
 
 from __future__ import annotations
 
+from .notebook import Shown, show
 from .server import Session, Viewer, serve
 
-__all__ = ["Session", "Viewer", "serve"]
+__all__ = ["Session", "Shown", "Viewer", "serve", "show"]

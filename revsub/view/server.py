@@ -91,6 +91,28 @@ def _set_value(v: float) -> str:
     return str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
 
 
+def build_payload(source: Source, options: Options, solid: str | None = None):
+    """(model, shapes, block, timing) of a model: every shape (or only ``solid``) built and
+    checked by `revsub.build.Run` with the options' budgets, then encoded (`encode`); timing:
+    seconds of building (``build``) and encoding (``encode``). Raises what the pipeline
+    raises."""
+    t0 = time.perf_counter()
+    if solid is not None:
+        from ..model import pick_name
+
+        model = load(source, options, only=lambda d: {pick_name(d, solid)})
+        names = [solid]
+    else:
+        model = load(source, options)
+        names = list(model.shapes)
+    run = Run(model, options)
+    for name in names:
+        run.result(name)
+    t1 = time.perf_counter()
+    shapes, block = encode(run, names)
+    return model, shapes, block, {"build": t1 - t0, "encode": time.perf_counter() - t1}
+
+
 class Session:
     """The state of one viewed model, safe to use from several threads.
 
@@ -183,24 +205,9 @@ class Session:
                           "or renamed); the viewer shows the last good model and waits for it "
                           "to come back")
             return
-        t0 = time.perf_counter()
         try:
-            options = self.options()
-            source = Source.from_file(self.given)
-            if self.solid is not None:
-                from ..model import pick_name
-
-                model = load(source, options, only=lambda d: {pick_name(d, self.solid)})
-                names = [self.solid]
-            else:
-                model = load(source, options)
-                names = list(model.shapes)
-            run = Run(model, options)
-            for name in names:
-                run.result(name)
-            t1 = time.perf_counter()
-            shapes, block = encode(run, names)
-            t2 = time.perf_counter()
+            model, shapes, block, timing = build_payload(Source.from_file(self.given),
+                                                         self.options(), self.solid)
         except Exception as exc:  # every error is shown in the page; the server goes on
             params = None
             with contextlib.suppress(Exception):
@@ -217,7 +224,7 @@ class Session:
             mesh_revision = self._mesh_revision + 1
         self._publish(status="ok", message=None, shapes=shapes, mesh=block, units=model.units,
                       mesh_revision=mesh_revision, params=param_rows(model.description),
-                      timing={"build": t1 - t0, "encode": t2 - t1})
+                      timing=timing)
 
     def request(self) -> None:
         """Ask the builder thread for a build (merged with any already asked for)."""
@@ -546,4 +553,4 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
     return 0
 
 
-__all__ = ["DEBOUNCE", "POLL", "Session", "Viewer", "error_text", "serve"]
+__all__ = ["DEBOUNCE", "POLL", "Session", "Viewer", "build_payload", "error_text", "serve"]

@@ -6,7 +6,10 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { formatNumber, meshViews, paramControl, sameControls, snapToStep } from './payload.js';
 
 const $ = (id) => document.getElementById(id);
-const token = document.querySelector('meta[name="revsub-token"]').content;
+const token = document.querySelector('meta[name="revsub-token"]')?.content ?? '';
+// A notebook's copy of the page (revsub.view.show) carries its model in the page itself: no
+// server, so nothing to listen to and no params to send
+const embedded = document.getElementById('revsub-data');
 const BACKGROUND = 0xf4f6fa;
 const PALETTE = [0xa8bbd9, 0xd9b48f, 0x9fcfb0, 0xd9a0b8, 0xc7c28a, 0x9ec9d6];
 
@@ -339,9 +342,8 @@ async function apply(state) {
   showParams(state.params || []);
   if (state.mesh && state.mesh.revision !== shownMesh) {
     const t = (probe.last = { state: performance.now() });
-    const r = await fetch(state.mesh.url);
-    if (!r.ok) return; // replaced by a newer one meanwhile: its event follows
-    const buffer = await r.arrayBuffer();
+    const buffer = await loadMesh(state.mesh);
+    if (buffer === null) return; // replaced by a newer one meanwhile: its event follows
     probe.times.fetched ??= performance.now();
     t.fetched = performance.now();
     buildWorld(state.mesh, buffer);
@@ -355,6 +357,13 @@ async function apply(state) {
     t.drawn = performance.now();
     probe.meshRevision = shownMesh;
   }
+}
+
+let embeddedMesh = null;
+async function loadMesh(mesh) {
+  if (embeddedMesh !== null) return embeddedMesh;
+  const r = await fetch(mesh.url);
+  return r.ok ? r.arrayBuffer() : null;
 }
 
 // one state at a time, always the newest: a burst of saves shows the last one
@@ -372,18 +381,27 @@ async function pump() {
   }
 }
 
-const events = new EventSource('/api/events');
-events.addEventListener('state', (e) => {
-  probe.times.state ??= performance.now();
-  latest = JSON.parse(e.data);
+if (embedded) {
+  const data = JSON.parse(embedded.textContent);
+  const bytes = Uint8Array.from(atob(data.mesh), (c) => c.charCodeAt(0));
+  embeddedMesh = bytes.buffer;
+  $('params-section').hidden = true;
+  latest = data.state;
   pump();
-});
-events.addEventListener('error', () => {
-  if (events.readyState !== EventSource.OPEN) {
-    $('status').textContent = 'disconnected from revsub view (is it still running?); retrying…';
-    $('status').classList.add('error');
-  }
-});
+} else {
+  const events = new EventSource('/api/events');
+  events.addEventListener('state', (e) => {
+    probe.times.state ??= performance.now();
+    latest = JSON.parse(e.data);
+    pump();
+  });
+  events.addEventListener('error', () => {
+    if (events.readyState !== EventSource.OPEN) {
+      $('status').textContent = 'disconnected from revsub view (is it still running?); retrying…';
+      $('status').classList.add('error');
+    }
+  });
+}
 
 // Pixels of the current picture, for the tests: how many differ from the background, and
 // their bounding box (in drawing-buffer pixels, y up).
