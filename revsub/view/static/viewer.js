@@ -81,6 +81,7 @@ function updateSection() {
     clipping.push(plane);
   }
   for (const m of materials) m.needsUpdate = true;
+  world.traverse((o) => { if (o.userData.onlyWhenCut) o.visible = on; });
   requestRender();
 }
 for (const id of ['section', 'section-axis', 'section-flip', 'section-at']) {
@@ -121,7 +122,12 @@ function buildWorld(mesh, buffer) {
     materials.push(front, back);
     const group = new THREE.Group();
     group.position.set(s.center[0], s.center[1], s.center[2]); // float64 centre, float32 offsets
-    group.add(new THREE.Mesh(geometry, front), new THREE.Mesh(geometry, back));
+    const backMesh = new THREE.Mesh(geometry, back);
+    // a closed solid's back faces are never seen unless it is cut: not drawn until then (it
+    // halves the work of every frame)
+    backMesh.userData.onlyWhenCut = s.kind === 'solid';
+    backMesh.visible = s.kind !== 'solid' || $('section').checked;
+    group.add(new THREE.Mesh(geometry, front), backMesh);
     let cage = null;
     if (v.cage) {
       const g = new THREE.BufferGeometry();
@@ -431,4 +437,20 @@ probe.setView = (name) => {
   const dirs = { front: [0, -1, 0], iso: [1, -1.4, 0.9], top: [0, -1e-3, 1] };
   camera.position.copy(controls.target).add(new THREE.Vector3(...dirs[name]));
   fit();
+};
+// Frames per second of an orbit (for benchmarks): `frames` renders, each turned by 2°, the GPU
+// (or SwiftShader) waited for at every frame by reading one pixel back.
+probe.orbit = (frames = 60) => {
+  const gl = renderer.getContext();
+  const px = new Uint8Array(4);
+  const axis = new THREE.Vector3(0, 0, 1);
+  const t0 = performance.now();
+  for (let i = 0; i < frames; i++) {
+    camera.position.sub(controls.target).applyAxisAngle(axis, Math.PI / 90).add(controls.target);
+    camera.lookAt(controls.target);
+    renderer.render(scene, camera);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  }
+  controls.update();
+  return (1000 * frames) / (performance.now() - t0);
 };
