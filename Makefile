@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo docs test bench lint clean vsix peers bench-peers three
+.PHONY: demo docs test bench lint clean vsix peers bench-peers three chromium
 
 $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: creating $(VENV) with $$($(PYTHON) --version)"
@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/kernel_speed.py
 	$(PY) benchmarks/text_formats.py
 	$(PY) benchmarks/parser_speed.py
+	$(PY) benchmarks/view.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -60,6 +61,12 @@ vsix:
 three:
 	cd web && npm ci --no-audit --no-fund
 	sh web/vendor.sh
+
+# Debian's chromium for the browser tests of `revsub view` (tests/test_view_browser.py, which
+# are skipped, saying so, without it); Playwright (the [test] extra) drives it as it is.
+chromium:
+	@test -x /usr/bin/chromium || { if [ "$$(id -u)" = 0 ]; then apt-get install -y chromium; \
+	else sudo apt-get install -y chromium; fi; }
 
 clean:
 	rm -rf $(VENV) out build *.egg-info
