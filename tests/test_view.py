@@ -428,3 +428,26 @@ def test_show_gives_a_self_contained_page_for_notebooks(tmp_path):
     out = tmp_path / "vase.html"
     shown.save(str(out))
     assert out.read_text(encoding="utf-8") == shown.html
+
+
+def test_a_save_of_a_file_the_model_reads_rebuilds_it(tmp_path, monkeypatch):
+    """The files a model reads (its svg profiles, contract 7.1) are watched like the model:
+    here the compiler's list of them is given, as `Description.files` will give it."""
+    import revsub.view.server as server
+
+    svg = tmp_path / "profile.svg"
+    svg.write_text("<svg/>")
+    monkeypatch.setattr(server, "input_files", lambda desc: (str(svg),))
+    with running(model_dir(tmp_path)) as v:
+        assert v.session.watched() == [str(tmp_path / "vase.rsub"), str(svg)]
+        ev = Events(v)
+        try:
+            _, s = ev.next(lambda s: s["status"] == "ok")
+            rev = s["mesh"]["revision"]
+            tmp = tmp_path / "profile.svg.tmp"
+            tmp.write_text("<svg></svg>")
+            os.replace(tmp, svg)
+            _, s = ev.next(lambda s: s["mesh"]["revision"] > rev, timeout=5)
+            assert s["status"] == "ok"
+        finally:
+            ev.close()

@@ -91,6 +91,13 @@ def _set_value(v: float) -> str:
     return str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
 
 
+def input_files(desc) -> tuple[str, ...]:
+    """The files besides the model that a Description was built from (its ``svg`` profiles,
+    contract 7.1), as absolute paths: ``desc.files`` when the compiler records them."""
+    files = getattr(desc, "files", None) or ()
+    return tuple(os.path.abspath(os.fspath(f)) for f in files)
+
+
 def build_payload(source: Source, options: Options, solid: str | None = None):
     """(model, shapes, block, timing) of a model: every shape (or only ``solid``) built and
     checked by `revsub.build.Run` with the options' budgets, then encoded (`encode`); timing:
@@ -138,6 +145,7 @@ class Session:
         self._status = "starting"
         self._message: str | None = None
         self._timing: dict = {}
+        self._inputs: tuple[str, ...] = ()
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -224,7 +232,7 @@ class Session:
             mesh_revision = self._mesh_revision + 1
         self._publish(status="ok", message=None, shapes=shapes, mesh=block, units=model.units,
                       mesh_revision=mesh_revision, params=param_rows(model.description),
-                      timing=timing)
+                      timing=timing, inputs=input_files(model.description))
 
     def request(self) -> None:
         """Ask the builder thread for a build (merged with any already asked for)."""
@@ -239,22 +247,30 @@ class Session:
                 return
             self.build()
 
+    def watched(self) -> list[str]:
+        """The files whose saves rebuild the model: the model and the files it read."""
+        with self._lock:
+            return [self.path, *self._inputs]
+
+    def _keys(self) -> tuple:
+        return tuple(_stat_key(p) for p in self.watched())
+
     def _watcher(self) -> None:
-        last = _stat_key(self.path)
+        last = self._keys()
         while not self._stop.wait(POLL):
-            key = _stat_key(self.path)
+            key = self._keys()
             if key == last:
                 continue
             # changed: wait until it has been quiet for DEBOUNCE (an editor's save in steps)
             quiet_since = time.monotonic()
             while not self._stop.wait(POLL / 2):
-                now_key = _stat_key(self.path)
+                now_key = self._keys()
                 if now_key != key:
                     key, quiet_since = now_key, time.monotonic()
                 elif time.monotonic() - quiet_since >= DEBOUNCE:
                     break
-            last = key
             self.request()
+            last = key
 
     def start(self) -> None:
         """Build once now, then watch and build in the background."""
