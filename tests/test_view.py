@@ -7,6 +7,8 @@ import os
 import re
 import shutil
 import signal
+import socket
+import struct
 import subprocess
 import sys
 import time
@@ -314,31 +316,39 @@ def test_param_rows_carry_ranges_where_the_compiler_gives_them():
 
 
 def _start_cli(path: Path, *args):
-    return subprocess.Popen([sys.executable, "-m", "revsub", "view", str(path), "--no-browser",
-                             *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    return subprocess.Popen([sys.executable, "-m", "revsub", "view", str(path), *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**env, "PYTHONPATH": str(ROOT)})
 
 
 def test_the_command_serves_prints_the_url_and_stops_on_ctrl_c(tmp_path):
     path = model_dir(tmp_path)
-    p = _start_cli(path)
+    p = _start_cli(path)  # no display here: it says so rather than start a text browser
     try:
         line = p.stdout.readline()
         m = re.search(r"at (http://127\.0\.0\.1:(\d+)/)", line)
         assert m, line
         port = int(m.group(2))
+        assert "no browser to open here" in p.stdout.readline()
         v = SimpleNamespace(port=port)
         st = state(v)
         assert st["status"] == "ok"
+        # clients that go away mid-download or mid-stream are no error
+        for what in ("/api/mesh?r=1", "/api/events"):
+            with socket.create_connection(("127.0.0.1", port)) as s:
+                s.sendall(f"GET {what} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n\r\n".encode())
+                s.recv(10)
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
         # a second server on the same port: a clear error, exit status 2
-        q = _start_cli(path, "--port", str(port))
+        q = _start_cli(path, "--port", str(port), "--no-browser")
         out, err = q.communicate(timeout=30)
         assert q.returncode == 2
         assert f"--port {port}: the port is in use" in err and "Traceback" not in err
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=10)
         assert p.returncode == 0, err
-        assert "stopped" in out and "Traceback" not in err
+        assert "stopped" in out and err == "", err
     finally:
         if p.poll() is None:
             p.kill()

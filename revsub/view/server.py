@@ -363,6 +363,23 @@ def _static_files() -> dict[str, tuple[bytes, str]]:
     return files
 
 
+class _Server(ThreadingHTTPServer):
+    daemon_threads = True
+    quiet = True
+
+    def handle_error(self, request, client_address):
+        """A page closed in the middle of a download is normal; anything else is one line on
+        standard error (the traceback with --debug), never a traceback for the user."""
+        exc = sys.exc_info()[1]
+        if isinstance(exc, (ConnectionError, TimeoutError)):
+            return
+        if not self.quiet:
+            super().handle_error(request, client_address)
+        else:
+            sys.stderr.write(f"revsub view: a request failed: {type(exc).__name__}: "
+                             f"{printable(str(exc))}\n")
+
+
 class Viewer:
     """A `Session` served over HTTP on 127.0.0.1. ``port`` 0: a free one. `url` is the page;
     `serve_forever` or `start` (in a thread), then `close`."""
@@ -371,7 +388,7 @@ class Viewer:
         self.session = session
         self.token = secrets.token_urlsafe(24)
         try:
-            self.httpd = ThreadingHTTPServer(("127.0.0.1", port), _handler(self))
+            self.httpd = _Server(("127.0.0.1", port), _handler(self))
         except OSError as exc:
             if exc.errno == errno.EADDRINUSE:
                 raise UsageError(f"--port {port}: the port is in use (another revsub view?); "
@@ -380,7 +397,7 @@ class Viewer:
                 raise UsageError(f"--port {port}: not allowed to listen on this port (ports "
                                  "below 1024 need privileges); pick one above 1024") from None
             raise
-        self.httpd.daemon_threads = True
+        self.httpd.quiet = quiet
         self.port = self.httpd.server_address[1]
         self.url = f"http://127.0.0.1:{self.port}/"
         self.hosts = {f"127.0.0.1:{self.port}", f"localhost:{self.port}"}
@@ -487,6 +504,8 @@ def _handler(viewer: Viewer):
 
         def _events(self) -> None:
             self._headers(200, "text/event-stream; charset=utf-8")
+            if self.command == "HEAD":
+                return
             try:
                 self.wfile.write(b"retry: 500\n\n")
                 state = session.state()
@@ -540,6 +559,20 @@ def _handler(viewer: Viewer):
     return Handler
 
 
+def _open_browser(url: str) -> bool:
+    """Open ``url`` in a graphical browser. On Linux and the BSDs only where there is a display:
+    without one, Python's webbrowser would start a text browser in this very terminal."""
+    if sys.platform not in ("darwin", "win32") and not (os.environ.get("DISPLAY")
+                                                        or os.environ.get("WAYLAND_DISPLAY")):
+        return False
+    import webbrowser
+
+    try:
+        return webbrowser.open(url)
+    except webbrowser.Error:
+        return False
+
+
 def serve(path: str, *, solid: str | None = None, options: Options | None = None,
           port: int = 0, open_browser: bool = True, quiet: bool = True) -> int:
     """`revsub view`: serve until Ctrl-C (or SIGTERM), then stop cleanly. Returns 0."""
@@ -555,10 +588,8 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
             sys.stderr.write(f"{state['message']}\n(the page shows this until the model is "
                              "fixed)\n")
         if open_browser:
-            import webbrowser
-
-            if not webbrowser.open(viewer.url):
-                print(f"revsub view: no browser found; open {viewer.url}", flush=True)
+            if not _open_browser(viewer.url):
+                print(f"revsub view: no browser to open here; open {viewer.url}", flush=True)
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
