@@ -8,7 +8,8 @@ good picture stays, and the section cut and the cage change the picture.
 
 Skipped, with the reason, where /usr/bin/chromium or Playwright is missing: Chromium is an apt
 package (``apt-get install -y chromium``), which a clean clone with only Python and the package
-registries (CI) does not have. ``playwright install`` is not used: it downloads browsers from a
+registries (CI) does not have; set ``REVSUB_REQUIRE_BROWSER=1`` where it is installed to make
+its absence a failure. ``playwright install`` is not used: it downloads browsers from a
 CDN, which revsub does not depend on.
 """
 
@@ -21,6 +22,9 @@ import pytest
 from view_client import ROOT, VASE, chromium, model_dir, running
 
 CHROMIUM = chromium()
+if CHROMIUM is None and os.environ.get("REVSUB_REQUIRE_BROWSER"):
+    raise RuntimeError("REVSUB_REQUIRE_BROWSER is set but /usr/bin/chromium is missing "
+                       "(apt-get install -y chromium, or make chromium)")
 if CHROMIUM is None:
     pytest.skip("Debian's chromium is not installed (apt-get install -y chromium): the browser "
                 "tests of revsub view need it; a clean clone with only Python and the package "

@@ -146,6 +146,9 @@ class Session:
         self._message: str | None = None
         self._timing: dict = {}
         self._inputs: tuple[str, ...] = ()
+        self._building = False
+        #: changes when the server restarts: a page of an earlier server reloads itself
+        self.instance = secrets.token_hex(8)
         self._wake = threading.Event()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
@@ -153,10 +156,11 @@ class Session:
     # -- the state ------------------------------------------------------------------------
 
     def state(self) -> dict:
-        """The JSON the page gets: revision (of the state), file, status ("ok", "error",
-        "missing"), message (the error's text, or None), params (`param_rows`), values (set
-        in the page), mesh (None until a first good build: revision, url, bytes, units,
-        shapes of `encode`), timing (seconds of the last build: build, encode)."""
+        """The JSON the page gets: revision (of the state), instance (of the server), file,
+        status ("ok", "error", "missing"), message (the error's text, or None), building
+        (a build is under way), params (`param_rows`), values (set in the page), mesh (None
+        until a first good build: revision, url, bytes, units, shapes of `encode`), timing
+        (seconds of the last build: build, encode)."""
         with self._lock:
             return self._state()
 
@@ -165,9 +169,10 @@ class Session:
         if self._shapes is not None:
             mesh = {"revision": self._mesh_revision, "url": f"/api/mesh?r={self._mesh_revision}",
                     "bytes": len(self._mesh), "units": self._units, "shapes": self._shapes}
-        return {"revision": self._revision, "file": self.shown, "status": self._status,
-                "message": self._message, "params": self._params, "values": dict(self._values),
-                "mesh": mesh, "timing": dict(self._timing)}
+        return {"revision": self._revision, "instance": self.instance, "file": self.shown,
+                "status": self._status, "message": self._message, "building": self._building,
+                "params": self._params, "values": dict(self._values), "mesh": mesh,
+                "timing": dict(self._timing)}
 
     def wait(self, after: int, timeout: float) -> dict | None:
         """The state once its revision is past ``after`` (None after ``timeout`` seconds or
@@ -209,10 +214,11 @@ class Session:
         """Build the model once and publish the result, or the error (the last good meshes
         stay)."""
         if _stat_key(self.path) is None:
-            self._publish(status="missing", message=f"{self.shown}: the file is missing (deleted "
-                          "or renamed); the viewer shows the last good model and waits for it "
-                          "to come back")
+            self._publish(status="missing", building=False,
+                          message=f"{self.shown}: the file is missing (deleted or renamed); the "
+                          "viewer shows the last good model and waits for it to come back")
             return
+        self._publish(building=True)
         try:
             model, shapes, block, timing = build_payload(Source.from_file(self.given),
                                                          self.options(), self.solid)
@@ -223,16 +229,17 @@ class Session:
 
                 params = param_rows(compile_source(Source.from_file(self.given),
                                                    self.options().overrides))
-            changes = {"status": "error", "message": error_text(exc)}
+            changes = {"status": "error", "message": error_text(exc), "building": False}
             if params is not None:
                 changes["params"] = params
             self._publish(**changes)
             return
         with self._lock:
             mesh_revision = self._mesh_revision + 1
-        self._publish(status="ok", message=None, shapes=shapes, mesh=block, units=model.units,
-                      mesh_revision=mesh_revision, params=param_rows(model.description),
-                      timing=timing, inputs=input_files(model.description))
+        self._publish(status="ok", message=None, building=False, shapes=shapes, mesh=block,
+                      units=model.units, mesh_revision=mesh_revision,
+                      params=param_rows(model.description), timing=timing,
+                      inputs=input_files(model.description))
 
     def request(self) -> None:
         """Ask the builder thread for a build (merged with any already asked for)."""

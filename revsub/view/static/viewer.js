@@ -329,6 +329,11 @@ let latest = null;
 let working = false;
 
 async function apply(state) {
+  if (probe.instance && probe.instance !== state.instance) {
+    location.reload(); // a new server on this port: its page has its own token
+    return;
+  }
+  probe.instance = state.instance;
   probe.stateRevision = state.revision;
   $('file').textContent = state.file;
   document.title = `${state.file} · revsub view`;
@@ -343,6 +348,7 @@ async function apply(state) {
   } else if (state.status === 'error') {
     status.textContent = state.mesh ? 'error: showing the last good model' : 'error';
   }
+  if (state.building) status.textContent += ' · building…';
   $('error').hidden = !state.message;
   $('error-text').textContent = state.message || '';
   showParams(state.params || []);
