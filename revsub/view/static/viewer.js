@@ -161,13 +161,18 @@ function showShapeList(mesh) {
     const swatch = document.createElement('span');
     swatch.className = 'swatch';
     swatch.style.background = `#${PALETTE[i % PALETTE.length].toString(16).padStart(6, '0')}`;
+    const [lo, hi] = x.info.bbox;
+    const size = hi.map((h, k) => formatNumber(h - lo[k])).join(' × ');
     label.append(box, swatch, document.createTextNode(
       `${x.name} (${x.info.kind}, ${x.info.triangles.toLocaleString('en')} triangles)`));
+    const dims = document.createElement('div');
+    dims.className = 'note';
+    dims.textContent = `${size}${mesh.units ? ` ${mesh.units}` : ''}`;
+    label.append(dims);
     li.append(label);
     list.append(li);
   });
   if (!shapes.length) list.textContent = 'no solids or surfaces';
-  void mesh;
 }
 
 $('cage').addEventListener('input', () => {
