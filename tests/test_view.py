@@ -301,7 +301,7 @@ def test_param_rows_carry_ranges_where_the_compiler_gives_them():
     spec = SimpleNamespace
     desc = SimpleNamespace(
         params={"r": 20.0, "h": 50.0, "n": 3.0, "bad": 1.0},
-        param_specs={"r": spec(lo=10, hi=40.0, step=0.5, description="radius", group="size"),
+        param_info={"r": spec(lo=10, hi=40.0, step=0.5, description="radius", group="size"),
                      "h": spec(lo=None, hi=None, step=None, description=None, group=None),
                      "bad": spec(lo=5, hi=1, step=None, description=None, group=None)},
     )

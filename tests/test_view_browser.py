@@ -154,22 +154,39 @@ def test_the_section_cut_and_the_cage_change_the_picture(viewed):
     assert caged["box"] != before["box"] or caged["covered"] != before["covered"]
 
 
+def _ranges_supported() -> bool:
+    from revsub.errors import RevsubError
+    from revsub.lang.compile import compile_source
+    from revsub.lang.source import Source
+
+    try:
+        return bool(getattr(compile_source(Source("r.rsub", RANGED)), "param_info", None))
+    except RevsubError:
+        return False
+
+
+RANGED = VASE.replace("param r = 20", 'param r = 20 range 10 to 40 step 1 "the radius"', 1)
+
+
 def test_a_slider_and_a_number_box_rebuild_the_model(browser, tmp_path, monkeypatch):
-    """The param ranges of contract 7.4 come from the compiler; here the rows the server sends
-    are given a range for r, as `param r = 20 range 10 to 40 step 1` will."""
+    """r gets a slider from its range (contract 7.4), h a number box. Where the compiler does
+    not know ranges yet, the rows the server sends are given r's range instead."""
     import revsub.view.server as server
 
-    rows = server.param_rows
+    text = RANGED
+    if not _ranges_supported():
+        text = VASE
+        rows = server.param_rows
 
-    def ranged(desc):
-        out = rows(desc)
-        for row in out:
-            if row["name"] == "r":
-                row.update(min=10.0, max=40.0, step=1.0, description="the radius")
-        return out
+        def ranged(desc):
+            out = rows(desc)
+            for row in out:
+                if row["name"] == "r":
+                    row.update(min=10.0, max=40.0, step=1.0, description="the radius")
+            return out
 
-    monkeypatch.setattr(server, "param_rows", ranged)
-    with running(model_dir(tmp_path)) as viewer:
+        monkeypatch.setattr(server, "param_rows", ranged)
+    with running(model_dir(tmp_path, text)) as viewer:
         page = Page(browser, viewer)
         try:
             slider = page.page.locator('input[data-param="r"]')

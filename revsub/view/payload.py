@@ -22,13 +22,9 @@ import math
 
 import numpy as np
 
-_RANGE_FIELDS = {  # JSON field -> the attribute names a param's spec may carry it under
-    "min": ("lo", "low", "min", "minimum"),
-    "max": ("hi", "high", "max", "maximum"),
-    "step": ("step",),
-    "description": ("description", "caption", "doc"),
-    "group": ("group",),
-}
+#: JSON field -> the attribute of a param's declaration (`revsub.lang.compile.ParamInfo`)
+_RANGE_FIELDS = {"min": "lo", "max": "hi", "step": "step", "description": "description",
+                 "group": "group"}
 
 
 def _number(value) -> float | None:
@@ -45,26 +41,23 @@ def param_rows(desc) -> list[dict]:
     ``"description"`` and ``"group"`` (text). The page shows a slider for a row with both
     ``min`` and ``max``, a number box for the others.
 
-    The range is read from ``desc.param_specs`` (name → an object with ``lo``/``hi``/``step``/
-    ``description``/``group``, each optional, looked up with getattr) when the compiler gives
-    it; a Description without it gives rows with a value only.
+    They are read from ``desc.param_info`` (name → `ParamInfo`: ``lo``, ``hi``, ``step``,
+    ``description``, ``group``, each None where not given), with getattr, so a Description of
+    a compiler without ranges gives rows with a value only.
     """
-    specs = getattr(desc, "param_specs", None) or {}
+    infos = getattr(desc, "param_info", None) or {}
     rows = []
     for name, value in desc.params.items():
         row: dict = {"name": name, "value": float(value)}
-        spec = specs.get(name) if hasattr(specs, "get") else None
-        if spec is not None:
-            for key, attrs in _RANGE_FIELDS.items():
-                for attr in attrs:
-                    got = getattr(spec, attr, None)
-                    if got is None:
-                        continue
-                    if key in ("description", "group"):
-                        row[key] = str(got)
-                    elif (num := _number(got)) is not None:
-                        row[key] = num
-                    break
+        info = infos.get(name) if hasattr(infos, "get") else None
+        for key, attr in _RANGE_FIELDS.items():
+            got = getattr(info, attr, None)
+            if got is None:
+                continue
+            if key in ("description", "group"):
+                row[key] = str(got)
+            elif (num := _number(got)) is not None:
+                row[key] = num
         if "min" in row and "max" in row and not row["min"] < row["max"]:
             row.pop("min"), row.pop("max")  # not a usable range: a number box
         rows.append(row)
