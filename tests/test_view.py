@@ -461,3 +461,19 @@ def test_a_save_of_a_file_the_model_reads_rebuilds_it(tmp_path, monkeypatch):
             assert s["status"] == "ok"
         finally:
             ev.close()
+
+
+def test_ctrl_c_during_the_first_build_stops_at_once(tmp_path):
+    path = model_dir(tmp_path)
+    p = _start_cli(path, "--no-browser", "--levels", "7")  # about 3.5 million triangles
+    try:
+        assert "at http://127.0.0.1:" in p.stdout.readline()
+        t = time.perf_counter()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        assert p.returncode == 0, (out, err)
+        assert "stopped" in out and "Traceback" not in err
+        assert time.perf_counter() - t < 20
+    finally:
+        if p.poll() is None:
+            p.kill()

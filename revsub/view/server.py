@@ -431,10 +431,10 @@ class Viewer:
 
     def close(self) -> None:
         self.session.stop()
-        self.httpd.shutdown()
-        self.httpd.server_close()
-        if self._thread is not None:
+        if self._thread is not None:  # shutdown() would wait forever for a loop never started
+            self.httpd.shutdown()
             self._thread.join(timeout=5)
+        self.httpd.server_close()
 
 
 def _handler(viewer: Viewer):
@@ -587,8 +587,9 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
         raise UsageError(f"{path}: no such file" if not os.path.exists(path)
                          else f"{path}: not a file")
     viewer = Viewer(Session(path, solid=solid, options=options), port, quiet=quiet)
-    print(f"revsub view: {viewer.session.shown} at {viewer.url}  (Ctrl-C stops)", flush=True)
-    try:
+    try:  # from here on, Ctrl-C (even in the middle of this print) stops cleanly
+        print(f"revsub view: {viewer.session.shown} at {viewer.url}  (Ctrl-C stops)",
+              flush=True)
         viewer.start()
         state = viewer.session.state()
         if state["status"] != "ok":
