@@ -254,3 +254,20 @@ def test_the_notebook_page_renders_with_nothing_but_itself(browser, tmp_path):
         assert frame.locator("#params-section").is_hidden()
     finally:
         page.close()
+
+
+def test_the_standard_views(viewed):
+    _, page = viewed
+
+    def aspect(px):
+        x0, y0, x1, y1 = px["box"]
+        return (y1 - y0) / (x1 - x0)
+
+    page.page.click("button[data-view=top]")
+    top = page.pixels()
+    page.page.click("button[data-view=front]")
+    front = page.pixels()
+    assert abs(aspect(top) - 1) < 0.05, top  # the vase from above: a disc
+    # from the front: its outline, 50 high and 2 x 22.36 wide, taller still in perspective (the
+    # rims' near edges are nearer the camera)
+    assert 50 / 44.72 < aspect(front) < 1.5, front

@@ -209,6 +209,16 @@ function fit() {
   requestRender();
 }
 $('fit').addEventListener('click', fit);
+
+// the standard views of `revsub render`: iso, front (looking along +y, z up), top (down -z)
+const VIEWS = { iso: [1, -1.4, 0.9], front: [0, -1, 0], top: [0, -1e-6, 1] };
+function setView(name) {
+  camera.position.copy(controls.target).add(new THREE.Vector3(...VIEWS[name]));
+  fit();
+}
+for (const b of document.querySelectorAll('.view-dir')) {
+  b.addEventListener('click', () => setView(b.dataset.view));
+}
 window.addEventListener('keydown', (e) => {
   if (e.key === 'f' && !(e.target instanceof HTMLInputElement)) fit();
 });
@@ -443,11 +453,6 @@ probe.pixels = () => {
     }
   }
   return { width: w, height: h, covered, red, box: [x0, y0, x1, y1] };
-};
-probe.setView = (name) => {
-  const dirs = { front: [0, -1, 0], iso: [1, -1.4, 0.9], top: [0, -1e-3, 1] };
-  camera.position.copy(controls.target).add(new THREE.Vector3(...dirs[name]));
-  fit();
 };
 // Frames per second of an orbit (for benchmarks): `frames` renders, each turned by 2°, the GPU
 // (or SwiftShader) waited for at every frame by reading one pixel back.
