@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo docs test bench lint clean vsix peers bench-peers
+.PHONY: demo docs test bench lint clean vsix peers bench-peers three chromium
 
 $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: creating $(VENV) with $$($(PYTHON) --version)"
@@ -39,6 +39,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/parser_speed.py
 	$(PY) benchmarks/profile_items.py
 	$(PY) benchmarks/sweep_speed.py
+	$(PY) benchmarks/view.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -54,6 +55,20 @@ bench-peers: $(STAMP)
 # The VS Code extension (editors/vscode) as out/revsub-0.1.0.vsix; needs Node.js >= 20 and npm.
 vsix:
 	cd editors/vscode && npm ci --no-audit --no-fund && npm run package
+
+# three.js for `revsub view`, refreshed from npm: the version pinned in web/package.json and
+# web/package-lock.json, copied into revsub/view/static/vendor/three/ (committed, so that a clone
+# and a wheel need no Node.js). To move to another version: edit web/package.json, run
+# `cd web && npm install --package-lock-only`, then `make three` and commit the copies.
+three:
+	cd web && npm ci --no-audit --no-fund
+	sh web/vendor.sh
+
+# Debian's chromium for the browser tests of `revsub view` (tests/test_view_browser.py, which
+# are skipped, saying so, without it); Playwright (the [test] extra) drives it as it is.
+chromium:
+	@test -x /usr/bin/chromium || { if [ "$$(id -u)" = 0 ]; then apt-get install -y chromium; \
+	else sudo apt-get install -y chromium; fi; }
 
 clean:
 	rm -rf $(VENV) out build *.egg-info
