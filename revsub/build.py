@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from .errors import EnvironmentFailure, InternalError, MissingDependency, UsageError
 from .lang.source import Diagnostic, RsubError, Source
 from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
-from .model import ExportTarget, Model, Shape
+from .model import Composite, ExportTarget, Leaf, Model, Shape
 
 
 @dataclass(frozen=True)
@@ -69,9 +69,19 @@ class Result:
     """A built shape: the kernel's `RevolvedMesh`, its triangles and revsub's report of them."""
 
     shape: Shape
-    revolved: object  # revsub.kernel.RevolvedMesh
+    revolved: object  # revsub.kernel.RevolvedMesh (None for a Composite)
     mesh: object  # revsub.solid.TriMesh
     report: object  # revsub.solid.MeshReport
+    #: a Composite's unit normals (N, 3) float64 at its vertices: the revolved surfaces' exact
+    #: ones placed, manifold3d's interpolation on the intersection curves
+    composite_normals: object = None
+
+    @property
+    def normals(self):
+        """Unit normals (N, 3) float64 at the mesh's vertices."""
+        if self.revolved is None:
+            return self.composite_normals
+        return self.revolved.normals
 
 
 @dataclass(frozen=True)
@@ -128,9 +138,12 @@ class Run:
                          f"the budget of {o.max_files} (raise --max-files)")
         total = 0
         for t in targets:
-            shape = self.model.shapes[t.shape]
-            v, tris = shape.size
-            points = shape.profile.points.shape[0]
+            v = tris = points = 0
+            for name in t.shapes:
+                shape = self.model.shapes[name]
+                v, tris = v + shape.size[0], tris + shape.size[1]
+                points += (shape.step_points if isinstance(shape, Composite)
+                           else shape.profile.points.shape[0])
             if t.format == "step" and points > o.max_step_points:
                 self._refuse(t, f"the smooth B-rep of {shape.kind} '{shape.name}' would be fitted "
                              f"to {points:,} control points, over the STEP budget of "
@@ -152,6 +165,8 @@ class Run:
     def result(self, name: str) -> Result:
         """The built and checked mesh of shape ``name``. Raises InternalError when a check
         fails (a bug in revsub: the model's checks should have refused the shape)."""
+        if name not in self._results and isinstance(self.model.shapes[name], Composite):
+            self._results[name] = self._composite(self.model.shapes[name])
         if name not in self._results:
             from .solid import InvalidMesh, TriMesh, check_result, to_manifold
 
@@ -170,17 +185,87 @@ class Run:
             self._results[name] = Result(shape, revolved, mesh, report)
         return self._results[name]
 
+    def _composite(self, shape: Composite) -> Result:
+        """A shape expression's mesh: every revolved shape built once and placed per copy
+        (`revsub.solid.place`), the booleans by manifold3d on float64 meshes, the result
+        checked like any solid (watertight, no zero-area triangle, positive volume) and against
+        the triangle budget; genus and bodies as manifold3d and the mesh give them."""
+        from .solid import (
+            InvalidMesh,
+            boolean,
+            check_result,
+            is_empty,
+            mesh_of,
+            place,
+            solid_of,
+            to_manifold,
+        )
+
+        def placed(leaf: Leaf):
+            r = self.result(leaf.shape.name)
+            return place(r.mesh, r.normals, leaf.matrix)
+
+        if shape.kind == "surface":  # one surface, placed
+            mesh, normals = placed(shape.tree)
+            genus = None
+        else:
+            def evaluate(node):
+                if isinstance(node, Leaf):
+                    return solid_of(*placed(node))
+                out = boolean([evaluate(p) for p in node.parts], node.op)
+                if is_empty(out):
+                    self._empty(node)
+                return out
+
+            try:
+                mesh, normals, genus = mesh_of(evaluate(shape.tree))
+            except InvalidMesh as exc:
+                raise InternalError(f"solid {shape.name}: {exc}") from None
+        try:
+            report = check_result(mesh, solid=shape.kind == "solid", genus=genus, size=None)
+            if self.manifold and shape.kind == "solid":
+                to_manifold(mesh, genus=genus)
+        except InvalidMesh as exc:
+            raise InternalError(f"{shape.kind} {shape.name}: the mesh failed its checks: "
+                                f"{exc}") from None
+        budget = self.options.max_triangles
+        if report.triangles > budget:
+            src = self.model.description.source
+            raise RsubError([Diagnostic(
+                f"{shape.kind} '{shape.name}' has {report.triangles:,} triangles after its "
+                f"booleans, over the budget of {budget:,} (raise --max-triangles)", src,
+                shape.spec.span)])
+        return Result(shape, None, mesh, report, normals)
+
+    def _empty(self, node) -> None:
+        from .lang.source import printable
+
+        src = self.model.description.source
+        names = [f"'{printable(t)}'" for t in node.texts]
+        if node.op == "intersection":
+            msg = f"the intersection of {' and '.join(names)} is empty: they do not overlap"
+        else:
+            msg = (f"the difference {names[0]} - {names[1]} is empty: {names[1]} covers all "
+                   f"of {names[0]}")
+        raise RsubError([Diagnostic(msg, src, node.span)])
+
     def brep(self, name: str, *, fewest_faces: bool = False):
         """(TopoDS_Shape, info) of shape ``name``, validated by OCC (`occ_shape`).
         ``fewest_faces``: one face per smooth stretch (the plugins' option), instead of faces
         cut so that OCC's default volume integration is accurate."""
         key = (name, fewest_faces)
         if key not in self._breps:
-            from .export.brep import VOLUME_TOLERANCE, occ_shape
+            from .export.brep import VOLUME_TOLERANCE, occ_composite, occ_shape
 
+            shape = self.model.shapes[name]
             self.model.check_limit(name)
+            if isinstance(shape, Composite):  # the same expression on the smooth B-reps
+                self._breps[key] = occ_composite(
+                    shape, lambda leaf: self.brep(leaf.shape.name, fewest_faces=fewest_faces),
+                    self._empty)
+                return self._breps[key]
             tolerance = None if fewest_faces else VOLUME_TOLERANCE
-            self._breps[key] = occ_shape(self.model.shapes[name], volume_tolerance=tolerance)
+            self._breps[key] = occ_shape(shape, volume_tolerance=tolerance)
         return self._breps[key]
 
     # -- writing --------------------------------------------------------------------------
@@ -193,41 +278,47 @@ class Run:
 
         targets = self.plan(targets)
         for t in targets:  # build and check everything first
-            if FORMATS[t.format].smooth:
-                self._step_ready()
-                self.brep(t.shape)
-            else:
-                r = self.result(t.shape)
-                if FORMATS[t.format].float32:
-                    self._float32_ok(t, r)
+            for name in t.shapes:
+                if FORMATS[t.format].smooth:
+                    self._step_ready()
+                    self.brep(name)
+                else:
+                    r = self.result(name)
+                    if FORMATS[t.format].float32:
+                        self._float32_ok(t, r)
         written = []
-        formatted: dict[tuple[str, str], str] = {}  # (shape, format) -> its staged file
+        formatted: dict[tuple, str] = {}  # (shapes, format) -> their staged file
         units = self.model.units
         current = targets[0].path if targets else ""
         try:
             with Staging() as stage:
                 for t in targets:
                     current = t.path
-                    shape = self.model.shapes[t.shape]
+                    shapes = tuple(self.model.shapes[n] for n in t.shapes)
+                    title = ", ".join(s.name for s in shapes)
                     tmp = stage.temporary(t.path)
                     if FORMATS[t.format].smooth:
+                        from .export.brep import occ_compound
                         from .export.step import write_occ_step
 
-                        write_occ_step(tmp, self.brep(t.shape)[0], units=units, name=shape.name,
+                        occ = (self.brep(t.shape)[0] if len(shapes) == 1 else
+                               occ_compound([self.brep(s.name)[0] for s in shapes]))
+                        write_occ_step(tmp, occ, units=units, name=title,
                                        file_name=os.path.basename(t.path), atomic=False)
-                        written.append(Written(t, (shape,), 0))
+                        written.append(Written(t, shapes, 0))
                         continue
-                    r = self.result(t.shape)
-                    same = formatted.get((t.shape, t.format))
-                    if same is not None:  # the same shape in the same format: copy its bytes
+                    results = [self.result(s.name) for s in shapes]
+                    same = formatted.get((t.shapes, t.format))
+                    if same is not None:  # the same shapes in the same format: copy the bytes
                         shutil.copyfile(same, tmp)
                     else:
-                        item = MeshItem(shape.name, r.mesh, shape.kind == "solid",
-                                        r.revolved.normals)
+                        items = [MeshItem(s.name, r.mesh, s.kind == "solid", r.normals)
+                                 for s, r in zip(shapes, results, strict=True)]
                         with open(tmp, "wb") as fh:
-                            mesh_writer(t.format)([item], units)(fh)
-                        formatted[(t.shape, t.format)] = tmp
-                    written.append(Written(t, (shape,), int(r.mesh.triangles.shape[0])))
+                            mesh_writer(t.format)(items, units)(fh)
+                        formatted[(t.shapes, t.format)] = tmp
+                    written.append(Written(t, shapes,
+                                           sum(int(r.mesh.triangles.shape[0]) for r in results)))
                 current = "the outputs"
                 stage.commit()
         except OSError as exc:

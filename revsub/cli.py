@@ -283,19 +283,24 @@ def _num(v: float) -> str:
 
 
 def _row(result) -> dict:
+    from .solid import bodies
+
     shape, rep = result.shape, result.report
+    composite = result.revolved is None  # a shape expression (contract 7.3)
+    limit = (None, None) if composite else shape.limit_measures
     return {
         "name": shape.name,
-        "kind": shape.profile.kind,
+        "kind": "expression" if composite else shape.profile.kind,
         "vertices": rep.vertices,
         "triangles": rep.triangles,
         "watertight": rep.watertight,
-        "genus": rep.genus,
+        "genus": rep.genus,  # a shape expression's: as manifold3d reports it (the same count)
+        "bodies": bodies(result.mesh),
         "volume": rep.volume if shape.kind == "solid" else None,
         "area": rep.area,
         "bbox": [list(rep.bbox[0]), list(rep.bbox[1])],
-        "limit_volume": shape.limit_measures[0] if shape.kind == "solid" else None,
-        "limit_area": shape.limit_measures[1],
+        "limit_volume": limit[0] if shape.kind == "solid" else None,
+        "limit_area": limit[1],
     }
 
 
@@ -317,21 +322,31 @@ def _cmd_check(args) -> int:
     ]:
         row, shape = _row(r), r.shape
         lo, hi = row["bbox"]
+        if r.revolved is None:  # a shape expression
+            head = [("kind", f"{shape.kind} (shape expression)"),
+                    ("placed shapes", f"{len(shape.leaves)} "
+                                      f"({', '.join(shape.revolved)})")]
+        else:
+            head = [
+                ("kind", f"{shape.kind} ({row['kind']} profile)"),
+                ("profile points", f"{shape.profile.points.shape[0]}"),
+                *([("tolerance", f"{_num(shape.tolerance)} (profile samples "
+                                 f"{r.revolved.profile.shape[0]}, ring "
+                                 f"{r.revolved.ring.shape[0]})")]
+                  if shape.tolerance is not None else
+                  [("segments", f"{shape.segments}"), ("levels", f"{shape.levels}")]),
+            ]
         lines = [
-            ("kind", f"{shape.kind} ({row['kind']} profile)"),
-            ("profile points", f"{shape.profile.points.shape[0]}"),
-            *([("tolerance", f"{_num(shape.tolerance)} (profile samples "
-                              f"{r.revolved.profile.shape[0]}, ring {r.revolved.ring.shape[0]})")]
-              if shape.tolerance is not None else
-              [("segments", f"{shape.segments}"), ("levels", f"{shape.levels}")]),
+            *head,
             ("vertices", f"{row['vertices']:,}"),
             ("triangles", f"{row['triangles']:,}"),
             ("watertight", "yes" if row["watertight"] else "no"),
             ("genus", "-" if row["genus"] is None else str(row["genus"])),
+            ("bodies", str(row["bodies"])),
             ("volume (mesh)", "-" if row["volume"] is None else _num(row["volume"])),
             ("area (mesh)", _num(row["area"])),
             ("limit volume", "-" if row["limit_volume"] is None else _num(row["limit_volume"])),
-            ("limit area", _num(row["limit_area"])),
+            ("limit area", "-" if row["limit_area"] is None else _num(row["limit_area"])),
             ("bounding box",
              f"({', '.join(_num(x) for x in lo)}) .. ({', '.join(_num(x) for x in hi)})"),
         ]
@@ -371,15 +386,16 @@ def _cmd_build(args) -> int:
                 "--solid picks the result written with -o; without -o the file's "
                 "export statements are run"
             )
-        model, options = _load(args, only=lambda desc: {e.shape for e in desc.exports})
+        model, options = _load(args, only=lambda desc: {n for e in desc.exports
+                                                        for n in e.shapes})
         if not model.exports:
             raise UsageError(f"{_shown(args.file)} has no export statements; write one result "
                              "with -o OUT")
         targets = model.exports
     for w in Run(model, options).write(targets):
-        (shape,) = w.shapes
         what = f"{w.triangles:,} triangles" if w.target.format != "step" else "smooth B-rep"
-        print(f"wrote {_shown(w.target.path)} ({shape.kind} {shape.name}, {what})")
+        shapes = ", ".join(f"{s.kind} {s.name}" for s in w.shapes)
+        print(f"wrote {_shown(w.target.path)} ({shapes}, {what})")
     return EXIT_OK
 
 

@@ -24,8 +24,18 @@ import numpy as np
 
 from .errors import UsageError
 from .kernel import revolve, revolve_size
-from .lang.compile import Description, ExportSpec, ProfileSpec, ShapeSpec, override_origins
-from .lang.evaluate import cos_deg
+from .lang.compile import (
+    CombineSpec,
+    CompositeSpec,
+    Description,
+    ExportSpec,
+    PlacedSpec,
+    ProfileSpec,
+    RefSpec,
+    ShapeSpec,
+    override_origins,
+)
+from .lang.evaluate import cos_deg, sin_deg
 from .lang.source import Diagnostics, Source, Span, suggest
 from .lang.vocabulary import FORMATS, MAX_POINTS, MAX_TRIANGLES
 
@@ -119,15 +129,220 @@ class Shape:
                        limit=self.limit, **self._args())
 
 
+# -- shapes from shapes (contract 7.3) ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Leaf:
+    """A revolved shape under one affine map: ``matrix`` (4, 4) float64 acting on column
+    vectors (x, y, z, 1); ``span`` where the shape is named."""
+
+    shape: Shape
+    matrix: np.ndarray
+    span: Span
+
+
+@dataclass(frozen=True)
+class Boolean:
+    """``op`` ("union" | "difference" | "intersection") of ``parts`` (nodes: Leaf or Boolean),
+    left to right: a − b − c is (a − b) − c. ``span``: the operator (or the ``around``);
+    ``texts``: each part as the model writes it, for messages."""
+
+    op: str
+    parts: tuple
+    span: Span
+    texts: tuple[str, ...]
+
+
+_OPS = {"+": "union", "-": "difference", "&": "intersection"}
+#: the triangles a boolean's output is budgeted at, per input triangle. manifold3d keeps the
+#: triangles away from the intersection curves and retriangulates those the curves cross, so the
+#: output is the inputs' triangles plus about one per crossing (a curve crossing k edges adds
+#: O(k)); that is not bounded by the inputs' sum, and twice it holds the cases measured (see
+#: docs/language.md): the budget is checked on this estimate before any geometry and the actual
+#: result is checked against the budget again once built.
+BOOLEAN_GROWTH = 2
+
+
+def _rotation(axis: int, degrees: float) -> np.ndarray:
+    c, s = cos_deg(degrees), sin_deg(degrees)  # exact at multiples of 90° (and 30°, 45°)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    m = np.eye(4)
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+def placement_matrix(kind: str, values: tuple[float, ...]) -> np.ndarray:
+    """The (4, 4) float64 affine map of ``move``, ``rotate`` (about x, then y, then z, as
+    OpenSCAD: Rz·Ry·Rx), ``scale`` or ``mirror`` (I − 2 n nᵀ / |n|²)."""
+    m = np.eye(4)
+    if kind == "move":
+        m[:3, 3] = values
+    elif kind == "rotate":
+        m = _rotation(2, values[2]) @ _rotation(1, values[1]) @ _rotation(0, values[0])
+    elif kind == "scale":
+        f = values * 3 if len(values) == 1 else values
+        m[0, 0], m[1, 1], m[2, 2] = f
+    elif kind == "mirror":
+        n = np.asarray(values, dtype=np.float64)
+        m[:3, :3] -= 2.0 * np.outer(n, n) / float(n @ n)
+    else:
+        raise ValueError(kind)
+    return m
+
+
+@dataclass(frozen=True)
+class Composite:
+    """``solid NAME = EXPRESSION`` (or a placed ``surface``): shapes defined before it,
+    placed and combined. Its `tree` has every placement pushed down to the revolved shapes
+    (booleans commute with affine maps, and ``around N`` is the union of N turned copies), so
+    every revolved vertex is mapped once, in float64, from its exact limit position."""
+
+    name: str
+    kind: Literal["solid", "surface"]
+    spec: CompositeSpec
+    shapes: dict  # the shapes before it, by name (Shape or Composite)
+    source: Source
+    tolerance = None
+    genus = None  # whatever manifold3d reports of the result (contract 7.7)
+
+    @cached_property
+    def counts(self) -> tuple[int, int, int, int]:
+        """(leaf copies, booleans, vertices, triangles) of every placed revolved shape, from
+        topology alone, without building the tree (nested ``around``s multiply)."""
+        return _count(self.spec.expr, self.shapes)
+
+    @cached_property
+    def size(self) -> tuple[int, int]:
+        """(vertices, triangles) budgeted for the result, from its inputs alone: the revolved
+        shapes' counts (every copy counted), times BOOLEAN_GROWTH when there is a boolean."""
+        _, booleans, v, t = self.counts
+        grow = BOOLEAN_GROWTH if booleans else 1
+        return v * grow, t * grow
+
+    @cached_property
+    def step_points(self) -> int:
+        """Profile control points of the distinct revolved shapes (each B-rep is fitted once
+        and its copies placed)."""
+        return sum(s.profile.points.shape[0] for s in self.revolved.values())
+
+    @cached_property
+    def revolved(self) -> dict:
+        """The distinct revolved shapes it is made of, by name."""
+        return {leaf.shape.name: leaf.shape for leaf in self.leaves}
+
+    @cached_property
+    def leaves(self) -> list[Leaf]:
+        out, stack = [], [self.tree]
+        while stack:
+            n = stack.pop()
+            if isinstance(n, Leaf):
+                out.append(n)
+            else:
+                stack.extend(reversed(n.parts))
+        return out
+
+    @cached_property
+    def tree(self):
+        """Leaf | Boolean: the expression with placements pushed down to the leaves."""
+        return _tree(self.spec.expr, np.eye(4), self.shapes, self.source)
+
+
+def _count(e, shapes) -> tuple[int, int, int, int]:
+    if isinstance(e, RefSpec):
+        s = shapes[e.name]
+        if isinstance(s, Composite):
+            return s.counts
+        return (1, 0, *s.size)
+    if isinstance(e, PlacedSpec):
+        copies, booleans, v, t = _count(e.operand, shapes)
+        for p in e.placements:
+            if p.kind == "around":
+                n = int(p.values[0])
+                copies, booleans, v, t = copies * n, booleans * n + (n > 1), v * n, t * n
+        return copies, booleans, v, t
+    parts = [_count(e.first, shapes), *(_count(x, shapes) for _, _, x in e.rest)]
+    return (sum(p[0] for p in parts), sum(p[1] for p in parts) + len(e.rest),
+            sum(p[2] for p in parts), sum(p[3] for p in parts))
+
+
+def _moved(node, m: np.ndarray):
+    if isinstance(node, Leaf):
+        return Leaf(node.shape, m @ node.matrix, node.span)
+    return Boolean(node.op, tuple(_moved(p, m) for p in node.parts), node.span, node.texts)
+
+
+def _text(source: Source, span: Span) -> str:
+    if span.line != span.end_line:
+        return "the expression on line " + str(span.line)
+    return source.lines[span.line - 1][span.column - 1 : span.end_column - 1]
+
+
+def _tree(e, m: np.ndarray, shapes, source: Source):
+    if isinstance(e, RefSpec):
+        s = shapes[e.name]
+        if isinstance(s, Composite):
+            return _moved(s.tree, m)
+        return Leaf(s, m.copy(), e.span)
+    if isinstance(e, PlacedSpec):
+        return _placed(e.operand, e.placements, m, shapes, source)
+    acc = _tree(e.first, m, shapes, source)
+    acc_span = e.first.span
+    for op, sp, x in e.rest:
+        texts = (_text(source, acc_span), _text(source, x.span))
+        acc = Boolean(_OPS[op], (acc, _tree(x, m, shapes, source)), sp, texts)
+        acc_span = acc_span.join(x.span)
+    return acc
+
+
+def _placed(operand, placements, m: np.ndarray, shapes, source: Source):
+    """``operand p1 … pn`` under ``m``: the last placement is applied last (outermost)."""
+    if not placements:
+        return _tree(operand, m, shapes, source)
+    *first, last = placements
+    if last.kind != "around":
+        return _placed(operand, first, m @ placement_matrix(last.kind, last.values), shapes,
+                       source)
+    n = int(last.values[0])
+    copies = tuple(_placed(operand, first, m @ _rotation(2, 360.0 * k / n), shapes, source)
+                   for k in range(n))
+    if n == 1:
+        return copies[0]
+    what = _text(source, operand.span)
+    return Boolean("union", copies, last.span, tuple(f"{what} (copy {k + 1})" for k in range(n)))
+
+
+def _composite(spec: CompositeSpec, shapes: dict, source: Source) -> Composite | None:
+    """A Composite when every shape it names was built (the others' problems are reported)."""
+    stack = [spec.expr]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, RefSpec):
+            if e.name not in shapes:
+                return None
+        elif isinstance(e, PlacedSpec):
+            stack.append(e.operand)
+        elif isinstance(e, CombineSpec):
+            stack.append(e.first)
+            stack.extend(x for _, _, x in e.rest)
+    return Composite(spec.name, spec.kind, spec, dict(shapes), source)
+
+
 @dataclass(frozen=True)
 class ExportTarget:
     """One file a run writes: the shape, the absolute path, the format, and where it was asked
-    for (``span`` of the export statement; None for ``-o``)."""
+    for (``span`` of the export statement; None for ``-o``); ``group``: every shape of an
+    ``export (A, B, ...)`` (``shape`` is the first), empty for one shape."""
 
     shape: str
     path: str
     format: str
     span: Span | None = None
+    group: tuple[str, ...] = ()
+
+    @property
+    def shapes(self) -> tuple[str, ...]:
+        return self.group or (self.shape,)
 
 
 @dataclass(frozen=True)
@@ -146,7 +361,9 @@ class Model:
         computes geometry (limit points), so the pipeline runs it when it builds the shape,
         after every budget holds, rather than with the checks of `build_model`."""
         d = Diagnostics(self.description.source)
-        _limit_simple(self.shapes[name], d)
+        shape = self.shapes[name]
+        for s in shape.revolved.values() if isinstance(shape, Composite) else (shape,):
+            _limit_simple(s, d)
         d.raise_if_any()
 
     def pick(self, name: str | None, *, flag: str = "--solid", solids_only: bool = False) -> Shape:
@@ -578,6 +795,29 @@ def _point_near(prof: ProfileCurve, where) -> object:
     return pts[int(np.argmin(np.hypot(*(xz - np.asarray(where)).T)))]
 
 
+def _composites(desc: Description, shapes: dict, d: Diagnostics, budget: int) -> None:
+    """Add the file's composites to ``shapes`` and put every shape in the file's order. A
+    composite over the triangle budget on its own is refused here, before any tree is built
+    (nested ``around``s multiply their copies)."""
+    for name, spec in desc.composites.items():
+        c = _composite(spec, shapes, desc.source)
+        if c is None:
+            continue
+        copies, _, _, tris = c.counts
+        if tris * (BOOLEAN_GROWTH if c.counts[1] else 1) > budget:
+            d.add(spec.span, f"{spec.kind} '{name}' would be made of {copies:,} placed shapes "
+                             f"with {tris:,} triangles before its booleans (budgeted at "
+                             f"{c.size[1]:,}), over the budget of {budget:,} (lower the levels "
+                             "or segments of its shapes, fewer copies, or raise "
+                             "--max-triangles)", spec.causes)
+            continue
+        shapes[name] = c
+    order = {n: i for i, n in enumerate(desc.declared)}
+    ordered = sorted(shapes.items(), key=lambda kv: order.get(kv[0], len(order)))
+    shapes.clear()
+    shapes.update(ordered)
+
+
 def _check_budget(shapes: dict[str, Shape], names, budget: int, d: Diagnostics) -> bool:
     """The triangles of every result the run builds, summed, against the budget: a shape over
     it alone is named; otherwise the shape where the total crosses it, with the total.
@@ -647,8 +887,9 @@ def build_model(
         s = _shape(spec, profiles.get(spec.profile), kinds[spec.profile], d, tolerance)
         if s is not None:
             shapes[name] = s
+    _composites(desc, shapes, d, max_triangles)
     exports = export_targets(desc, d, out_dir=out_dir)
-    _check_budget(shapes, desc.shapes if only is None else only, max_triangles, d)
+    _check_budget(shapes, shapes if only is None else only, max_triangles, d)
     d.raise_if_any()
     return Model(desc, profiles, shapes, exports)
 
@@ -814,7 +1055,7 @@ def export_targets(desc: Description, d: Diagnostics, *, out_dir=None) -> tuple:
             continue
         seen[key] = e
         ext = os.path.splitext(e.path)[1].lower()
-        out.append(ExportTarget(e.shape, target, FORMATS[ext], e.span))
+        out.append(ExportTarget(e.shape, target, FORMATS[ext], e.span, e.group))
     return tuple(out)
 
 

@@ -415,3 +415,115 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
         "volume_error": volume_error,
     }
     return result, info
+
+
+# ---------------------------------------------------------------------------------------------
+# Shapes from shapes (contract 7.3): the same expression on the smooth B-reps
+# ---------------------------------------------------------------------------------------------
+
+
+def _placed_occ(occ, matrix: np.ndarray):
+    """``occ`` under the affine map ``matrix`` (4, 4): a gp_Trsf for a similarity (rotations,
+    mirrors, moves and uniform scales keep every surface exact: a sphere stays a sphere), a
+    gp_GTrsf (surfaces turned into B-splines by OCC) for a non-uniform scale."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_GTransform, BRepBuilderAPI_Transform
+    from OCP.gp import gp_GTrsf, gp_Mat, gp_Trsf, gp_XYZ
+
+    a = matrix[:3, :3]
+    if np.array_equal(matrix, np.eye(4)):
+        return occ
+    s2 = abs(float(np.linalg.det(a))) ** (2.0 / 3.0)
+    m = [float(x) for x in matrix[:3, :].reshape(-1)]
+    if np.allclose(a.T @ a, s2 * np.eye(3), rtol=0, atol=1e-12 * s2):
+        trsf = gp_Trsf()
+        trsf.SetValues(*m)
+        return BRepBuilderAPI_Transform(occ, trsf, True).Shape()
+    g = gp_GTrsf(gp_Mat(*m[0:3], *m[4:7], *m[8:11]), gp_XYZ(m[3], m[7], m[11]))
+    return BRepBuilderAPI_GTransform(occ, g, True).Shape()
+
+
+def _solids(s) -> int:
+    from OCP.TopAbs import TopAbs_SOLID
+
+    return _count_of(s, TopAbs_SOLID)
+
+
+def _count_of(s, kind) -> int:
+    from OCP.TopExp import TopExp_Explorer
+
+    n, ex = 0, TopExp_Explorer(s, kind)
+    while ex.More():
+        n += 1
+        ex.Next()
+    return n
+
+
+def occ_composite(shape, leaf_brep, on_empty):
+    """(TopoDS_Shape, info) of a `revsub.model.Composite`: each leaf's B-rep
+    (``leaf_brep(leaf)`` → (TopoDS_Shape, info)) placed (`_placed_occ`), then
+    BRepAlgoAPI_Fuse / Cut / Common left to right; ``on_empty(node)`` raises for a boolean
+    whose result has no solid. Validated by BRepCheck_Analyzer. info: "method" "boolean",
+    "max_deviation" (the largest of the leaves'), "size" (the largest leaf's), "faces",
+    "bodies" (solids), "volume_error" (the largest of the leaves')."""
+    try:
+        from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
+        from OCP.Standard import Standard_Failure
+    except ImportError as exc:
+        from ..errors import MissingDependency
+
+        raise MissingDependency(
+            "the smooth B-rep needs OCP: pip install 'revsub[cad]' (or revsub[build123d] / "
+            "revsub[cadquery])"
+        ) from exc
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.TopAbs import TopAbs_FACE
+
+    infos = []
+    ops = {"union": BRepAlgoAPI_Fuse, "difference": BRepAlgoAPI_Cut,
+           "intersection": BRepAlgoAPI_Common}
+
+    def evaluate(node):
+        if hasattr(node, "matrix"):  # a revsub.model.Leaf
+            occ, info = leaf_brep(node)
+            infos.append(info)
+            return _placed_occ(occ, node.matrix)
+        acc = evaluate(node.parts[0])
+        for part in node.parts[1:]:
+            mk = ops[node.op](acc, evaluate(part))
+            mk.Build()
+            if not mk.IsDone():
+                raise BrepError(f"OpenCASCADE could not compute the {node.op} at line "
+                                f"{node.span.line}, column {node.span.column} of '{shape.name}'; "
+                                "export a mesh format")
+            acc = mk.Shape()
+        if node.op != "union" and _solids(acc) == 0:
+            on_empty(node)
+        return acc
+
+    try:
+        result = evaluate(shape.tree)
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the booleans of '{shape.name}'") from exc
+    if shape.kind == "solid" and not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the B-rep of '{shape.name}' is not valid")
+    info = {
+        "method": "boolean",
+        "max_deviation": max(i["max_deviation"] for i in infos),
+        "size": max(i["size"] for i in infos),
+        "faces": _count_of(result, TopAbs_FACE),
+        "bodies": _solids(result),
+        "volume_error": max(i["volume_error"] for i in infos),
+    }
+    return result, info
+
+
+def occ_compound(shapes):
+    """One TopoDS_Compound of several B-reps (``export (A, B, ...)`` to STEP)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    builder, compound = BRep_Builder(), TopoDS_Compound()
+    builder.MakeCompound(compound)
+    for s in shapes:
+        builder.Add(compound, s)
+    return compound

@@ -168,9 +168,76 @@ class Export:
     span: Span
 
 
-Statement = Units | Param | ProfileDef | ShapeDef | Export
+Statement = Units | Param | ProfileDef | ShapeDef | Export  # | ComposeDef | ExportMany (below)
 
 
 @dataclass(frozen=True, slots=True)
 class Program:
     statements: tuple[Statement, ...]
+
+
+# -- shapes from shapes (contract 7.3) ---------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class ShapeRef:
+    """A shape named in a shape expression."""
+
+    name: str
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Placement:
+    """``move``/``rotate``/``mirror`` (three expressions), ``scale`` (one or three), ``around``
+    (one); ``span`` from the keyword to the last value."""
+
+    kind: str
+    args: tuple[Expr, ...]
+    keyword_span: Span
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Placed:
+    """A shape or a parenthesised shape expression followed by placements, applied left to
+    right."""
+
+    operand: ShapeExpr
+    placements: tuple[Placement, ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Combine:
+    """``first op1 e1 op2 e2 …`` with ops ``+ - &``, one precedence, left to right; each rest
+    item is (op, the operator's span, operand)."""
+
+    first: ShapeExpr
+    rest: tuple[tuple[str, Span, ShapeExpr], ...]
+    span: Span
+
+
+ShapeExpr = ShapeRef | Placed | Combine
+
+
+@dataclass(frozen=True, slots=True)
+class ComposeDef:
+    """``solid NAME = SHAPE-EXPRESSION`` (or ``surface``: one surface, placed)."""
+
+    kind: str
+    name: str
+    name_span: Span
+    expr: ShapeExpr
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class ExportMany:
+    """``export (A, B, ...) "PATH"``: several shapes in one file."""
+
+    names: tuple[str, ...]
+    name_spans: tuple[Span, ...]
+    path: str
+    path_span: Span
+    span: Span

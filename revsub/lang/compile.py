@@ -31,6 +31,7 @@ from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
 from .vocabulary import (
     FUNCTIONS,
     KEYWORDS,
+    MAX_AROUND,
     MAX_CIRCLE_POINTS,
     MAX_LEVELS,
     MAX_SEGMENTS,
@@ -102,6 +103,13 @@ class ExportSpec:
     path: str
     path_span: Span
     span: Span
+    #: ``export (A, B, ...)``: every shape of the file, in order (``shape`` is the first);
+    #: empty for ``export NAME``
+    group: tuple[str, ...] = ()
+
+    @property
+    def shapes(self) -> tuple[str, ...]:
+        return self.group or (self.shape,)
 
 
 @dataclass(frozen=True)
@@ -125,6 +133,8 @@ class Description:
     shapes: dict[str, ShapeSpec]  # the shapes whose values all evaluated
     exports: tuple[ExportSpec, ...]
     declared: dict[str, Declared] = field(default_factory=dict)  # every shape statement
+    #: the shapes made of shapes (contract 7.3) whose values all evaluated
+    composites: dict[str, CompositeSpec] = field(default_factory=dict)
 
 
 def _names_in(expr: ast.Expr):
@@ -168,6 +178,24 @@ def _statement_exprs(st):
         for o in st.options:
             if o.expr is not None:
                 yield o.expr
+    elif isinstance(st, ast.ComposeDef):
+        for node in _shape_nodes(st.expr):
+            if isinstance(node, ast.Placed):
+                for pl in node.placements:
+                    yield from pl.args
+
+
+def _shape_nodes(expr):
+    """Every node of a shape expression (iteratively)."""
+    stack = [expr]
+    while stack:
+        e = stack.pop()
+        yield e
+        if isinstance(e, ast.Placed):
+            stack.append(e.operand)
+        elif isinstance(e, ast.Combine):
+            stack.append(e.first)
+            stack.extend(x for _, _, x in e.rest)
 
 
 def _what(st) -> str:
@@ -175,7 +203,7 @@ def _what(st) -> str:
         return "a param" if st.overridable else "a let"
     if isinstance(st, ast.ProfileDef):
         return "a profile"
-    if isinstance(st, ast.Export):
+    if isinstance(st, ast.Export | ast.ExportMany):
         return "an export"
     return f"a {st.kind}"
 
@@ -196,7 +224,7 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
     defined: dict[str, dict[str, object]] = {k: {} for k in spaces}
     everything: dict[str, dict[str, object]] = {k: {} for k in spaces}
     for st in prog.statements:
-        if isinstance(st, ast.Param | ast.ProfileDef | ast.ShapeDef):
+        if isinstance(st, _DEFINITIONS):
             everything[_space(st)].setdefault(st.name, st)
 
     def other(name, space):
@@ -226,17 +254,26 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
                 use(n.id, n.span, "number", "name")
         if isinstance(st, ast.ShapeDef):
             use(st.profile, st.profile_span, "profile", "profile")
+        if isinstance(st, ast.ComposeDef):
+            for node in _shape_nodes(st.expr):
+                if isinstance(node, ast.ShapeRef):
+                    use(node.name, node.span, "shape", "solid or surface")
+        exported = ()
         if isinstance(st, ast.Export):
+            exported = ((st.name, st.name_span),)
+        elif isinstance(st, ast.ExportMany):
+            exported = tuple(zip(st.names, st.name_spans, strict=True))
+        for name, span in exported:
             # an export may name a shape defined anywhere in the file
-            if st.name not in everything["shape"]:
-                wrong = other(st.name, "shape")
+            if name not in everything["shape"]:
+                wrong = other(name, "shape")
                 if wrong is not None:
-                    d.add(st.name_span, f"'{st.name}' is {_what(wrong)}, not a solid or surface")
+                    d.add(span, f"'{name}' is {_what(wrong)}, not a solid or surface")
                 else:
-                    d.add(st.name_span, f"unknown solid or surface '{st.name}'"
-                          f"{'' if d.full else suggest(st.name, everything['shape'])}")
+                    d.add(span, f"unknown solid or surface '{name}'"
+                          f"{'' if d.full else suggest(name, everything['shape'])}")
         # then the definition
-        if isinstance(st, ast.Param | ast.ProfileDef | ast.ShapeDef):
+        if isinstance(st, _DEFINITIONS):
             space = defined[_space(st)]
             if st.name in KEYWORDS or st.name in FUNCTIONS:
                 d.add(st.name_span, f"'{st.name}' is a reserved word and cannot be used as a name")
@@ -248,6 +285,7 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
                 space[st.name] = st
 
 
+_DEFINITIONS = (ast.Param, ast.ProfileDef, ast.ShapeDef, ast.ComposeDef)
 _A = {"number": "a number", "profile": "a profile", "shape": "a solid or surface"}
 
 
@@ -270,7 +308,8 @@ def check_units(prog: ast.Program, d: Diagnostics) -> None:
                     f"unknown unit '{st.unit}': use mm, cm, m or in{suggest(st.unit, UNITS)}",
                 )
             seen = seen or st
-        elif isinstance(st, ast.ProfileDef | ast.ShapeDef | ast.Export) and geometry is None:
+        elif isinstance(st, ast.ProfileDef | ast.ShapeDef | ast.ComposeDef | ast.Export
+                        | ast.ExportMany) and geometry is None:
             geometry = st
 
 
@@ -419,6 +458,7 @@ def compile_source(
     profiles: dict[str, ProfileSpec] = {}
     shapes: dict[str, ShapeSpec] = {}
     declared: dict[str, Declared] = {}
+    composites: dict[str, CompositeSpec] = {}
     exports = []
     for st in prog.statements:
         if isinstance(st, ast.Param):
@@ -440,12 +480,20 @@ def compile_source(
             s = _shape(st, env, d, levels)
             if s is not None:
                 shapes.setdefault(st.name, s)
+        elif isinstance(st, ast.ComposeDef):
+            c = _composite(st, env, d, declared)
+            declared.setdefault(st.name, Declared(st.kind, st.name, st.span))
+            if c is not None:
+                composites.setdefault(st.name, c)
         elif isinstance(st, ast.Export):
             exports.append(ExportSpec(st.name, st.path, st.path_span, st.span))
+        elif isinstance(st, ast.ExportMany):
+            exports.append(ExportSpec(st.names[0], st.path, st.path_span, st.span, st.names))
     if diagnostics is None:
         d.raise_if_any()
     return Description(
-        source, units, params, dict(env.values), profiles, shapes, tuple(exports), declared
+        source, units, params, dict(env.values), profiles, shapes, tuple(exports), declared,
+        composites,
     )
 
 
@@ -562,6 +610,151 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
         causes,
         tolerance,
     )
+
+
+# -- shapes from shapes (contract 7.3) ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RefSpec:
+    """A shape named in a shape expression."""
+
+    name: str
+    span: Span
+
+
+@dataclass(frozen=True)
+class PlacementSpec:
+    """An evaluated placement: ``move``/``rotate``/``mirror`` (3 values), ``scale`` (1 or 3),
+    ``around`` (1, a whole number)."""
+
+    kind: str
+    values: tuple[float, ...]
+    span: Span
+
+
+@dataclass(frozen=True)
+class PlacedSpec:
+    operand: ShapeExprSpec
+    placements: tuple[PlacementSpec, ...]
+    span: Span
+
+
+@dataclass(frozen=True)
+class CombineSpec:
+    """``first op e …`` left to right; rest items (op "+" | "-" | "&", operator span, operand)."""
+
+    first: ShapeExprSpec
+    rest: tuple[tuple[str, Span, ShapeExprSpec], ...]
+    span: Span
+
+
+ShapeExprSpec = RefSpec | PlacedSpec | CombineSpec
+
+
+@dataclass(frozen=True)
+class CompositeSpec:
+    """``solid NAME = EXPRESSION`` (or a placed ``surface``), evaluated."""
+
+    kind: ShapeKind
+    name: str
+    expr: ShapeExprSpec
+    span: Span
+    name_span: Span
+    causes: frozenset = frozenset()  # overridden params its placements depend on
+
+
+_PLACEMENT_ARITY = {"move": (3,), "rotate": (3,), "mirror": (3,), "scale": (1, 3), "around": (1,)}
+
+
+def _placement(pl: ast.Placement, env: _Env, d: Diagnostics) -> PlacementSpec | None:
+    causes = env.causes_of(*pl.args)
+    if pl.kind == "around":
+        n = _whole(pl.args[0], env, d, "around (the number of copies)", 1, MAX_AROUND)
+        return None if n is None else PlacementSpec("around", (float(n),), pl.span)
+    values = [_value(a, env, d) for a in pl.args]
+    if None in values:
+        return None
+    if pl.kind == "scale":
+        for a, v in zip(pl.args, values, strict=True):
+            if v == 0:
+                d.add(a.span, "a scale factor must not be 0 (it would flatten the shape)", causes)
+                return None
+    if pl.kind == "mirror" and not any(values):
+        d.add(pl.span, "mirror needs a normal (NX, NY, NZ) that is not (0, 0, 0): the mirror "
+                       "plane goes through the origin with that normal", causes)
+        return None
+    return PlacementSpec(pl.kind, tuple(float(v) for v in values), pl.span)
+
+
+def _composite(st: ast.ComposeDef, env: _Env, d: Diagnostics,
+               declared: dict[str, Declared]) -> CompositeSpec | None:
+    """Evaluate a shape expression: placements' values, and the kinds (a surface may be placed
+    but neither combined nor repeated by ``around``; the statement's kind is its shapes')."""
+    ok = True
+
+    def kind_of(e) -> str | None:
+        if isinstance(e, ast.ShapeRef):
+            dec = declared.get(e.name)
+            return dec.kind if dec is not None else None
+        if isinstance(e, ast.Placed):
+            inner = kind_of(e.operand)
+            return "solid" if any(p.kind == "around" for p in e.placements) else inner
+        return "solid"
+
+    def surface_name(e) -> str:
+        while not isinstance(e, ast.ShapeRef):
+            e = e.operand
+        return e.name
+
+    def conv(e):
+        nonlocal ok
+        if isinstance(e, ast.ShapeRef):
+            if e.name not in declared:
+                ok = False  # unknown: reported by check_names
+            return RefSpec(e.name, e.span)
+        if isinstance(e, ast.Placed):
+            inner = conv(e.operand)
+            pls = []
+            for pl in e.placements:
+                if pl.kind == "around" and kind_of(e.operand) == "surface":
+                    d.add(pl.keyword_span, f"around unites its copies, so it needs a solid; "
+                                           f"'{surface_name(e.operand)}' is a surface (an open "
+                                           "sheet)")
+                    ok = False
+                p = _placement(pl, env, d)
+                ok &= p is not None
+                pls.append(p)
+            return PlacedSpec(inner, tuple(pls), e.span)
+        first = conv(e.first)
+        rest = []
+        operands = [e.first, *(x for _, _, x in e.rest)]
+        ops = [(op, sp) for op, sp, _ in e.rest]
+        for i, x in enumerate(operands):
+            if kind_of(x) == "surface":
+                op, sp = ops[max(0, i - 1)]
+                d.add(sp, f"a surface cannot be combined: '{surface_name(x)}' is an open sheet, "
+                          f"and '{op}' needs solids on both sides (a surface can only be placed)")
+                ok = False
+        for op, sp, x in e.rest:
+            rest.append((op, sp, conv(x)))
+        return CombineSpec(first, tuple(rest), e.span)
+
+    expr = conv(st.expr)
+    kind = kind_of(st.expr)
+    if ok and kind is not None and kind != st.kind:
+        if st.kind == "solid":
+            d.add(st.expr.span, f"solid '{st.name}' is made of solids; "
+                                f"'{surface_name(st.expr)}' is a surface (an open sheet): "
+                                "use surface to place it")
+        else:
+            d.add(st.expr.span, f"surface '{st.name}' places one surface; this expression is a "
+                                "solid (use solid)")
+        ok = False
+    if not ok:
+        return None
+    causes = env.causes_of(*_statement_exprs(st))
+    return CompositeSpec(st.kind, st.name, expr, st.span, st.name_span, causes)
 
 
 def compile_file(path: str, overrides=None, *, levels=None) -> Description:

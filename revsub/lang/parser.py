@@ -123,6 +123,66 @@ class _Build:
         text = unquote(str(path), path.line, path.column, _nesting.source)
         return ast.Export(str(name), _tok(name), text, _tok(path), _join(_kw, path))
 
+    # -- shapes from shapes (contract 7.3)
+    def compose_stmt(self, c):
+        kind, name, _eq, expr = c
+        return ast.ComposeDef(str(kind), str(name), _tok(name), expr, _join(kind, expr))
+
+    def export_many_stmt(self, c):
+        # "export" "(" NAME ("," NAME)* ")" STRING
+        names = [t for t in c[2:-2] if t.type == "NAME"]
+        path = c[-1]
+        text = unquote(str(path), path.line, path.column, _nesting.source)
+        return ast.ExportMany(tuple(str(n) for n in names), tuple(_tok(n) for n in names),
+                              text, _tok(path), _join(c[0], path))
+
+    def shape_expr(self, c):
+        if len(c) == 1:
+            return c[0]
+        rest = tuple((str(c[i]), _tok(c[i]), c[i + 1]) for i in range(1, len(c), 2))
+        return ast.Combine(c[0], rest, _join(c[0], c[-1]))
+
+    def shape_term(self, c):
+        if len(c) == 1:
+            return c[0]
+        return ast.Placed(c[0], tuple(c[1:]), _join(c[0], c[-1]))
+
+    def shape_ref(self, c):
+        return ast.ShapeRef(str(c[0]), _tok(c[0]))
+
+    def shape_group(self, c):
+        return dataclasses.replace(c[1], span=_join(c[0], c[2]))
+
+    def vec3(self, c):
+        return (c[1], c[3], c[5], _join(c[0], c[6]))
+
+    def _placement(self, kind, c):
+        key, value = c
+        if isinstance(value, tuple):
+            *args, span = value
+            return ast.Placement(kind, tuple(args), _tok(key), _tok(key).join(span))
+        if isinstance(value, Signed):
+            value = ast.Negate(value.count, value.operand, value.span)
+        return ast.Placement(kind, (value,), _tok(key), _join(key, value))
+
+    def move_pl(self, c):
+        return self._placement("move", c)
+
+    def rotate_pl(self, c):
+        return self._placement("rotate", c)
+
+    def scale3_pl(self, c):
+        return self._placement("scale", c)
+
+    def scale_pl(self, c):
+        return self._placement("scale", c)
+
+    def mirror_pl(self, c):
+        return self._placement("mirror", c)
+
+    def around_pl(self, c):
+        return self._placement("around", c)
+
     def point(self, c):
         # "(" x "," z ")" modifier*
         x, z, close = c[1], c[3], c[4]

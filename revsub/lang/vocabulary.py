@@ -20,7 +20,7 @@ FUNCTIONS = frozenset(
 STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
-CONTEXTUAL = frozenset(("tolerance",))
+CONTEXTUAL = frozenset(("tolerance", "move", "rotate", "scale", "mirror", "around"))
 #: revolve options that take a number
 NUMBER_OPTIONS = ("segments", "levels", "tolerance")
 #: revolve options that take a word, with their words (the first is the default)
@@ -66,3 +66,6 @@ MAX_FILES = 64
 #: the B-rep's fit and OCC's work grow faster than them (1,000 points: about 9 s; 2,000:
 #: 52 s and 750 MB measured on two loaded cores), so the default stays at what is quick
 MAX_STEP_POINTS = 1_000
+#: most copies of one ``around`` (contract 7.3); the copies of nested ones multiply, and the
+#: triangle budget bounds them all
+MAX_AROUND = 10_000

@@ -159,17 +159,19 @@ class InvalidMesh(Exception):
     """revsub's own checks (or manifold3d) found a defect: a bug or a degenerate model."""
 
 
-def check_result(mesh: TriMesh, *, solid: bool, genus: int | None, size: tuple[int, int]):
+def check_result(mesh: TriMesh, *, solid: bool, genus: int | None,
+                 size: tuple[int, int] | None):
     """revsub's checks of a result before it is handed on; raises InvalidMesh naming each defect.
 
     Solids: every directed edge paired with exactly one opposite edge, genus ``genus`` from
     the Euler characteristic, positive volume. Every result: no zero-area triangle, no
     non-finite coordinate, vertex and triangle counts equal to ``size``, the prediction made
-    from topology before any geometry. Returns the MeshReport.
+    from topology before any geometry (None: a boolean's result, which is not predicted).
+    Returns the MeshReport.
     """
     rep = measure(mesh)
     problems = []
-    if (rep.vertices, rep.triangles) != tuple(size):
+    if size is not None and (rep.vertices, rep.triangles) != tuple(size):
         problems.append(f"{rep.vertices} vertices and {rep.triangles} triangles, predicted "
                         f"{size[0]} and {size[1]}")
     if not rep.finite:
@@ -239,3 +241,109 @@ def to_manifold(mesh: TriMesh, *, genus: int):
     if problems:
         raise InvalidMesh("manifold3d: " + "; ".join(problems))
     return man
+
+
+# -- booleans and placements (contract 7.3) ----------------------------------------------------
+
+
+def place(mesh: TriMesh, normals: np.ndarray | None, matrix: np.ndarray):
+    """``mesh`` under the affine map ``matrix`` (4, 4) float64: vertices (N, 3) float64 mapped
+    once; unit normals (N, 3) by the inverse transpose, renormalised; triangles reversed when
+    the map turns space inside out (a mirror, a negative scale), so they stay counter-clockwise
+    from outside. Returns (TriMesh, normals or None)."""
+    a = matrix[:3, :3]
+    v = mesh.vertices @ a.T + matrix[:3, 3]
+    t = mesh.triangles if np.linalg.det(a) > 0 else mesh.triangles[:, ::-1].copy()
+    n = None
+    if normals is not None:
+        n = normals @ np.linalg.inv(a)  # (A^-T n) for every row n
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return TriMesh(v, t), n
+
+
+def solid_of(mesh: TriMesh, normals: np.ndarray | None = None):
+    """A `manifold3d.Manifold` from the float64 `Mesh64` (never the float32 `Mesh`), the unit
+    normals (N, 3) carried as vertex properties 3-5 through the booleans (manifold3d keeps a
+    kept vertex's properties and interpolates those of new vertices). Raises InvalidMesh when
+    manifold3d refuses the mesh."""
+    import manifold3d
+
+    v = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+    props = v if normals is None else np.ascontiguousarray(np.hstack([v, normals]))
+    man = manifold3d.Manifold(
+        manifold3d.Mesh64(props, np.ascontiguousarray(mesh.triangles, dtype=np.uint64)))
+    status = man.status()
+    if getattr(status, "name", None) != "NoError":
+        raise InvalidMesh(f"manifold3d refused the mesh: {status_text(status)}")
+    return man
+
+
+def boolean(parts, op: str):
+    """The ``op`` ("union" | "difference" | "intersection") of Manifolds ``parts``, left to
+    right (a − b − c: b and c taken from a), by manifold3d's exact-predicate booleans."""
+    import manifold3d
+
+    kind = {"union": manifold3d.OpType.Add, "difference": manifold3d.OpType.Subtract,
+            "intersection": manifold3d.OpType.Intersect}[op]
+    if len(parts) == 2:
+        a, b = parts
+        return a + b if op == "union" else a - b if op == "difference" else a ^ b
+    return manifold3d.Manifold.batch_boolean(list(parts), kind)
+
+
+def is_empty(man) -> bool:
+    return bool(man.is_empty()) or man.num_tri() == 0
+
+
+def mesh_of(man):
+    """(TriMesh, unit normals (N, 3) float64 or None, genus as manifold3d reports it) of a
+    Manifold, read back as float64 (`to_mesh64`)."""
+    m = man.to_mesh64()
+    props = np.asarray(m.vert_properties, dtype=np.float64)
+    tri = np.asarray(m.tri_verts, dtype=np.int64)
+    # a vertex whose properties differ on two sides (the normals of two surfaces meeting at an
+    # intersection curve) comes out once per side; manifold3d's merge vectors name the copies
+    # of one position, which are welded back here (the weld keeps one side's normal)
+    src = np.asarray(m.merge_from_vert, dtype=np.int64)
+    if src.size:
+        remap = np.arange(props.shape[0])
+        remap[src] = np.asarray(m.merge_to_vert, dtype=np.int64)
+        tri = remap[tri]
+        used = np.zeros(props.shape[0], dtype=bool)
+        used[tri.reshape(-1)] = True
+        index = np.cumsum(used) - 1
+        props, tri = props[used], index[tri]
+    normals = None
+    if props.shape[1] >= 6:
+        normals = np.ascontiguousarray(props[:, 3:6])
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        normals /= np.where(length > 0, length, 1.0)  # interpolated ones are not unit
+    return TriMesh(np.ascontiguousarray(props[:, :3]), tri), normals, int(man.genus())
+
+
+def bodies(mesh: TriMesh) -> int:
+    """Connected components of a mesh (vertices joined by triangle edges): union-find by
+    hooking each edge's larger root onto its smaller and halving paths, vectorised, until no
+    edge joins two roots (a few rounds: each round at least halves the roots on every edge)."""
+    n = mesh.vertices.shape[0]
+    t = mesh.triangles
+    if not t.shape[0]:
+        return 0
+    used = np.zeros(n, dtype=bool)
+    used[t.reshape(-1)] = True
+    a = np.concatenate([t[:, 0], t[:, 1]])
+    b = np.concatenate([t[:, 1], t[:, 2]])
+    parent = np.arange(n)
+    while True:
+        ra, rb = parent[a], parent[b]
+        differ = ra != rb
+        if not differ.any():
+            break
+        lo, hi = np.minimum(ra[differ], rb[differ]), np.maximum(ra[differ], rb[differ])
+        np.minimum.at(parent, hi, lo)
+        while True:  # compress every path to its root
+            nxt = parent[parent]
+            if np.array_equal(nxt, parent):
+                break
+            parent = nxt
+    return int(np.unique(parent[used]).shape[0])
