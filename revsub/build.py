@@ -195,6 +195,7 @@ class Run:
             boolean,
             check_result,
             is_empty,
+            measure,
             mesh_of,
             place,
             solid_of,
@@ -221,6 +222,14 @@ class Run:
                 mesh, normals, genus = mesh_of(evaluate(shape.tree))
             except InvalidMesh as exc:
                 raise InternalError(f"solid {shape.name}: {exc}") from None
+        src = self.model.description.source
+        zero = measure(mesh).zero_area
+        if zero:  # coincident or touching surfaces: manifold3d keeps collinear slivers there
+            raise RsubError([Diagnostic(
+                f"the booleans of {shape.kind} '{shape.name}' leave {zero:,} degenerate "
+                "(zero-area) triangles where surfaces of its shapes coincide or touch (such as "
+                "copies of a shape that is symmetric about z, turned by around): move the "
+                "shapes so that their surfaces cross or stay apart", src, shape.spec.span)])
         try:
             report = check_result(mesh, solid=shape.kind == "solid", genus=genus, size=None)
             if self.manifold and shape.kind == "solid":
@@ -230,7 +239,6 @@ class Run:
                                 f"{exc}") from None
         budget = self.options.max_triangles
         if report.triangles > budget:
-            src = self.model.description.source
             raise RsubError([Diagnostic(
                 f"{shape.kind} '{shape.name}' has {report.triangles:,} triangles after its "
                 f"booleans, over the budget of {budget:,} (raise --max-triangles)", src,

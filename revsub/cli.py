@@ -295,7 +295,7 @@ def _row(result) -> dict:
         "triangles": rep.triangles,
         "watertight": rep.watertight,
         "genus": rep.genus,  # a shape expression's: as manifold3d reports it (the same count)
-        "bodies": bodies(result.mesh),
+        "bodies": bodies(result.mesh, solid=shape.kind == "solid"),
         "volume": rep.volume if shape.kind == "solid" else None,
         "area": rep.area,
         "bbox": [list(rep.bbox[0]), list(rep.bbox[1])],

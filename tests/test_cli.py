@@ -61,7 +61,7 @@ def test_check_json_has_exactly_the_contract_fields(two):
     data = json.loads(out)
     assert set(data) == {"solids", "surfaces"}
     fields = {"name", "kind", "vertices", "triangles", "watertight", "genus", "volume", "area",
-              "bbox", "limit_volume", "limit_area"}  # the last two: contract 7.7
+              "bbox", "limit_volume", "limit_area", "bodies"}  # the last three: contract 7.7
     (ball,), (lip,) = data["solids"], data["surfaces"]
     assert set(ball) == fields and set(lip) == fields
     assert ball["name"] == "ball" and ball["watertight"] is True and ball["genus"] == 0

@@ -321,10 +321,12 @@ def mesh_of(man):
     return TriMesh(np.ascontiguousarray(props[:, :3]), tri), normals, int(man.genus())
 
 
-def bodies(mesh: TriMesh) -> int:
-    """Connected components of a mesh (vertices joined by triangle edges): union-find by
-    hooking each edge's larger root onto its smaller and halving paths, vectorised, until no
-    edge joins two roots (a few rounds: each round at least halves the roots on every edge)."""
+def bodies(mesh: TriMesh, *, solid: bool = True) -> int:
+    """The bodies of a mesh: its connected components (vertices joined by triangle edges);
+    for a solid only those that enclose positive volume, since a cavity's inward-facing shell
+    (a hollow ball: two components) belongs to the body around it. Components by union-find,
+    vectorised: each edge's larger root hooked onto its smaller, paths compressed, until no
+    edge joins two roots."""
     n = mesh.vertices.shape[0]
     t = mesh.triangles
     if not t.shape[0]:
@@ -346,4 +348,10 @@ def bodies(mesh: TriMesh) -> int:
             if np.array_equal(nxt, parent):
                 break
             parent = nxt
-    return int(np.unique(parent[used]).shape[0])
+    if not solid:
+        return int(np.unique(parent[used]).shape[0])
+    v = mesh.vertices - mesh.vertices.mean(axis=0)
+    six = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]]))
+    labels, comp = np.unique(parent[t[:, 0]], return_inverse=True)
+    volume = np.bincount(comp, weights=six, minlength=labels.shape[0])
+    return int((volume > 0).sum())
