@@ -423,6 +423,9 @@ def _cmd_render(args) -> int:
         raise UsageError(f"--size {args.size}: {exc}") from None
     model, options = _load(args, only=lambda desc: {pick_name(desc, args.solid)})
     shape = model.pick(args.solid)
+    if args.cage and not hasattr(shape, "profile"):
+        raise UsageError(f"--cage: {shape.kind} '{shape.name}' is a shape expression, made of "
+                         "several revolved shapes; render one of them with --cage")
     if args.cage:
         try:
             check_cage(shape)
@@ -431,7 +434,7 @@ def _cmd_render(args) -> int:
     result = Run(model, options).result(shape.name)
     try:
         render(shape, args.output, view=args.view, size=size, cage=args.cage,
-               mesh=result.revolved)
+               mesh=result.revolved if result.revolved is not None else result.mesh)
     except OSError as exc:
         raise UsageError(f"cannot write {args.output}: {exc.strerror or exc}") from None
     print(f"wrote {_shown(args.output)} ({shape.kind} {shape.name}, {args.view} view)")

@@ -464,7 +464,7 @@ def _levels(levels) -> tuple[int, ...]:
 def _profile_options(model, name: str) -> tuple[str, str]:
     """The end rules the profile is revolved with: those of its first shape, else the defaults."""
     for shape in model.shapes.values():
-        if shape.profile.name == name:
+        if getattr(shape, "profile", None) is not None and shape.profile.name == name:
             return shape.poles, shape.ends
     return "pi", "interpolate"
 
