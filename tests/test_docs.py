@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from revsub.build import Run
 from revsub.lang.source import Source
 from revsub.model import load
 from revsub.solid import TriMesh, check_result
@@ -28,7 +29,11 @@ def test_there_are_documented_models():
 def test_documented_model_builds(where, text):
     model = load(Source(where, text))
     assert model.shapes
+    run = Run(model, manifold=True)
     for shape in model.shapes.values():
+        if not hasattr(shape, "profile"):  # a shape expression: built and checked by the run
+            assert run.result(shape.name).report.watertight
+            continue
         mesh = TriMesh.from_revolved(shape.mesh())
         solid = shape.kind == "solid"
         genus = (1 if shape.profile.kind == "closed" else 0) if solid else None
