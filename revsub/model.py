@@ -14,6 +14,7 @@ The rules that more than one command needs live here once: which shape a command
 
 from __future__ import annotations
 
+import math
 import os
 import stat
 from dataclasses import dataclass
@@ -127,6 +128,109 @@ class Shape:
             return sampled_mesh(self._sampling)
         return revolve(self.profile.points, self.profile.tensions, self.segments, self.levels,
                        limit=self.limit, **self._args())
+
+
+# -- partial revolves (the revolve option angle, contract 7.2) ---------------------------------
+
+
+@dataclass(frozen=True)
+class PartialShape(Shape):
+    """A ``solid`` or ``surface`` revolved through ``angle`` degrees (0 < angle < 360) from +x
+    counter-clockwise about +z; a solid is closed by the two flat faces of the profile's region.
+
+    Built on the whole revolve of the same profile (`Shape`'s own profile samples, welding,
+    poles and orientation, whatever its profile items): the profile samples of its mesh are
+    revolved through the exact arc of `revsub.kernel.partial.arc_ring`. Around the axis: with
+    levels, ``segments`` polygon segments over the arc, subdivided ``levels`` times (tension
+    cos(A/M), the extending end rule); with a tolerance, as many arc segments as the whole
+    revolve's ring has over the same angle, so the deviation stays within its share."""
+
+    angle: float = 360.0
+
+    @property
+    def genus(self) -> int | None:
+        """A partial revolve of an axis or closed profile is a ball (genus 0)."""
+        return 0 if self.kind == "solid" else None
+
+    @cached_property
+    def whole(self) -> Shape:
+        """The whole revolve whose profile samples it turns (4 copies around the axis in
+        levels mode: only the profile direction is used)."""
+        fields = {f: getattr(self, f) for f in ("name", "kind", "profile", "segments",
+                                                 "levels", "poles", "ends", "limit", "spec",
+                                                 "tolerance")}
+        if self.tolerance is None:
+            fields["segments"] = 4
+        return Shape(**fields)
+
+    def _whole_ring(self) -> int:
+        if self.tolerance is None:
+            return 4 * 2**self.levels
+        return int(self.whole._sampling.ring)
+
+    @cached_property
+    def arc_segments(self) -> tuple[int, int]:
+        """(polygon segments M over the arc, levels k): R = M·2^k arc segments."""
+        if self.tolerance is None:
+            return self.segments, self.levels
+        # as many segments as the whole ring has over the same angle (rounded up)
+        return max(1, math.ceil(self._whole_ring() * self.angle / 360.0 - 1e-9)), 0
+
+    @cached_property
+    def _rows(self) -> tuple[int, int]:
+        """(profile samples off the axis, poles), from the whole revolve's counts."""
+        v, _ = self.whole.size
+        R = self._whole_ring()
+        return v // R, v % R
+
+    @cached_property
+    def size(self) -> tuple[int, int]:
+        from .kernel.partial import partial_size
+
+        rows, poles = self._rows
+        M, k = self.arc_segments
+        return partial_size(rows, poles, self.profile.kind == "closed", M * 2**k,
+                            self.kind == "solid")
+
+    @cached_property
+    def limit_measures(self) -> tuple[float | None, float]:
+        """The whole revolve's measures × A/360, plus for a solid the two flat faces: the
+        region's area (a circle's by formula, else extrapolated from exact limit points at two
+        fine levels like `revsub.kernel.profile.limit_measures`)."""
+        volume, area = self.whole.limit_measures
+        f = self.angle / 360.0
+        if volume is None:
+            return None, area * f
+        return volume * f, area * f + 2.0 * self._region_area
+
+    @cached_property
+    def _region_area(self) -> float:
+        from .kernel.profile import limit_profile
+
+        c = self.profile.spec.circle
+        if c is not None:
+            whole = np.pi * c.radius**2
+            return whole / 2 if self.profile.kind == "axis" else whole
+        n = self.profile.points.shape[0]
+        level = 10
+        while level > 3 and n * 2 ** (level + 1) > 1 << 20:
+            level -= 1
+        out = []
+        for k in (level, level + 1):
+            s, _, _ = limit_profile(self.profile.points, self.profile.tensions,
+                                    kind=self.profile.kind, poles=self.poles, ends=self.ends,
+                                    levels=k)
+            x, z = s[:, 0], s[:, 1]
+            out.append(abs(float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))) / 2)
+        return (4.0 * out[1] - out[0]) / 3.0
+
+    def mesh(self):
+        """The partial revolve, a `revsub.kernel.partial.PartialMesh`."""
+        from .kernel.partial import arc_ring, partial_revolve
+
+        M, k = self.arc_segments
+        ring = arc_ring(self.angle, M, k)
+        return partial_revolve(self.whole.mesh(), ring, solid=self.kind == "solid")
 
 
 # -- shapes from shapes (contract 7.3) ---------------------------------------------------------
@@ -712,7 +816,7 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
                                  f"{'an' if kind in ('axis', 'open') else 'a'} {kind} profile")
             ok = False
     M = spec.segments
-    if kind == "axis" and (M % 2 or M < 4):
+    if kind == "axis" and spec.angle is None and (M % 2 or M < 4):
         where = spec.spans.get("segments", spec.span)
         add(where, f"segments must be even and at least 4 for an axis profile (got {M})")
         ok = False
@@ -731,6 +835,10 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
         spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec,
         tolerance if tolerance is not None else spec.tolerance,  # --tolerance overrides
     )
+    if spec.angle is not None:  # a partial revolve (contract 7.2)
+        shape = PartialShape(*(getattr(shape, f) for f in (
+            "name", "kind", "profile", "segments", "levels", "poles", "ends", "limit", "spec",
+            "tolerance")), angle=spec.angle)
     try:
         shape.size  # noqa: B018 (computed from topology; cached)
     except ValueError as exc:  # what the kernel refuses that the checks above do not name

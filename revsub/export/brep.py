@@ -286,8 +286,9 @@ def _wire(curve: Curve, pieces):
     return wire.Wire()
 
 
-def _revolve(profile_shape):
-    """Revolve through 2π about the z axis.
+def _revolve(profile_shape, turn: float = 2.0 * math.pi):
+    """Revolve through ``turn`` radians (2π: a whole revolve; less for ``angle``, contract 7.2)
+    about the z axis.
 
     `BRepPrimAPI_MakeRevol` refuses a profile that it finds touching the axis anywhere but at a
     vertex. A curve leaving a sharp pole does so with zero speed (the limit curve moves like
@@ -301,11 +302,11 @@ def _revolve(profile_shape):
     from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt
 
     axis = gp_Ax1(gp_Pnt(0.0, 0.0, 0.0), gp_Dir(0.0, 0.0, 1.0))
-    mk = BRepPrimAPI_MakeRevol(profile_shape, axis, 2.0 * math.pi)
+    mk = BRepPrimAPI_MakeRevol(profile_shape, axis, turn)
     mk.Build()
     if mk.IsDone():
         return mk.Shape()
-    return BRepSweep_Revol(profile_shape, axis, 2.0 * math.pi, False).Shape()
+    return BRepSweep_Revol(profile_shape, axis, turn, False).Shape()
 
 
 def _volume(s) -> float:
@@ -382,19 +383,21 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
         pieces, volume_error = _pieces(curve, method, FIT_TOLERANCE * curve.size, tolerance)
     deviation = _measure(curve, pieces, method, circle)
     wire = _wire(curve, pieces)
+    angle = getattr(shape, "angle", None)  # a partial revolve (revsub.model.PartialShape)
+    turn = math.radians(angle) if angle is not None else 2.0 * math.pi
     if curve.kind == "open":
-        result = _revolve(wire)
+        result = _revolve(wire, turn)
     else:
         mk = BRepBuilderAPI_MakeFace(wire, True)
         if not mk.IsDone():
             raise BrepError(f"OCC could not make the profile's face ({mk.Error()})")
         face = mk.Face()
-        result = _revolve(face)
+        result = _revolve(face, turn)
         solid = _first_solid(result)
         if solid is None:
             raise BrepError("revolving the profile did not give a solid")
         if _volume(solid) < 0:  # the face's normal ran against the revolution
-            result = _first_solid(_revolve(face.Reversed()))
+            result = _first_solid(_revolve(face.Reversed(), turn))
         else:
             result = solid
     if not BRepCheck_Analyzer(result).IsValid():

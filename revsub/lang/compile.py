@@ -93,6 +93,7 @@ class ShapeSpec:
     spans: dict = field(default_factory=dict, compare=False)  # option name → value span
     causes: frozenset = frozenset()  # overridden params its options depend on
     tolerance: float | None = None  # instead of levels: the mesh's distance from the surface
+    angle: float | None = None  # a partial revolve through this many degrees (contract 7.2)
 
 
 @dataclass(frozen=True)
@@ -590,6 +591,16 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
                                "give levels (rounds of subdivision) or tolerance (the largest "
                                "distance from the exact surface)")
             ok = False
+    angle = None
+    if "angle" in opts:
+        o = opts["angle"]
+        angle = _value(o.expr, env, d)
+        if angle is not None and not 0 < angle < 360:
+            d.add(o.value_span, f"angle must lie between 0 and 360 degrees, both excluded (got "
+                                f"{_fmt(angle)}): leave it out for a whole revolve",
+                  env.causes_of(o.expr))
+            angle = None
+        ok &= angle is not None
     if levels_override is not None:
         levels, tolerance = levels_override, None  # --levels asks for levels
     words = {k: opts[k].word if k in opts else OPTION_WORDS[k][0] for k in OPTION_WORDS}
@@ -609,6 +620,7 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
         spans,
         causes,
         tolerance,
+        angle,
     )
 
 

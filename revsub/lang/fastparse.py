@@ -129,7 +129,7 @@ _STATEMENT_OR_END = frozenset(("units", "param", "let", "profile", "solid", "sur
 _AFTER_POINT = frozenset(("(", "}", "default", "circle"))
 _OPTIONS = frozenset(("segments", "levels", "poles", "ends", "limit"))
 #: options that are words of version 2, read as names by the scanner (contextual keywords)
-_CONTEXTUAL_OPTIONS = frozenset(("tolerance",))
+_CONTEXTUAL_OPTIONS = frozenset(("tolerance", "angle"))
 
 # Frozen dataclasses are built through their slots: the same objects as their __init__ makes
 # (no class here has a __post_init__; tests/test_fastparse.py checks), twice as fast.
@@ -372,7 +372,7 @@ class _Parser:
         while self.k in _OPTIONS or (self.k == "N" and self.tv in _CONTEXTUAL_OPTIONS):
             key, ksp = (self.tv if self.k == "N" else self.k), self.tspan()
             self.advance()
-            if key in ("segments", "levels", "tolerance"):
+            if key in ("segments", "levels", "tolerance", "angle"):
                 e = self.expr()
                 opt = ast.Option(key, e, None, e.span, _join(ksp, e.span))
             else:

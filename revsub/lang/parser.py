@@ -219,6 +219,9 @@ class _Build:
     def tolerance_opt(self, c):
         return self._option(c, word=False)
 
+    def angle_opt(self, c):
+        return self._option(c, word=False)
+
     def levels_opt(self, c):
         return self._option(c, word=False)
 

@@ -20,9 +20,9 @@ FUNCTIONS = frozenset(
 STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
-CONTEXTUAL = frozenset(("tolerance", "move", "rotate", "scale", "mirror", "around"))
+CONTEXTUAL = frozenset(("tolerance", "angle", "move", "rotate", "scale", "mirror", "around"))
 #: revolve options that take a number
-NUMBER_OPTIONS = ("segments", "levels", "tolerance")
+NUMBER_OPTIONS = ("segments", "levels", "tolerance", "angle")
 #: revolve options that take a word, with their words (the first is the default)
 OPTION_WORDS = {
     "poles": ("pi", "interpolate"),

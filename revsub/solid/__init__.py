@@ -21,8 +21,13 @@ class TriMesh:
 
     @classmethod
     def from_revolved(cls, mesh) -> TriMesh:
-        """The triangles of a `revsub.kernel.RevolvedMesh` (quads split 0-2, pole fans)."""
-        return cls(mesh.vertices, mesh.triangulate())
+        """The triangles of a `revsub.kernel.RevolvedMesh` (quads split 0-2, pole fans); of a
+        partial revolve (`revsub.kernel.partial.PartialMesh`), its side and its two flat caps
+        (`cap_triangles`)."""
+        caps = getattr(mesh, "caps", ())
+        if not caps:
+            return cls(mesh.vertices, mesh.triangulate())
+        return cls(mesh.vertices, np.concatenate([mesh.triangulate(), cap_triangles(mesh)]))
 
 
 @dataclass(frozen=True)
@@ -355,3 +360,26 @@ def bodies(mesh: TriMesh, *, solid: bool = True) -> int:
     labels, comp = np.unique(parent[t[:, 0]], return_inverse=True)
     volume = np.bincount(comp, weights=six, minlength=labels.shape[0])
     return int((volume > 0).sum())
+
+
+def cap_triangles(mesh) -> np.ndarray:
+    """The flat caps of a partial revolve as triangles (F, 3) int64, counter-clockwise from
+    outside: each cap's polygon (the profile's region in (x, z), a simple polygon: the model
+    checks that the limit profile does not cross itself) triangulated by manifold3d's polygon
+    triangulation, without new vertices (P − 2 triangles), then turned to face its outward
+    normal."""
+    import manifold3d
+
+    pts = np.ascontiguousarray(mesh.cap_points, dtype=np.float64)
+    x, z = pts[:, 0], pts[:, 1]
+    ccw = float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1))) > 0
+    order = np.arange(pts.shape[0]) if ccw else np.arange(pts.shape[0])[::-1]
+    local = np.asarray(manifold3d.triangulate([pts[order]]), dtype=np.int64)
+    local = order[local]  # indices into the profile's order, counter-clockwise in (x, z)
+    out = []
+    v = mesh.vertices
+    for cap, normal in zip(mesh.caps, mesh.cap_normals, strict=True):
+        tri = cap[local]
+        cr = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]]).sum(axis=0)
+        out.append(tri if float(cr @ normal) > 0 else tri[:, ::-1])
+    return np.ascontiguousarray(np.concatenate(out))
