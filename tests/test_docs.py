@@ -36,5 +36,4 @@ def test_documented_model_builds(where, text):
             continue
         mesh = TriMesh.from_revolved(shape.mesh())
         solid = shape.kind == "solid"
-        genus = (1 if shape.profile.kind == "closed" else 0) if solid else None
-        check_result(mesh, solid=solid, genus=genus, size=shape.size)
+        check_result(mesh, solid=solid, genus=shape.genus, size=shape.size)
