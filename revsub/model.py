@@ -233,6 +233,221 @@ class PartialShape(Shape):
         return partial_revolve(self.whole.mesh(), ring, solid=self.kind == "solid")
 
 
+# -- walls (the revolve option shell, contract 7.2) --------------------------------------------
+
+
+@dataclass(frozen=True)
+class ShellMesh:
+    """A hollow solid: the outer surface and the cavity's, turned inside out. vertices (N, 3)
+    and normals (N, 3) float64 (outward from the material: the cavity's point into it),
+    ``profile`` (T, 2) and ``ring`` (R, 2) the outer surface's."""
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    triangles: np.ndarray
+    profile: np.ndarray
+    ring: np.ndarray
+
+    def triangulate(self) -> np.ndarray:
+        return self.triangles
+
+
+@dataclass(frozen=True)
+class ShellShape(Shape):
+    """A ``solid`` with a wall of thickness ``shell`` (contract 7.2), built on the whole
+    revolve's exact profile samples and normals (`Shape.mesh`, whatever its profile items) by
+    `revsub.kernel.shell.shell_profile` and revolved on the same ring, so every offset vertex
+    lies on the exact offset surface. Open profile: one closed wall (genus 1, or 0 when one end
+    is on the axis) with flat or round rims; axis or closed profile: a hollow solid, the outer
+    surface and a cavity offset inward by T (two shells: genus −1 or 1 by Euler, one body)."""
+
+    shell: float = 0.0
+    rim: str = "flat"
+
+    @property
+    def genus(self) -> int | None:
+        if self.profile.kind == "open":
+            return 1 if self._items[0][2] else 0  # a closed wall profile revolves into a ring
+        return -1 if self.profile.kind == "axis" else 1  # two spheres; two tori (χ = 0)
+
+    @cached_property
+    def whole(self) -> Shape:
+        """The revolve whose surface the wall is made from (the outer surface)."""
+        return Shape(*(getattr(self, f) for f in ("name", "kind", "profile", "segments",
+                                                   "levels", "poles", "ends", "limit", "spec",
+                                                   "tolerance")))
+
+    @cached_property
+    def _base(self):
+        """(profile samples (T, 2), their unit outward normals (T, 2), ring count R): in levels
+        mode from a 4-copy revolve (the profile direction does not depend on the copies), with a
+        tolerance from the whole revolve's sampling."""
+        if self.tolerance is None:
+            four = Shape(*(getattr(self, f) for f in ("name", "kind", "profile")), 4,
+                         *(getattr(self, f) for f in ("levels", "poles", "ends", "limit",
+                                                      "spec")))
+            m = four.mesh()
+            return m.profile, m.profile_normals, self.segments * 2**self.levels
+        m = self.whole.mesh()
+        return m.profile, m.profile_normals, m.ring.shape[0]
+
+    @cached_property
+    def corners(self) -> np.ndarray:
+        """(T,) bool: the profile samples that are sharp corners (the limit passes through a
+        run of three or more equal control points there), the ends of an open profile not."""
+        return _corner_mask(self._base[0], self.profile)
+
+    @cached_property
+    def _items(self):
+        from .kernel.shell import shell_profile
+
+        samples, normals, R = self._base
+        return shell_profile(samples, normals, self.corners, self.shell, kind=self.profile.kind,
+                             rim=self.rim, arc_step=2 * np.pi / R)
+
+    @cached_property
+    def size(self) -> tuple[int, int]:
+        """(vertices, triangles) from the wall's profile samples (1-D work) and the ring
+        count: equal to the built mesh's."""
+        R = self._base[2]
+        v = t = 0
+        if self.profile.kind != "open":
+            v, t = self.whole.size
+        for pts, _, closed, first, last in self._items:
+            n = pts.shape[0]
+            if closed:
+                v, t = v + R * n, t + 2 * R * n
+            else:
+                nb = n - int(first) - int(last)
+                v += R * nb + int(first) + int(last)
+                t += 2 * R * (nb - 1) + R * (int(first) + int(last))
+        return v, t
+
+    @cached_property
+    def limit_measures(self) -> tuple[float | None, float]:
+        """(volume, area) of the exact wall: the revolves of its exact profile samples (offset
+        limit points, corner arcs and rims inscribed) at two fine levels L and L + 1, the arcs'
+        steps halved with the level, extrapolated as (4·M_{L+1} − M_L)/3 like
+        `revsub.kernel.profile.limit_measures`; a hollow solid's outer surface by that
+        function."""
+        from .kernel.profile import polygon_measures
+        from .kernel.shell import shell_profile
+
+        n = self.profile.points.shape[0]
+        level = 8
+        while level > 3 and n * 2 ** (level + 1) > 1 << 16:
+            level -= 1
+        out = []
+        for k in (level, level + 1):
+            four = Shape(self.name, self.kind, self.profile, 4, k, self.poles, self.ends,
+                         self.limit, self.spec)
+            m = four.mesh()
+            corners = _corner_mask(m.profile, self.profile)
+            items = shell_profile(m.profile, m.profile_normals, corners, self.shell,
+                                  kind=self.profile.kind, rim=self.rim,
+                                  arc_step=2 * np.pi / (4 * 2**k))
+            pts, _, closed, _, _ = items[0]
+            out.append(polygon_measures(pts, closed=closed))
+        (v0, a0), (v1, a1) = out
+        volume, area = (4.0 * v1 - v0) / 3.0, (4.0 * a1 - a0) / 3.0
+        if self.profile.kind == "open":
+            return volume, area
+        outer_v, outer_a = self.whole.limit_measures
+        return outer_v - volume, outer_a + area
+
+    def mesh(self):
+        """The wall: a `revsub.kernel.RevolvedMesh` (an open profile's closed wall) or a
+        `ShellMesh` (a hollow solid)."""
+        from .kernel.revolve import SampleLayout, tensor_mesh
+
+        outer = self.whole.mesh()
+        ring = outer.ring
+        meshes = []
+        for pts, tan, closed, first, last in self._items:
+            layout = SampleLayout(pts.shape[0], (), closed, first, last)
+            meshes.append(tensor_mesh(pts, tan, ring, ring, layout))
+        if self.profile.kind == "open":
+            return meshes[0]
+        inner = meshes[0]
+        n = outer.vertices.shape[0]
+        tris = np.concatenate([outer.triangulate(), inner.triangulate()[:, ::-1] + n])
+        return ShellMesh(np.concatenate([outer.vertices, inner.vertices]),
+                         np.concatenate([outer.normals, -inner.normals]), tris,
+                         outer.profile, ring)
+
+
+def _corner_mask(samples: np.ndarray, profile: ProfileCurve) -> np.ndarray:
+    """(T,) bool: which profile samples (T, 2) are the sharp corners of ``profile``, the
+    points of runs of three or more equal control points (the limit passes through them)."""
+    pts = profile.points
+    same = np.all(pts[1:] == pts[:-1], axis=1)
+    corner_pts = [pts[i] for i in range(1, pts.shape[0] - 1) if same[i - 1] and same[i]]
+    out = np.zeros(samples.shape[0], dtype=bool)
+    size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
+    for c in corner_pts:
+        out |= np.linalg.norm(samples - c, axis=1) <= 1e-12 * size
+    if profile.kind == "open":
+        out[0] = out[-1] = False
+    return out
+
+
+def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
+    """The wall can be made: T below every radius of curvature on the offset side (of the
+    profile, and around the axis), checked on dense exact limit samples; its profile does not
+    cross itself (nor the cavity the outer surface). A problem is reported at the thickness,
+    naming where."""
+    from .kernel.profile import limit_profile
+    from .kernel.shell import ShellError, curvature_problem
+
+    prof = shape.profile
+    span = shape.spec.spans.get("shell", shape.spec.span)
+    n = prof.points.shape[0]
+    level = max(shape.levels, 6)
+    while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
+        level -= 1
+    dense, _, corners = limit_profile(prof.points, prof.tensions, kind=prof.kind,
+                                      poles=shape.poles, ends=shape.ends, levels=level)
+    mask = np.zeros(dense.shape[0], dtype=bool)
+    mask[list(corners)] = True
+    T = shape.shell
+    if prof.kind == "open":
+        if dense[-1, 0] == 0.0 and dense[0, 0] != 0.0:
+            dense, mask = dense[::-1], mask[::-1]
+        signed = T
+    else:  # inward: the left of travel when the profile (closed along the axis) runs clockwise
+        x, z = dense[:, 0], dense[:, 1]
+        area = float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))
+        signed = -T if area > 0 else T
+    problem = curvature_problem(dense, mask, signed, kind=prof.kind)
+    if problem is not None:
+        where, radius, what = problem
+        near = _point_near(prof, where) if prof.spec.points else None
+        at = (f" (the profile near line {near.span.line}, column {near.span.column})"
+              if near is not None else "")
+        kind = ("the radius of curvature of the profile" if what == "profile" else
+                "the distance to the axis along the offset (the radius of curvature around "
+                "the axis)")
+        d.add(span, f"shell {_fmt(abs(T))} is too thick: {kind} on the offset side is "
+                    f"{_fmt(radius)} at ({_fmt(where[0])}, {_fmt(where[1])}){at}, and the "
+                    "wall would fold there: use a thickness below it", shape.spec.causes)
+        return False
+    try:
+        items = shape._items
+    except ShellError as exc:
+        d.add(span, f"shell {_fmt(abs(T))}: {exc} ({_fmt(exc.where[0])}, {_fmt(exc.where[1])})",
+              shape.spec.causes)
+        return False
+    for pts, _, _closed, _first, _last in items:
+        crossing = _first_crossing(pts, True)  # an axis wall is closed along the axis
+        if crossing is not None:
+            where = _crossing_point(pts, *crossing)
+            d.add(span, f"shell {_fmt(abs(T))}: the wall crosses itself near "
+                        f"({_fmt(where[0])}, {_fmt(where[1])}): use a thinner wall",
+                  shape.spec.causes)
+            return False
+    return True
+
+
 # -- shapes from shapes (contract 7.3) ---------------------------------------------------------
 
 
@@ -799,7 +1014,7 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
     def add(span, message):
         d.add(span, message, causes)
 
-    if spec.kind == "solid" and kind == "open":
+    if spec.kind == "solid" and kind == "open" and spec.shell is None:
         add(spec.span, f"solid '{spec.name}' needs a closed profile or one that starts and "
                        f"ends on the axis; profile '{spec.profile}' is open (use surface)")
         return None
@@ -835,6 +1050,16 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
         spec.name, spec.kind, prof, M, spec.levels, spec.poles, spec.ends, spec.limit, spec,
         tolerance if tolerance is not None else spec.tolerance,  # --tolerance overrides
     )
+    if spec.shell is not None:  # a wall (contract 7.2)
+        if spec.kind != "solid" or not spec.limit:
+            add(spec.spans["shell"], "shell makes a solid wall from the exact limit surface: use "
+                                     "it with solid and limit on")
+            return None
+        shape = ShellShape(*(getattr(shape, f) for f in (
+            "name", "kind", "profile", "segments", "levels", "poles", "ends", "limit", "spec",
+            "tolerance")), shell=spec.shell, rim=spec.rim)
+        if not _shell_ok(shape, d):  # 1-D work on the profile, before any budget is counted
+            return None
     if spec.angle is not None:  # a partial revolve (contract 7.2)
         shape = PartialShape(*(getattr(shape, f) for f in (
             "name", "kind", "profile", "segments", "levels", "poles", "ends", "limit", "spec",

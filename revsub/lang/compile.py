@@ -36,6 +36,7 @@ from .vocabulary import (
     MAX_LEVELS,
     MAX_SEGMENTS,
     OPTION_WORDS,
+    RIMS,
     UNITS,
 )
 
@@ -94,6 +95,8 @@ class ShapeSpec:
     causes: frozenset = frozenset()  # overridden params its options depend on
     tolerance: float | None = None  # instead of levels: the mesh's distance from the surface
     angle: float | None = None  # a partial revolve through this many degrees (contract 7.2)
+    shell: float | None = None  # a wall of this thickness (contract 7.2)
+    rim: str = "flat"  # the wall's free ends: "flat" or "round"
 
 
 @dataclass(frozen=True)
@@ -341,7 +344,11 @@ def check_options(prog: ast.Program, d: Diagnostics) -> None:
             if o.name in seen:
                 d.add(o.span, f"option '{o.name}' is given twice")
             seen.setdefault(o.name, o)
-            if o.word is not None:
+            if o.word is not None and o.name == "shell":
+                if o.word not in RIMS:
+                    d.add(o.value_span, f"rim must be flat or round (got '{o.word}')"
+                                        f"{suggest(o.word, RIMS)}")
+            elif o.word is not None:
                 allowed = OPTION_WORDS[o.name]
                 if o.word not in allowed:
                     d.add(
@@ -566,7 +573,8 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
 
 def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> ShapeSpec | None:
     opts = {o.name: o for o in reversed(st.options)}  # the first of a repeated one (reported)
-    spans = {o.name: o.value_span for o in st.options}
+    # a shell is located at its thickness (its value_span is its rim's word, when written)
+    spans = {o.name: o.expr.span if o.name == "shell" else o.value_span for o in st.options}
     segments, levels = 8, 4
     ok = True
     if "segments" in opts:
@@ -601,6 +609,20 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
                   env.causes_of(o.expr))
             angle = None
         ok &= angle is not None
+    shell, rim = None, RIMS[0]
+    if "shell" in opts:
+        o = opts["shell"]
+        shell = _value(o.expr, env, d)
+        if shell is not None and shell == 0:
+            d.add(o.expr.span, "a shell's thickness must not be 0", env.causes_of(o.expr))
+            shell = None
+        ok &= shell is not None
+        rim = o.word or RIMS[0]
+        ok &= rim in RIMS
+        if "angle" in opts:
+            d.add(o.span, "shell and angle together are not supported yet: make the wall of "
+                          "the whole revolve, or cut it with a shape expression")
+            ok = False
     if levels_override is not None:
         levels, tolerance = levels_override, None  # --levels asks for levels
     words = {k: opts[k].word if k in opts else OPTION_WORDS[k][0] for k in OPTION_WORDS}
@@ -621,6 +643,8 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
         causes,
         tolerance,
         angle,
+        shell,
+        rim,
     )
 
 

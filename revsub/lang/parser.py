@@ -219,6 +219,13 @@ class _Build:
     def tolerance_opt(self, c):
         return self._option(c, word=False)
 
+    def shell_opt(self, c):
+        # SHELL expr (RIM NAME)?: the thickness, and the rim's word (None: the default)
+        if len(c) == 2:
+            return self._option(c, word=False)
+        key, value, _rim, word = c
+        return ast.Option(str(key), value, str(word), _tok(word), _join(key, word))
+
     def angle_opt(self, c):
         return self._option(c, word=False)
 

@@ -20,9 +20,12 @@ FUNCTIONS = frozenset(
 STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export")
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
-CONTEXTUAL = frozenset(("tolerance", "angle", "move", "rotate", "scale", "mirror", "around"))
+CONTEXTUAL = frozenset(("tolerance", "angle", "shell", "rim",  # revolve options
+                        "move", "rotate", "scale", "mirror", "around"))  # placements (7.3)
 #: revolve options that take a number
-NUMBER_OPTIONS = ("segments", "levels", "tolerance", "angle")
+NUMBER_OPTIONS = ("segments", "levels", "tolerance", "angle", "shell")
+#: the rims of ``shell T rim WORD`` (the first is the default)
+RIMS = ("flat", "round")
 #: revolve options that take a word, with their words (the first is the default)
 OPTION_WORDS = {
     "poles": ("pi", "interpolate"),

@@ -1,0 +1,242 @@
+"""Walls (the revolve option ``shell T [rim flat|round]``, contract 7.2), in the profile plane.
+
+The unit normal of a surface of revolution over profile sample (x, z), with unit profile normal
+(n_r, n_z), is (n_r cos φ, n_r sin φ, n_z), so the offset surface p + T·n is the revolve of the
+offset profile samples (x + T n_r, z + T n_z) on the same ring: every offset vertex lies on the
+exact offset of the limit surface when the samples are exact limit points and the normals the
+limit curve's (as `revsub.kernel.revolve` gives them).
+
+At a sharp corner the two sides' offsets are joined as the exact offset of a corner is: away
+from the turn by the arc of radius |T| around the corner; on the side of the turn by cutting
+both offset sides where they meet. Each side's one-sided normal at the corner is taken from its
+chord next to the corner, which is exact for straight spans.
+
+Pure numpy: points (n, 2) float64 of (x, z), unit normals and tangents (n, 2) float64.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: the most offset segments searched on each side of a corner for the cut
+CUT_WINDOW = 512
+
+
+def _rot(v: np.ndarray) -> np.ndarray:
+    """Turned a quarter counter-clockwise in (x, z): the left of a direction of travel."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def _unrot(v: np.ndarray) -> np.ndarray:
+    """The direction of travel whose left is ``v``."""
+    return np.stack([v[..., 1], -v[..., 0]], axis=-1)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+class ShellError(ValueError):
+    """A wall that cannot be made; ``where`` (x, z) is the profile point it is about."""
+
+    def __init__(self, message: str, where):
+        super().__init__(message)
+        self.where = (float(where[0]), float(where[1]))
+
+
+def left_normals(samples: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Unit normals (n, 2) turned to the left of the direction of travel (the order of
+    ``samples``): ``normals`` or their opposite, whichever agrees with the chords."""
+    chords = np.diff(samples, axis=0)
+    mid = 0.5 * (normals[1:] + normals[:-1])
+    agree = float(np.sum(np.einsum("ij,ij->i", _rot(chords), mid)))
+    return normals if agree >= 0 else -normals
+
+
+def _cut(pts: list, tans: list, c: int, corner) -> None:
+    """Cut the offset polyline ``pts`` (with its tangents ``tans``) where its side up to index
+    ``c`` (the incoming side's last point) meets its side from ``c + 1``: the points between
+    are replaced by the meeting point, a corner of the offset (its tangent the bisector)."""
+    p = np.asarray(pts)
+    j0 = max(0, c - CUT_WINDOW)
+    k1 = min(p.shape[0] - 1, c + 1 + CUT_WINDOW)
+    A, B = p[j0:c], p[j0 + 1 : c + 1]  # incoming segments j → j + 1
+    C, D = p[c + 1 : k1], p[c + 2 : k1 + 1]  # outgoing segments k → k + 1
+    if not A.shape[0] or not C.shape[0]:
+        raise ShellError("the wall cannot be cut at this corner", corner)
+    r = (B - A)[:, None, :]
+    s = (D - C)[None, :, :]
+    q = C[None, :, :] - A[:, None, :]
+    den = r[..., 0] * s[..., 1] - r[..., 1] * s[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (q[..., 0] * s[..., 1] - q[..., 1] * s[..., 0]) / den
+        u = (q[..., 0] * r[..., 1] - q[..., 1] * r[..., 0]) / den
+    hit = (den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    if not hit.any():
+        raise ShellError("the two sides of the wall do not meet at this corner", corner)
+    jj, kk = np.nonzero(hit)
+    best = np.lexsort((kk, -jj))[0]  # the meeting nearest the corner: the last j, first k
+    j, k = int(jj[best]), int(kk[best])
+    meet = A[j] + t[j, k] * (B[j] - A[j])
+    first, last = j0 + j + 1, c + 1 + k  # points first..last become the meeting point
+    bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
+    pts[first : last + 1] = [meet]
+    tans[first : last + 1] = [bisector]
+
+
+def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: float):
+    """The offset of a sampled curve by T along its left unit normals, corners joined.
+
+    samples (n, 2), left (n, 2) unit normals to the left of travel, corners (n,) bool (sharp
+    corners, where ``left`` is the bisector, the normal of neither side), closed: periodic (it
+    must not start at a corner). arc_step: the largest angle (radians) between points of a
+    corner's arc. Returns (points (m, 2), unit tangents (m, 2) along the travel direction).
+    Raises ShellError where the sides of a corner do not meet."""
+    n = samples.shape[0]
+    pts: list = []
+    tans: list = []
+    cuts: list[tuple[int, np.ndarray]] = []
+    travel = _unrot(left)
+    for i in range(n):
+        s = samples[i]
+        if not corners[i] or (not closed and i in (0, n - 1)):
+            pts.append(s + T * left[i])
+            tans.append(travel[i])
+            continue
+        t_in = _unit(s - samples[(i - 1) % n])
+        t_out = _unit(samples[(i + 1) % n] - s)
+        l_in, l_out = _rot(t_in), _rot(t_out)
+        turn = t_in[0] * t_out[1] - t_in[1] * t_out[0]  # > 0: the curve turns left
+        if turn * T > 0:  # the wall is inside the turn: its two sides are cut where they meet
+            cuts.append((len(pts), s))
+            pts += [s + T * l_in, s + T * l_out]
+            tans += [t_in, t_out]
+            continue
+        # away from the turn: the arc of radius |T| around the corner, from side to side
+        a0 = np.arctan2(l_in[1], l_in[0])
+        da = (np.arctan2(l_out[1], l_out[0]) - a0 + np.pi) % (2 * np.pi) - np.pi
+        k = max(1, int(np.ceil(abs(da) / arc_step)))
+        for j in range(k + 1):
+            a = a0 + da * j / k
+            d = np.array([np.cos(a), np.sin(a)])
+            pts.append(s + T * d)
+            tans.append(_unit(np.sign(T) * np.sign(da) * _rot(d)))
+    for c, corner in reversed(cuts):
+        _cut(pts, tans, c, corner)
+    return _weld(np.asarray(pts), np.asarray(tans), closed)
+
+
+def _weld(p: np.ndarray, t: np.ndarray, closed: bool):
+    keep = np.ones(p.shape[0], dtype=bool)
+    keep[1:] = np.any(p[1:] != p[:-1], axis=1)
+    if closed and p.shape[0] > 1 and np.array_equal(p[0], p[-1]):
+        keep[-1] = False
+    return p[keep], t[keep]
+
+
+def _half_circle(a: np.ndarray, b: np.ndarray, bulge: np.ndarray, arc_step: float):
+    """The interior points and unit tangents of the half circle with diameter a → b that bulges
+    along the unit vector ``bulge`` (perpendicular to b − a), traversed from a to b."""
+    c = 0.5 * (a + b)
+    rad = 0.5 * float(np.linalg.norm(b - a))
+    u = (a - c) / rad
+    k = max(2, int(np.ceil(np.pi / arc_step)))
+    th = np.pi * np.arange(1, k) / k
+    pts = c + rad * (np.cos(th)[:, None] * u + np.sin(th)[:, None] * bulge)
+    tan = -np.sin(th)[:, None] * u + np.cos(th)[:, None] * bulge
+    return pts, tan
+
+
+def _rotate_start(samples, normals, corners):
+    """A closed curve turned to start at a sample that is no corner (offset_curve's rule)."""
+    free = np.flatnonzero(~corners)
+    if not free.size:
+        raise ShellError("a closed profile made only of corners cannot be offset", samples[0])
+    k = int(free[0])
+    return np.roll(samples, -k, axis=0), np.roll(normals, -k, axis=0), np.roll(corners, -k)
+
+
+def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
+                  arc_step: float):
+    """The profile samples of a wall of thickness T, to be revolved on the surface's ring.
+
+    samples (n, 2) float64 the welded limit profile samples, normals (n, 2) their unit normals
+    (outward, as `revsub.kernel.RevolvedMesh.profile_normals`), corners (n,) bool the sharp
+    corners; kind "open" | "axis" | "closed"; rim "flat" | "round".
+
+    - open: one closed wall: the profile read from its end on the axis (else from its first
+      point), offset by T to the left of travel (a negative T: to the right), the two joined at
+      each free end by a straight span (flat) or the half circle of diameter |T| (round).
+      Returns [(points, tangents, closed, first_pole, last_pole)] with one item;
+    - axis or closed: the inner wall of a hollow solid, offset inward by T > 0: one item (the
+      cavity's profile, to be revolved and turned inside out by the caller).
+    """
+    samples = np.asarray(samples, dtype=np.float64)
+    normals = np.asarray(normals, dtype=np.float64)
+    corners = np.asarray(corners, dtype=bool)
+    if kind in ("axis", "closed"):
+        if not T > 0:
+            raise ShellError("the wall of a solid is offset inward: its thickness must be "
+                             "positive", samples[0])
+        closed = kind == "closed"
+        if closed:
+            samples, normals, corners = _rotate_start(samples, normals, corners)
+        left = left_normals(samples, normals)
+        inward = -T if np.array_equal(left, normals) else T
+        pts, tan = offset_curve(samples, left, corners, inward, closed=closed,
+                                arc_step=arc_step)
+        if kind == "axis":
+            pts[0, 0] = pts[-1, 0] = 0.0  # a pole's normal is the axis: its offset stays on it
+        return [(pts, tan, closed, kind == "axis", kind == "axis")]
+    if samples[-1, 0] == 0.0 and samples[0, 0] != 0.0:  # read from the end on the axis
+        samples, normals, corners = samples[::-1], normals[::-1], corners[::-1]
+    pole = samples[0, 0] == 0.0
+    left = left_normals(samples, normals)
+    travel = _unrot(left)
+    off, off_t = offset_curve(samples, left, corners, T, closed=False, arc_step=arc_step)
+    if pole:
+        off[0, 0] = 0.0
+    parts_p, parts_t = [samples], [travel]
+    if rim == "round":  # from the surface's end to the offset's, bulging beyond the end
+        p, t = _half_circle(samples[-1], off[-1], travel[-1], arc_step)
+        parts_p.append(p)
+        parts_t.append(t)
+    parts_p.append(off[::-1])
+    parts_t.append(-off_t[::-1])
+    if not pole and rim == "round":
+        p, t = _half_circle(off[0], samples[0], -travel[0], arc_step)
+        parts_p.append(p)
+        parts_t.append(t)
+    pts, tan = _weld(np.concatenate(parts_p), np.concatenate(parts_t), not pole)
+    return [(pts, tan, not pole, bool(pole), bool(pole))]
+
+
+def curvature_problem(dense, corners, T: float, *, kind: str):
+    """Where a wall of thickness T folds: the first of the dense limit samples (n, 2) (corners
+    (n,) bool excluded) at which T is at least the radius of curvature on the offset side, of
+    the profile (κ1, from three consecutive samples) or of the revolution (the offset reaches
+    the axis: x + T·n_r ≤ 0). ``T`` signed as the offset along the left of travel (the order of
+    ``dense``). Returns None or (where (2,), radius of curvature, "profile" | "revolution")."""
+    a, b, c = dense[:-2], dense[1:-1], dense[2:]
+    if kind == "closed":
+        a, b, c = np.roll(dense, 1, axis=0), dense, np.roll(dense, -1, axis=0)
+        mid = corners
+    else:
+        mid = corners[1:-1]
+    ab, bc, ac = b - a, c - b, c - a
+    cross = ab[:, 0] * bc[:, 1] - ab[:, 1] * bc[:, 0]
+    norm = np.linalg.norm(ab, axis=1) * np.linalg.norm(bc, axis=1) * np.linalg.norm(ac, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.where(norm > 0, 2.0 * cross / norm, 0.0)  # > 0: turning left
+    bad = (T * kappa >= 1.0) & ~mid
+    left = _rot(_unit(ac))
+    x_off = b[:, 0] + T * left[:, 0]
+    axis_bad = (b[:, 0] > 0) & (x_off <= 0) & ~mid
+    first = None
+    for mask, what in ((bad, "profile"), (axis_bad, "revolution")):
+        idx = np.flatnonzero(mask)
+        if idx.size and (first is None or idx[0] < first[0]):
+            i = int(idx[0])
+            radius = 1.0 / abs(kappa[i]) if what == "profile" else float(b[i, 0] / abs(left[i, 0]))
+            first = (i, b[i], radius, what)
+    return None if first is None else first[1:]
