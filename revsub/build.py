@@ -266,6 +266,7 @@ class Run:
             from .export.brep import VOLUME_TOLERANCE, occ_composite, occ_shape
 
             shape = self.model.shapes[name]
+            self._no_shell_brep(shape)
             self.model.check_limit(name)
             if isinstance(shape, Composite):  # the same expression on the smooth B-reps
                 self._breps[key] = occ_composite(
@@ -275,6 +276,20 @@ class Run:
             tolerance = None if fewest_faces else VOLUME_TOLERANCE
             self._breps[key] = occ_shape(shape, volume_tolerance=tolerance)
         return self._breps[key]
+
+    def _no_shell_brep(self, shape) -> None:
+        """A smooth B-rep of a wall (``shell``) is not made yet: the offset of the fitted
+        B-spline profile would not keep the 1e-12 the meshes keep. Refused at the thickness."""
+        from .model import ShellShape
+
+        parts = shape.revolved.values() if isinstance(shape, Composite) else (shape,)
+        for s in parts:
+            if isinstance(s, ShellShape):
+                src = self.model.description.source
+                raise RsubError([Diagnostic(
+                    f"STEP of a wall (shell) is not available yet ('{s.name}'): export a mesh "
+                    "format (.stl, .obj, .ply, .3mf, .glb) for it", src,
+                    s.spec.spans.get("shell", s.spec.span))])
 
     # -- writing --------------------------------------------------------------------------
 

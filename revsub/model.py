@@ -414,10 +414,11 @@ def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
         if dense[-1, 0] == 0.0 and dense[0, 0] != 0.0:
             dense, mask = dense[::-1], mask[::-1]
         signed = T
-    else:  # inward: the left of travel when the profile (closed along the axis) runs clockwise
+    else:  # inward: the left of travel when the profile (closed along the axis) runs
+        # counter-clockwise, its inside on the left
         x, z = dense[:, 0], dense[:, 1]
         area = float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))
-        signed = -T if area > 0 else T
+        signed = T if area > 0 else -T
     problem = curvature_problem(dense, mask, signed, kind=prof.kind)
     if problem is not None:
         where, radius, what = problem

@@ -228,10 +228,11 @@ def curvature_problem(dense, corners, T: float, *, kind: str):
     norm = np.linalg.norm(ab, axis=1) * np.linalg.norm(bc, axis=1) * np.linalg.norm(ac, axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         kappa = np.where(norm > 0, 2.0 * cross / norm, 0.0)  # > 0: turning left
-    bad = (T * kappa >= 1.0) & ~mid
+    slack = 1e-9  # a thickness equal to a radius (to rounding) folds the wall into a point
+    bad = (T * kappa >= 1.0 - slack) & ~mid
     left = _rot(_unit(ac))
     x_off = b[:, 0] + T * left[:, 0]
-    axis_bad = (b[:, 0] > 0) & (x_off <= 0) & ~mid
+    axis_bad = (b[:, 0] > 0) & (x_off <= slack * b[:, 0]) & ~mid
     first = None
     for mask, what in ((bad, "profile"), (axis_bad, "revolution")):
         idx = np.flatnonzero(mask)

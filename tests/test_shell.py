@@ -1,0 +1,159 @@
+"""Walls, the revolve option ``shell T [rim flat|round]`` (contract 7.2): offset vertices on
+the exact offset surface, hollow solids with their cavities, rims, volumes against formulas
+(Pappus for the cross-sections), and a thickness too large for the curvature refused where it
+folds."""
+
+import math
+
+import numpy as np
+import pytest
+from test_cli import run as run_cli
+
+from revsub.build import Run, load
+from revsub.lang.source import Source
+from revsub.solid import bodies
+
+MODELS = """
+profile ball { circle center (0, 0) radius 10 points 8 }
+profile ring closed { circle center (20, 0) radius 5 points 8 }
+profile cup { (0, 0) sharp (10, 0) sharp (10, 12) sharp }
+profile cone { (8, 0) (12, 10) }
+solid hollow = revolve ball shell 1.5 tolerance 0.001
+solid tube = revolve ring shell 2 levels 4
+solid mug = revolve cup shell 1 tolerance 0.001
+solid mugr = revolve cup shell 1 rim round levels 4
+solid shade = revolve cone shell 0.5 levels 4
+solid shader = revolve cone shell 0.5 rim round levels 4
+solid outside = revolve cone shell -0.5 levels 4
+"""
+
+
+@pytest.fixture(scope="module")
+def run():
+    return Run(load(Source("m.rsub", MODELS)), manifold=True)
+
+
+def split_by_radius(v, r_outer, r_inner):
+    d = np.linalg.norm(v, axis=1)
+    return np.abs(d - r_outer), np.abs(d - r_inner)
+
+
+def test_a_hollow_ball_has_its_cavity_on_the_exact_inner_sphere(run):
+    r = run.result("hollow")
+    v = r.mesh.vertices
+    outer, inner = split_by_radius(v, 10, 8.5)
+    assert np.all(np.minimum(outer, inner) <= 1e-12 * 10)
+    assert (inner <= 1e-12 * 10).sum() == (outer <= 1e-12 * 10).sum()  # the same samples
+    exact = 4 / 3 * math.pi * (10**3 - 8.5**3)
+    assert abs(r.report.volume - exact) <= r.report.area * 0.001
+    assert run.model.shapes["hollow"].limit_measures[0] == pytest.approx(exact, rel=1e-9)
+    assert r.report.watertight and r.report.genus == -1 and bodies(r.mesh) == 1
+    # the cavity's normals point into it (out of the material)
+    cav = inner <= 1e-12 * 10
+    n = r.normals[cav]
+    assert np.all(np.einsum("ij,ij->i", n, v[cav]) < 0)
+
+
+def test_a_hollow_torus(run):
+    r = run.result("tube")
+    v = r.mesh.vertices
+    d = np.hypot(np.hypot(v[:, 0], v[:, 1]) - 20, v[:, 2])
+    assert np.all(np.minimum(np.abs(d - 5), np.abs(d - 3)) <= 1e-12 * 25)
+    exact = 2 * math.pi**2 * 20 * (5**2 - 3**2)
+    assert run.model.shapes["tube"].limit_measures[0] == pytest.approx(exact, rel=1e-9)
+    assert r.report.watertight and r.report.genus == 1 and bodies(r.mesh) == 1
+
+
+def test_a_flat_bottomed_cup(run):
+    # read from its end on the axis: along the bottom, up the side; the wall to the left
+    # (inside): π (R² H − (R − T)² (H − T))
+    exact = math.pi * (10**2 * 12 - 9**2 * 11)
+    shape = run.model.shapes["mug"]
+    assert shape.limit_measures[0] == pytest.approx(exact, rel=1e-9)
+    r = run.result("mug")
+    assert abs(r.report.volume - exact) <= r.report.area * 0.001
+    assert r.report.watertight and r.report.genus == 0
+    v = r.mesh.vertices
+    rad = np.hypot(v[:, 0], v[:, 1])
+    side = (v[:, 2] > 1.01) & (v[:, 2] < 11.99)
+    # the side's vertices on the exact cylinders r = 10 and r = 9
+    assert np.all(np.minimum(np.abs(rad[side] - 10), np.abs(rad[side] - 9)) <= 1e-12 * 15)
+    # the inside corner is cut where the two inner walls meet: (9, 1)
+    assert np.any((np.abs(rad - 9) <= 1e-12) & (np.abs(v[:, 2] - 1) <= 1e-12))
+
+
+def test_a_round_rim_adds_a_half_disc(run):
+    # Pappus: the half disc of diameter T on top of the wall, centred at x = 9.5, z = 12
+    flat = run.model.shapes["mug"].limit_measures[0]
+    rim = math.pi / 8 * 2 * math.pi * 9.5  # (π T²/8) · 2π x̄ (its centroid at x = 9.5)
+    assert run.model.shapes["mugr"].limit_measures[0] == pytest.approx(flat + rim, rel=1e-9)
+    z = run.result("mugr").mesh.vertices[:, 2]
+    assert z.max() == pytest.approx(12.5, abs=1e-3)
+
+
+def wall_volume(T: float, round_rims: bool) -> float:
+    """The frustum wall of the cone profile (8, 0) → (12, 10) offset by T to the left."""
+    s0, s1 = np.array([8.0, 0.0]), np.array([12.0, 10.0])
+    t = (s1 - s0) / np.linalg.norm(s1 - s0)
+    left = np.array([-t[1], t[0]])
+    o0, o1 = s0 + T * left, s1 + T * left
+    quad = np.array([s0, s1, o1, o0])
+    x, z = quad[:, 0], quad[:, 1]
+    cross = x * np.roll(z, -1) - np.roll(x, -1) * z
+    area = 0.5 * cross.sum()
+    cx = ((x + np.roll(x, -1)) * cross).sum() / (6 * area)
+    volume = 2 * math.pi * cx * abs(area)
+    if round_rims:
+        for c, out in ((0.5 * (s1 + o1), t), (0.5 * (s0 + o0), -t)):
+            centroid = c + 2 * abs(T) / (3 * math.pi) * out  # a half disc of radius |T|/2
+            volume += 2 * math.pi * centroid[0] * math.pi * T * T / 8
+    return volume
+
+
+@pytest.mark.parametrize("name, T, rims", [("shade", 0.5, False), ("shader", 0.5, True),
+                                           ("outside", -0.5, False)])
+def test_an_open_wall_by_pappus(run, name, T, rims):
+    shape = run.model.shapes[name]
+    assert shape.limit_measures[0] == pytest.approx(wall_volume(T, rims), rel=1e-9)
+    r = run.result(name)
+    assert r.report.watertight and r.report.genus == 1 and bodies(r.mesh) == 1
+    assert r.report.volume == pytest.approx(wall_volume(T, rims), rel=2e-2)
+
+
+def test_offset_vertices_lie_on_the_exact_offset_of_a_free_curve():
+    text = """
+profile vase { (0, 0) (8, 0) (12, 6) (5, 14) (7, 20) }
+solid v = revolve vase shell 0.4 levels 4
+"""
+    m = load(Source("m.rsub", text))
+    shape = m.shapes["v"]
+    base = shape.whole.mesh()
+    s, n = base.profile, base.profile_normals
+    pts, _, _, _, _ = shape._items[0]
+    # every offset sample is a limit point moved by T along its unit normal
+    off = pts[s.shape[0] :][::-1]
+    moved = s + 0.4 * n * np.sign(np.sum((off - s) * n))
+    assert np.abs(off - moved).max() <= 1e-12 * 20
+    assert np.abs(np.linalg.norm(off - s, axis=1) - 0.4).max() <= 1e-12 * 20
+
+
+def check(tmp_path, text: str):
+    p = tmp_path / "m.rsub"
+    p.write_text(text)
+    return run_cli("check", str(p))
+
+
+def test_too_thick_for_the_curvature_is_named(tmp_path):
+    status, _, err = check(tmp_path, "profile ball { circle center (0, 0) radius 10 points 8 }\n"
+                                     "solid s = revolve ball shell 10\n")
+    assert status == 2
+    assert "m.rsub:2:30: error: shell 10 is too thick" in err
+    assert "on the offset side is 10" in err
+
+
+def test_step_of_a_wall_is_refused_at_the_thickness(tmp_path):
+    p = tmp_path / "m.rsub"
+    p.write_text(MODELS + 'export mug "mug.step"\n')
+    status, _, err = run_cli("build", str(p))
+    assert status == 2 and "STEP of a wall (shell) is not available yet" in err
+    assert not (tmp_path / "mug.step").exists()
