@@ -20,7 +20,7 @@ import platform
 import time
 
 from revsub import solid as S
-from revsub.build import Run, load
+from revsub.build import Options, Run, load
 from revsub.lang.source import Source
 
 MODEL = """
@@ -35,7 +35,8 @@ solid both = a + b rotate (20, 30, 0) move (12, 0, 0)
 def row(tol: float, name: str, repeat: int):
     best = None
     for _ in range(repeat):
-        run = Run(load(Source("b.rsub", MODEL.replace("TOL", repr(tol)))))
+        o = Options(max_triangles=50_000_000)
+        run = Run(load(Source("b.rsub", MODEL.replace("TOL", repr(tol))), o), o)
         c0, t0 = time.process_time(), time.perf_counter()
         ra, rb = run.result("a"), run.result("b")
         c1, t1 = time.process_time(), time.perf_counter()
@@ -62,7 +63,8 @@ def main() -> None:
     print(f"{'op':<6} {'input tris':>11} {'output':>10} {'meshes s':>14} {'boolean s':>14} "
           f"{'construct s':>12} {'us/tri':>7}")
     for tol in (0.01, 0.003, 0.001, 0.0003, 0.00012):
-        m = load(Source("b.rsub", MODEL.replace("TOL", repr(tol))))
+        m = load(Source("b.rsub", MODEL.replace("TOL", repr(tol))),
+                 Options(max_triangles=50_000_000))
         if m.shapes["a"].size[1] + m.shapes["b"].size[1] > args.max:
             return
         for name in ("cut", "both"):
