@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from .errors import EnvironmentFailure, InternalError, MissingDependency, UsageError
 from .lang.source import Diagnostic, RsubError, Source
 from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
-from .model import Composite, ExportTarget, Leaf, Model, Shape
+from .model import Composite, ExportTarget, Leaf, Model, Shape, post_order
 
 
 @dataclass(frozen=True)
@@ -210,16 +210,15 @@ class Run:
             mesh, normals = placed(shape.tree)
             genus = None
         else:
-            def evaluate(node):
-                if isinstance(node, Leaf):
-                    return solid_of(*placed(node))
-                out = boolean([evaluate(p) for p in node.parts], node.op)
+            def combine(node, parts):
+                out = boolean(parts, node.op)
                 if is_empty(out):
                     self._empty(node)
                 return out
 
             try:
-                mesh, normals, genus = mesh_of(evaluate(shape.tree))
+                result = post_order(shape.tree, lambda leaf: solid_of(*placed(leaf)), combine)
+                mesh, normals, genus = mesh_of(result)
             except InvalidMesh as exc:
                 raise InternalError(f"solid {shape.name}: {exc}") from None
         src = self.model.description.source
@@ -253,8 +252,9 @@ class Run:
         if node.op == "intersection":
             msg = f"the intersection of {' and '.join(names)} is empty: they do not overlap"
         else:
-            msg = (f"the difference {names[0]} - {names[1]} is empty: {names[1]} covers all "
-                   f"of {names[0]}")
+            taken = " and ".join(names[1:])
+            msg = (f"the difference {' - '.join(names)} is empty: {taken} "
+                   f"cover{'s' if len(names) == 2 else ''} all of {names[0]}")
         raise RsubError([Diagnostic(msg, src, node.span)])
 
     def brep(self, name: str, *, fewest_faces: bool = False):
@@ -271,7 +271,7 @@ class Run:
             if isinstance(shape, Composite):  # the same expression on the smooth B-reps
                 self._breps[key] = occ_composite(
                     shape, lambda leaf: self.brep(leaf.shape.name, fewest_faces=fewest_faces),
-                    self._empty)
+                    self._empty, post_order)
                 return self._breps[key]
             tolerance = None if fewest_faces else VOLUME_TOLERANCE
             self._breps[key] = occ_shape(shape, volume_tolerance=tolerance)

@@ -586,10 +586,27 @@ def _count(e, shapes) -> tuple[int, int, int, int]:
             sum(p[2] for p in parts), sum(p[3] for p in parts))
 
 
+def post_order(node, leaf, boolean):
+    """Fold a tree of Leaf and Boolean nodes bottom-up without recursion (an expression may
+    chain thousands of operators): ``leaf(Leaf)`` and ``boolean(Boolean, results of its
+    parts)``."""
+    done: dict[int, object] = {}
+    stack = [(node, False)]
+    while stack:
+        n, ready = stack.pop()
+        if isinstance(n, Leaf):
+            done[id(n)] = leaf(n)
+        elif ready:
+            done[id(n)] = boolean(n, [done[id(p)] for p in n.parts])
+        elif id(n) not in done:
+            stack.append((n, True))
+            stack.extend((p, False) for p in reversed(n.parts))
+    return done[id(node)]
+
+
 def _moved(node, m: np.ndarray):
-    if isinstance(node, Leaf):
-        return Leaf(node.shape, m @ node.matrix, node.span)
-    return Boolean(node.op, tuple(_moved(p, m) for p in node.parts), node.span, node.texts)
+    return post_order(node, lambda leaf: Leaf(leaf.shape, m @ leaf.matrix, leaf.span),
+                      lambda b, parts: Boolean(b.op, tuple(parts), b.span, b.texts))
 
 
 def _text(source: Source, span: Span) -> str:
@@ -608,28 +625,38 @@ def _tree(e, m: np.ndarray, shapes, source: Source):
         return _placed(e.operand, e.placements, m, shapes, source)
     acc = _tree(e.first, m, shapes, source)
     acc_span = e.first.span
+    chained = False  # acc is this chain's own boolean: a run of one operator stays one node
     for op, sp, x in e.rest:
-        texts = (_text(source, acc_span), _text(source, x.span))
-        acc = Boolean(_OPS[op], (acc, _tree(x, m, shapes, source)), sp, texts)
+        part = _tree(x, m, shapes, source)
+        if chained and acc.op == _OPS[op]:  # a - b - c = a - (b + c): one n-ary boolean
+            acc = Boolean(acc.op, (*acc.parts, part), acc.span, (*acc.texts,
+                                                                 _text(source, x.span)))
+        else:
+            texts = (_text(source, acc_span), _text(source, x.span))
+            acc = Boolean(_OPS[op], (acc, part), sp, texts)
+        chained = True
         acc_span = acc_span.join(x.span)
     return acc
 
 
 def _placed(operand, placements, m: np.ndarray, shapes, source: Source):
-    """``operand p1 … pn`` under ``m``: the last placement is applied last (outermost)."""
-    if not placements:
-        return _tree(operand, m, shapes, source)
-    *first, last = placements
-    if last.kind != "around":
-        return _placed(operand, first, m @ placement_matrix(last.kind, last.values), shapes,
-                       source)
-    n = int(last.values[0])
-    copies = tuple(_placed(operand, first, m @ _rotation(2, 360.0 * k / n), shapes, source)
-                   for k in range(n))
-    if n == 1:
-        return copies[0]
+    """``operand p1 … pn`` under ``m``, left to right (p1 first, ``m`` last), in one pass: the
+    maps between two ``around``s are multiplied into one."""
+    tree = _tree(operand, np.eye(4), shapes, source)
     what = _text(source, operand.span)
-    return Boolean("union", copies, last.span, tuple(f"{what} (copy {k + 1})" for k in range(n)))
+    acc = np.eye(4)
+    for p in placements:
+        if p.kind != "around":
+            acc = placement_matrix(p.kind, p.values) @ acc
+            continue
+        n = int(p.values[0])
+        tree = _moved(tree, acc)
+        acc = np.eye(4)
+        if n > 1:
+            copies = tuple(_moved(tree, _rotation(2, 360.0 * k / n)) for k in range(n))
+            tree = Boolean("union", copies, p.span,
+                           tuple(f"{what} (copy {k + 1})" for k in range(n)))
+    return _moved(tree, m @ acc)
 
 
 def _composite(spec: CompositeSpec, shapes: dict, source: Source) -> Composite | None:
@@ -1145,6 +1172,7 @@ def _composites(desc: Description, shapes: dict, d: Diagnostics, budget: int) ->
                              "or segments of its shapes, fewer copies, or raise "
                              "--max-triangles)", spec.causes)
             continue
+        c.tree  # noqa: B018 (built in file order, so a composite's parts' trees are ready)
         shapes[name] = c
     order = {n: i for i, n in enumerate(desc.declared)}
     ordered = sorted(shapes.items(), key=lambda kv: order.get(kv[0], len(order)))

@@ -18,7 +18,7 @@ import pytest
 from test_cli import run as run_cli
 
 from revsub import solid as S
-from revsub.build import Run, load
+from revsub.build import Options, Run, load
 from revsub.lang.parser import parse, parse_lark
 from revsub.lang.source import Source
 
@@ -285,3 +285,28 @@ surface t = s move (0, 0, 10) rotate (0, 0, 45)
     assert r.mesh.vertices[:, 2].min() == pytest.approx(10.0, abs=0.2)
     assert not r.report.watertight
 
+
+
+def test_long_chains_need_no_recursion():
+    # thousands of alternating operators, placements and composites of composites: the trees
+    # are built and walked without recursion (Python's limit is 1,000 frames)
+    ops = " ".join(f"{'+-'[k % 2]} b move ({k % 7}, 0, 0)" for k in range(3000))
+    chain = "\n".join(f"solid c{k + 1} = c{k} move (0, 0, 1)" for k in range(1500))
+    text = (SPHERES.replace("tolerance 0.001", "levels 0")
+            + f"solid x = a {ops}\nsolid p = a" + " move (0, 0, 0.001)" * 3000
+            + "\nsolid c0 = a\n" + chain + "\n")
+    m = load(Source("m.rsub", text), Options(max_triangles=10**9))
+    x = m.shapes["x"].tree
+    assert x.op == "difference" or x.op == "union"
+    assert len(m.shapes["x"].leaves) == 3001
+    assert m.shapes["p"].tree.matrix[2, 3] == pytest.approx(3.0)
+    assert m.shapes["c1500"].tree.matrix[2, 3] == pytest.approx(1500.0)
+    r = Run(m).result("c1500")
+    assert np.abs(np.linalg.norm(r.mesh.vertices - [0, 0, 1500], axis=1) - 10).max() < 1e-9
+
+
+def test_a_run_of_one_operator_is_one_boolean():
+    m = model(SPHERES + "solid d = a - b move (8, 0, 0) - b move (-8, 0, 0) + b\n")
+    tree = m.shapes["d"].tree
+    assert tree.op == "union" and tree.parts[0].op == "difference"
+    assert len(tree.parts[0].parts) == 3

@@ -461,11 +461,12 @@ def _count_of(s, kind) -> int:
     return n
 
 
-def occ_composite(shape, leaf_brep, on_empty):
+def occ_composite(shape, leaf_brep, on_empty, fold):
     """(TopoDS_Shape, info) of a `revsub.model.Composite`: each leaf's B-rep
     (``leaf_brep(leaf)`` → (TopoDS_Shape, info)) placed (`_placed_occ`), then
     BRepAlgoAPI_Fuse / Cut / Common left to right; ``on_empty(node)`` raises for a boolean
-    whose result has no solid. Validated by BRepCheck_Analyzer. info: "method" "boolean",
+    whose result has no solid; ``fold(tree, leaf, boolean)`` walks the tree bottom-up
+    (`revsub.model.post_order`). Validated by BRepCheck_Analyzer. info: "method" "boolean",
     "max_deviation" (the largest of the leaves'), "size" (the largest leaf's), "faces",
     "bodies" (solids), "volume_error" (the largest of the leaves')."""
     try:
@@ -485,14 +486,15 @@ def occ_composite(shape, leaf_brep, on_empty):
     ops = {"union": BRepAlgoAPI_Fuse, "difference": BRepAlgoAPI_Cut,
            "intersection": BRepAlgoAPI_Common}
 
-    def evaluate(node):
-        if hasattr(node, "matrix"):  # a revsub.model.Leaf
-            occ, info = leaf_brep(node)
-            infos.append(info)
-            return _placed_occ(occ, node.matrix)
-        acc = evaluate(node.parts[0])
-        for part in node.parts[1:]:
-            mk = ops[node.op](acc, evaluate(part))
+    def leaf(node):
+        occ, info = leaf_brep(node)
+        infos.append(info)
+        return _placed_occ(occ, node.matrix)
+
+    def combine(node, parts):
+        acc = parts[0]
+        for part in parts[1:]:
+            mk = ops[node.op](acc, part)
             mk.Build()
             if not mk.IsDone():
                 raise BrepError(f"OpenCASCADE could not compute the {node.op} at line "
@@ -504,7 +506,7 @@ def occ_composite(shape, leaf_brep, on_empty):
         return acc
 
     try:
-        result = evaluate(shape.tree)
+        result = fold(shape.tree, leaf, combine)
     except Standard_Failure as exc:
         raise occ_failure(exc, f"the booleans of '{shape.name}'") from exc
     if shape.kind == "solid" and not BRepCheck_Analyzer(result).IsValid():
