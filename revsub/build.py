@@ -193,7 +193,7 @@ class Run:
         from .solid import (
             InvalidMesh,
             boolean,
-            check_result,
+            check_report,
             is_empty,
             measure,
             mesh_of,
@@ -222,7 +222,8 @@ class Run:
             except InvalidMesh as exc:
                 raise InternalError(f"solid {shape.name}: {exc}") from None
         src = self.model.description.source
-        zero = measure(mesh).zero_area
+        measured = measure(mesh)
+        zero = measured.zero_area
         if zero:  # coincident or touching surfaces: manifold3d keeps collinear slivers there
             raise RsubError([Diagnostic(
                 f"the booleans of {shape.kind} '{shape.name}' leave {zero:,} degenerate "
@@ -230,7 +231,7 @@ class Run:
                 "copies of a shape that is symmetric about z, turned by around): move the "
                 "shapes so that their surfaces cross or stay apart", src, shape.spec.span)])
         try:
-            report = check_result(mesh, solid=shape.kind == "solid", genus=genus, size=None)
+            report = check_report(measured, solid=shape.kind == "solid", genus=genus, size=None)
             if self.manifold and shape.kind == "solid":
                 to_manifold(mesh, genus=genus)
         except InvalidMesh as exc:

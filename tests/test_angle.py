@@ -111,3 +111,13 @@ def test_step_of_a_partial_revolve():
                         ("slice", math.pi * 100 * 12 * 0.75)]:
         occ, _ = run.brep(name)
         assert _volume(occ) == pytest.approx(exact, rel=1e-7), name
+
+
+def test_angle_parses_alike_on_both_paths_and_stays_a_name_elsewhere():
+    from revsub.lang.parser import parse, parse_fast, parse_lark
+
+    text = "param angle = 30\n" + MODELS.replace("angle 90 levels 4", "angle angle levels 4")
+    src = Source("m.rsub", text)
+    assert parse_fast(src) == parse_lark(src) == parse(src)
+    shape = load(src).shapes["quarter"]
+    assert shape.angle == 30.0

@@ -157,3 +157,13 @@ def test_step_of_a_wall_is_refused_at_the_thickness(tmp_path):
     status, _, err = run_cli("build", str(p))
     assert status == 2 and "STEP of a wall (shell) is not available yet" in err
     assert not (tmp_path / "mug.step").exists()
+
+
+def test_shell_parses_alike_and_its_words_stay_names():
+    from revsub.lang.parser import parse, parse_lark
+
+    text = "param shell = 1\nparam rim = 2\nparam flat = 3\n" + MODELS.replace(
+        "shell 1 rim round", "shell shell rim round")
+    src = Source("m.rsub", text)
+    assert parse(src) == parse_lark(src)
+    assert load(src).shapes["mugr"].rim == "round"

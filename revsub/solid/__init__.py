@@ -174,7 +174,12 @@ def check_result(mesh: TriMesh, *, solid: bool, genus: int | None,
     from topology before any geometry (None: a boolean's result, which is not predicted).
     Returns the MeshReport.
     """
-    rep = measure(mesh)
+    return check_report(measure(mesh), solid=solid, genus=genus, size=size)
+
+
+def check_report(rep: MeshReport, *, solid: bool, genus: int | None,
+                 size: tuple[int, int] | None) -> MeshReport:
+    """`check_result` on a MeshReport already measured. Raises InvalidMesh."""
     problems = []
     if size is not None and (rep.vertices, rep.triangles) != tuple(size):
         problems.append(f"{rep.vertices} vertices and {rep.triangles} triangles, predicted "
