@@ -51,3 +51,13 @@ def test_placed_b_reps_and_a_compound_of_two(tmp_path):
     assert step_stats(back)["solids"] == 3
     assert _volume(back) == pytest.approx(math.pi * 16**3 / 6 + 2 * 4 / 3 * math.pi * 125,
                                           rel=1e-7)
+
+
+def test_the_build123d_plugin_takes_a_shape_expression(tmp_path):
+    need("build123d")
+    from revsub.build123d import RevsubPart
+
+    p = tmp_path / "m.rsub"
+    p.write_text(NAPKIN)
+    part = RevsubPart(str(p), solid="napkin")
+    assert part.volume == pytest.approx(math.pi * 16**3 / 6, rel=1e-7)
