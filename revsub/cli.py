@@ -434,7 +434,8 @@ def _cmd_render(args) -> int:
     result = Run(model, options).result(shape.name)
     try:
         render(shape, args.output, view=args.view, size=size, cage=args.cage,
-               mesh=result.revolved if result.revolved is not None else result.mesh)
+               mesh=result.mesh if result.revolved is None or getattr(result.revolved, "caps", ())
+               else result.revolved)
     except OSError as exc:
         raise UsageError(f"cannot write {args.output}: {exc.strerror or exc}") from None
     print(f"wrote {_shown(args.output)} ({shape.kind} {shape.name}, {args.view} view)")

@@ -230,7 +230,9 @@ class PartialShape(Shape):
 
         M, k = self.arc_segments
         ring = arc_ring(self.angle, M, k)
-        return partial_revolve(self.whole.mesh(), ring, solid=self.kind == "solid")
+        pos = None if self.limit else arc_ring(self.angle, M, k, limit=False)
+        return partial_revolve(self.whole.mesh(), ring, solid=self.kind == "solid",
+                               pos_ring=pos)
 
 
 # -- walls (the revolve option shell, contract 7.2) --------------------------------------------

@@ -121,3 +121,23 @@ def test_angle_parses_alike_on_both_paths_and_stays_a_name_elsewhere():
     assert parse_fast(src) == parse_lark(src) == parse(src)
     shape = load(src).shapes["quarter"]
     assert shape.angle == 30.0
+
+
+def test_limit_off_keeps_the_control_mesh_and_closes_it():
+    m = load(Source("m.rsub", "profile ring closed { circle center (20, 0) radius 5 points 8 }\n"
+                              "solid q = revolve ring angle 90 levels 2 limit off\n"))
+    r = Run(m, manifold=True).result("q")
+    assert r.report.watertight and r.report.genus == 0
+    # control points lie outside the exact torus, at the cage's distance
+    v = r.mesh.vertices
+    d = np.hypot(np.hypot(v[:, 0], v[:, 1]) - 20, v[:, 2])
+    assert d.max() > 5 + 1e-3
+
+
+def test_render_draws_the_caps(tmp_path):
+    p = tmp_path / "m.rsub"
+    p.write_text(MODELS)
+    from test_cli import run as run_cli
+
+    status, _, err = run_cli("render", str(p), "--solid", "slice", "-o", str(tmp_path / "s.png"))
+    assert status == 0, err

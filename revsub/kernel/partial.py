@@ -21,15 +21,16 @@ from functools import cached_property
 
 import numpy as np
 
-from .curve import limit_curve, subdivide_curve
+from .curve import curve_vertices, limit_curve, subdivide_curve
 
 
-def arc_ring(angle: float, segments: int, levels: int) -> np.ndarray:
+def arc_ring(angle: float, segments: int, levels: int, *, limit: bool = True) -> np.ndarray:
     """The limit points (R + 1, 2) float64 (cos φ, sin φ) of the arc from 0 to ``angle``
     degrees (0 < angle < 360), R = segments·2^levels: the extended regular polygon subdivided
     with tension cos δ and the extending end rule, then projected onto its limit. Every point is
     on the unit circle to rounding; the two ends are set to the arc's end points exactly as
-    rounding allows ((1, 0) and (cos A, sin A))."""
+    rounding allows ((1, 0) and (cos A, sin A)). ``limit=False``: the level-``levels`` control
+    points instead (for ``limit off``), the extension's ends dropped."""
     if not 0 < angle < 360:
         raise ValueError(f"the angle must lie between 0 and 360 degrees, got {angle}")
     M = int(segments)
@@ -41,6 +42,8 @@ def arc_ring(angle: float, segments: int, levels: int) -> np.ndarray:
     poly = c * np.stack([np.cos(j * delta), np.sin(j * delta)], axis=1)
     pK, tK = subdivide_curve(poly, np.full(M + 2, np.cos(delta)), levels, closed=False,
                              ends="extend")
+    if not limit:
+        return curve_vertices(pK, tK, closed=False, ends="extend")[0]
     ring, _ = limit_curve(pK, tK, closed=False, ends="extend")
     ring[0] = (1.0, 0.0)
     a = np.radians(angle)
@@ -91,10 +94,14 @@ def partial_size(rows: int, poles: int, closed: bool, R: int, solid: bool) -> tu
     return rows * C + poles, tris
 
 
-def partial_revolve(full, ring: np.ndarray, *, solid: bool) -> PartialMesh:
+def partial_revolve(full, ring: np.ndarray, *, solid: bool,
+                    pos_ring: np.ndarray | None = None) -> PartialMesh:
     """The partial revolve of the profile of ``full`` (a `revsub.kernel.RevolvedMesh` of the
     same profile: its welded samples, normals, poles and orientation are reused) through the
-    arc ``ring`` (R + 1, 2). ``solid``: add the two caps (axis and closed profiles)."""
+    arc ``ring`` (R + 1, 2) (the normals' directions); ``pos_ring`` (R + 1, 2) where the
+    vertices go (default the ring itself: limit points). ``solid``: add the two caps (axis and
+    closed profiles)."""
+    pos = ring if pos_ring is None else pos_ring
     prof, pn = full.profile, full.profile_normals
     lo = int(full.first_pole)
     hi = prof.shape[0] - int(full.last_pole)
@@ -108,8 +115,8 @@ def partial_revolve(full, ring: np.ndarray, *, solid: bool) -> PartialMesh:
     body_v = v[lo : lo + nb * C].reshape(nb, C, 3)
     body_n = n[lo : lo + nb * C].reshape(nb, C, 3)
     x, z = prof[lo:hi, 0], prof[lo:hi, 1]
-    body_v[..., 0] = x[:, None] * ring[None, :, 0]
-    body_v[..., 1] = x[:, None] * ring[None, :, 1]
+    body_v[..., 0] = x[:, None] * pos[None, :, 0]
+    body_v[..., 1] = x[:, None] * pos[None, :, 1]
     body_v[..., 2] = z[:, None]
     body_n[..., 0] = pn[lo:hi, 0, None] * ring[None, :, 0]
     body_n[..., 1] = pn[lo:hi, 0, None] * ring[None, :, 1]
@@ -148,5 +155,5 @@ def partial_revolve(full, ring: np.ndarray, *, solid: bool) -> PartialMesh:
         start = np.concatenate([*first, column, *last])
         caps = (start, np.concatenate([*first, column + R, *last]))
         cap_points = prof.copy()
-        cap_normals = np.array([[0.0, -1.0, 0.0], [-ring[-1, 1], ring[-1, 0], 0.0]])
+        cap_normals = np.array([[0.0, -1.0, 0.0], [-pos[-1, 1], pos[-1, 0], 0.0]])
     return PartialMesh(v, n, prof, pn, ring, side, caps, cap_points, cap_normals)
