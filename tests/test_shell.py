@@ -167,3 +167,25 @@ def test_shell_parses_alike_and_its_words_stay_names():
     src = Source("m.rsub", text)
     assert parse(src) == parse_lark(src)
     assert load(src).shapes["mugr"].rim == "round"
+
+
+def test_a_hemispherical_bowl_from_a_hollow_ball_and_a_half_space():
+    # contract 7.3 on 7.2: the hollow ball cut by a cylinder holding z > 0; volume
+    # (2/3) π (R³ − (R − T)³), every inner vertex at R − T
+    text = """
+profile ball { circle center (0, 0) radius 10 points 8 }
+profile top { (0, 0) sharp (20, 0) sharp (20, 20) sharp (0, 20) sharp }
+solid hollow = revolve ball shell 1.5 tolerance 0.001
+solid above = revolve top tolerance 0.001
+solid bowl = hollow - above
+"""
+    r = Run(load(Source("m.rsub", text)), manifold=True).result("bowl")
+    exact = 2 / 3 * math.pi * (10**3 - 8.5**3)
+    assert abs(r.report.volume - exact) <= r.report.area * 0.001
+    v = r.mesh.vertices
+    d = np.linalg.norm(v, axis=1)
+    below = v[:, 2] < -1e-9
+    inner = below & (d < 9.25)
+    assert inner.sum() > 100
+    assert np.abs(d[inner] - 8.5).max() <= 1e-12 * 10
+    assert r.report.watertight and r.report.genus == 0 and bodies(r.mesh) == 1
