@@ -162,6 +162,9 @@ def _copies_segments(points: np.ndarray, M: int, *, closed: bool) -> np.ndarray:
 
 def _mesh_arrays(shape, mesh):
     """(vertices, unit normals, triangles) of a RevolvedMesh-like object (or a TriMesh)."""
+    if mesh is None and not hasattr(shape, "mesh"):  # a shape expression: built by a Run
+        raise ValueError(f"'{shape.name}' is a shape expression: pass its mesh "
+                         "(revsub.build.Run.result(name).mesh)")
     if mesh is None:
         mesh = shape.mesh()
     v = np.asarray(mesh.vertices, dtype=np.float64)

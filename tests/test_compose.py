@@ -310,3 +310,25 @@ def test_a_run_of_one_operator_is_one_boolean():
     tree = m.shapes["d"].tree
     assert tree.op == "union" and tree.parts[0].op == "difference"
     assert len(tree.parts[0].parts) == 3
+
+
+def test_the_composed_mug_example():
+    """examples/composed/mug.rsub (kept apart from examples/, whose files the fast parser and
+    the revolve-only tests take): a shelled cup and half a torus, united."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "composed" / "mug.rsub"
+    m = load(Source.from_file(str(path)))
+    run = Run(m, manifold=True)
+    r = run.result("mug")
+    assert r.report.watertight and r.report.genus == 1 and S.bodies(r.mesh) == 1
+    p = m.description.params
+    (xlo, _, zlo), (xhi, _, zhi) = r.report.bbox
+    assert zlo == pytest.approx(0, abs=1e-9) and zhi == pytest.approx(p["h"] + p["t"] / 2)
+    assert xlo == pytest.approx(-p["r"]) and xhi > p["r"] + p["reach"]
+    # the cup's wall: its inside at r − t along the straight side
+    v = run.result("cup").mesh.vertices
+    rad = np.hypot(v[:, 0], v[:, 1])
+    side = (v[:, 2] > 0.5 * p["h"] + 1) & (v[:, 2] < p["h"] - 1)
+    assert np.all(np.minimum(np.abs(rad[side] - p["r"]), np.abs(rad[side] - (p["r"] - p["t"])))
+                  <= 1e-12 * p["h"])

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 from revsub import cli
-from revsub.build import Run
 from revsub.lang.source import Source
 from revsub.model import load
 from revsub.solid import TriMesh, check_result, to_manifold
@@ -33,7 +32,6 @@ GENUS = {
     "goblet": 0,
     "knob": 0,
     "lampshade": 0,
-    "mug": 0,  # its parts; the mug itself, a shape expression, in COMPOSED
     "pawn": 0,
     "ring": 1,
     "sphere": 0,
@@ -43,10 +41,6 @@ GENUS = {
 }
 #: examples that are open surfaces, not solids
 SURFACES = {"lampshade"}
-#: examples with shape expressions (contract 7.3): each one's genus, as manifold3d reports it;
-#: only the shapes in BOXED have the axis box of EXPECT (a handle sticks out of the rest)
-COMPOSED = {"mug": 1}
-BOXED = {"mug": {"cup"}}
 
 
 def axis_box(radius, z0, z1):
@@ -64,8 +58,6 @@ EXPECT = {
     "goblet": (lambda p: axis_box(p["r"], 0, p["h"]), {"h": 200, "r": 45}),
     "knob": (lambda p: axis_box(p["r"], 0, p["h"]), {"h": 30, "r": 20}),
     "lampshade": (lambda p: axis_box(p["bot_r"], 0, p["h"]), {"h": 220, "bot_r": 130}),
-    # the cup's rim is a half circle of diameter t above z = h
-    "mug": (lambda p: axis_box(p["r"], 0, p["h"] + p["t"] / 2), {"h": 110, "r": 45}),
     "pawn": (lambda p: axis_box(p["base_r"], 0, p["h"]), {"h": 60, "base_r": 16}),
     "ring": (
         lambda p: axis_box(p["inner_d"] / 2 + p["thickness"], 0, p["width"]),
@@ -148,14 +140,9 @@ def test_every_example_is_listed():
 def test_example_builds_and_passes_the_checks(stem):
     model = load_example(stem)
     assert model.shapes and model.units == "mm"
-    run = Run(model, manifold=True)
     for shape in model.shapes.values():
         assert shape.kind == ("surface" if stem in SURFACES else "solid")
         assert shape.size[1] < MAX_TRIANGLES, f"{shape.name}: {shape.size[1]:,} triangles"
-        if not hasattr(shape, "profile"):  # a shape expression: built and checked by the run
-            rep = run.result(shape.name).report
-            assert rep.watertight and rep.genus == COMPOSED[stem] and rep.volume > 0
-            continue
         mesh = shape.mesh()
         tri = TriMesh.from_revolved(mesh)
         solid = shape.kind == "solid"
@@ -169,8 +156,7 @@ def test_example_builds_and_passes_the_checks(stem):
         else:
             assert not rep.watertight and rep.boundary_edges > 0
             assert math.isnan(rep.volume) and rep.area > 0
-        if shape.name in BOXED.get(stem, (shape.name,)):
-            assert_box(rep.bbox, EXPECT[stem][0](model.description.params), stem)
+        assert_box(rep.bbox, EXPECT[stem][0](model.description.params), stem)
         assert crossings(mesh.profile, shape.profile.kind == "closed") == 0
 
 
@@ -202,15 +188,11 @@ def test_overrides_change_the_size(stem):
     assert {k: params[k] for k in overrides} == overrides
     default = expect(load_example(stem).description.params)
     for row in rows:
-        if row["name"] not in BOXED.get(stem, (row["name"],)):
-            continue
         assert_box(row["bbox"], expect(params), f"{stem} {overrides}")
         assert row["bbox"][1][2] - row["bbox"][0][2] != pytest.approx(default[2] - default[1])
     # the same overrides through the API, with the profile still simple
     model = load_example(stem, overrides, levels=3)
     for shape in model.shapes.values():
-        if not hasattr(shape, "profile"):
-            continue
         assert crossings(shape.mesh().profile, shape.profile.kind == "closed") == 0
 
 
