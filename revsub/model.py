@@ -130,553 +130,6 @@ class Shape:
                        limit=self.limit, **self._args())
 
 
-# -- partial revolves (the revolve option angle, contract 7.2) ---------------------------------
-
-
-@dataclass(frozen=True)
-class PartialShape(Shape):
-    """A ``solid`` or ``surface`` revolved through ``angle`` degrees (0 < angle < 360) from +x
-    counter-clockwise about +z; a solid is closed by the two flat faces of the profile's region.
-
-    Built on the whole revolve of the same profile (`Shape`'s own profile samples, welding,
-    poles and orientation, whatever its profile items): the profile samples of its mesh are
-    revolved through the exact arc of `revsub.kernel.partial.arc_ring`. Around the axis: with
-    levels, ``segments`` polygon segments over the arc, subdivided ``levels`` times (tension
-    cos(A/M), the extending end rule); with a tolerance, as many arc segments as the whole
-    revolve's ring has over the same angle, so the deviation stays within its share."""
-
-    angle: float = 360.0
-
-    @property
-    def genus(self) -> int | None:
-        """A partial revolve of an axis or closed profile is a ball (genus 0)."""
-        return 0 if self.kind == "solid" else None
-
-    @cached_property
-    def whole(self) -> Shape:
-        """The whole revolve whose profile samples it turns (4 copies around the axis in
-        levels mode: only the profile direction is used)."""
-        fields = {f: getattr(self, f) for f in ("name", "kind", "profile", "segments",
-                                                 "levels", "poles", "ends", "limit", "spec",
-                                                 "tolerance")}
-        if self.tolerance is None:
-            fields["segments"] = 4
-        return Shape(**fields)
-
-    def _whole_ring(self) -> int:
-        if self.tolerance is None:
-            return 4 * 2**self.levels
-        return int(self.whole._sampling.ring)
-
-    @cached_property
-    def arc_segments(self) -> tuple[int, int]:
-        """(polygon segments M over the arc, levels k): R = M·2^k arc segments."""
-        if self.tolerance is None:
-            return self.segments, self.levels
-        # as many segments as the whole ring has over the same angle (rounded up)
-        return max(1, math.ceil(self._whole_ring() * self.angle / 360.0 - 1e-9)), 0
-
-    @cached_property
-    def _rows(self) -> tuple[int, int]:
-        """(profile samples off the axis, poles), from the whole revolve's counts."""
-        v, _ = self.whole.size
-        R = self._whole_ring()
-        return v // R, v % R
-
-    @cached_property
-    def size(self) -> tuple[int, int]:
-        from .kernel.partial import partial_size
-
-        rows, poles = self._rows
-        M, k = self.arc_segments
-        return partial_size(rows, poles, self.profile.kind == "closed", M * 2**k,
-                            self.kind == "solid")
-
-    @cached_property
-    def limit_measures(self) -> tuple[float | None, float]:
-        """The whole revolve's measures × A/360, plus for a solid the two flat faces: the
-        region's area (a circle's by formula, else extrapolated from exact limit points at two
-        fine levels like `revsub.kernel.profile.limit_measures`)."""
-        volume, area = self.whole.limit_measures
-        f = self.angle / 360.0
-        if volume is None:
-            return None, area * f
-        return volume * f, area * f + 2.0 * self._region_area
-
-    @cached_property
-    def _region_area(self) -> float:
-        from .kernel.profile import limit_profile
-
-        c = self.profile.spec.circle
-        if c is not None:
-            whole = np.pi * c.radius**2
-            return whole / 2 if self.profile.kind == "axis" else whole
-        n = self.profile.points.shape[0]
-        level = 10
-        while level > 3 and n * 2 ** (level + 1) > 1 << 20:
-            level -= 1
-        out = []
-        for k in (level, level + 1):
-            s, _, _ = limit_profile(self.profile.points, self.profile.tensions,
-                                    kind=self.profile.kind, poles=self.poles, ends=self.ends,
-                                    levels=k)
-            x, z = s[:, 0], s[:, 1]
-            out.append(abs(float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))) / 2)
-        return (4.0 * out[1] - out[0]) / 3.0
-
-    def mesh(self):
-        """The partial revolve, a `revsub.kernel.partial.PartialMesh`."""
-        from .kernel.partial import arc_ring, partial_revolve
-
-        M, k = self.arc_segments
-        ring = arc_ring(self.angle, M, k)
-        pos = None if self.limit else arc_ring(self.angle, M, k, limit=False)
-        return partial_revolve(self.whole.mesh(), ring, solid=self.kind == "solid",
-                               pos_ring=pos)
-
-
-# -- walls (the revolve option shell, contract 7.2) --------------------------------------------
-
-
-@dataclass(frozen=True)
-class ShellMesh:
-    """A hollow solid: the outer surface and the cavity's, turned inside out. vertices (N, 3)
-    and normals (N, 3) float64 (outward from the material: the cavity's point into it),
-    ``profile`` (T, 2) and ``ring`` (R, 2) the outer surface's."""
-
-    vertices: np.ndarray
-    normals: np.ndarray
-    triangles: np.ndarray
-    profile: np.ndarray
-    ring: np.ndarray
-
-    def triangulate(self) -> np.ndarray:
-        return self.triangles
-
-
-@dataclass(frozen=True)
-class ShellShape(Shape):
-    """A ``solid`` with a wall of thickness ``shell`` (contract 7.2), built on the whole
-    revolve's exact profile samples and normals (`Shape.mesh`, whatever its profile items) by
-    `revsub.kernel.shell.shell_profile` and revolved on the same ring, so every offset vertex
-    lies on the exact offset surface. Open profile: one closed wall (genus 1, or 0 when one end
-    is on the axis) with flat or round rims; axis or closed profile: a hollow solid, the outer
-    surface and a cavity offset inward by T (two shells: genus −1 or 1 by Euler, one body)."""
-
-    shell: float = 0.0
-    rim: str = "flat"
-
-    @property
-    def genus(self) -> int | None:
-        if self.profile.kind == "open":
-            return 1 if self._items[0][2] else 0  # a closed wall profile revolves into a ring
-        return -1 if self.profile.kind == "axis" else 1  # two spheres; two tori (χ = 0)
-
-    @cached_property
-    def whole(self) -> Shape:
-        """The revolve whose surface the wall is made from (the outer surface)."""
-        return Shape(*(getattr(self, f) for f in ("name", "kind", "profile", "segments",
-                                                   "levels", "poles", "ends", "limit", "spec",
-                                                   "tolerance")))
-
-    @cached_property
-    def _base(self):
-        """(profile samples (T, 2), their unit outward normals (T, 2), ring count R): in levels
-        mode from a 4-copy revolve (the profile direction does not depend on the copies), with a
-        tolerance from the whole revolve's sampling."""
-        if self.tolerance is None:
-            four = Shape(*(getattr(self, f) for f in ("name", "kind", "profile")), 4,
-                         *(getattr(self, f) for f in ("levels", "poles", "ends", "limit",
-                                                      "spec")))
-            m = four.mesh()
-            return m.profile, m.profile_normals, self.segments * 2**self.levels
-        m = self.whole.mesh()
-        return m.profile, m.profile_normals, m.ring.shape[0]
-
-    @cached_property
-    def corners(self) -> np.ndarray:
-        """(T,) bool: the profile samples that are sharp corners (the limit passes through a
-        run of three or more equal control points there), the ends of an open profile not."""
-        return _corner_mask(self._base[0], self.profile)
-
-    @cached_property
-    def _items(self):
-        from .kernel.shell import shell_profile
-
-        samples, normals, R = self._base
-        return shell_profile(samples, normals, self.corners, self.shell, kind=self.profile.kind,
-                             rim=self.rim, arc_step=2 * np.pi / R)
-
-    @cached_property
-    def size(self) -> tuple[int, int]:
-        """(vertices, triangles) from the wall's profile samples (1-D work) and the ring
-        count: equal to the built mesh's."""
-        R = self._base[2]
-        v = t = 0
-        if self.profile.kind != "open":
-            v, t = self.whole.size
-        for pts, _, closed, first, last in self._items:
-            n = pts.shape[0]
-            if closed:
-                v, t = v + R * n, t + 2 * R * n
-            else:
-                nb = n - int(first) - int(last)
-                v += R * nb + int(first) + int(last)
-                t += 2 * R * (nb - 1) + R * (int(first) + int(last))
-        return v, t
-
-    @cached_property
-    def limit_measures(self) -> tuple[float | None, float]:
-        """(volume, area) of the exact wall: the revolves of its exact profile samples (offset
-        limit points, corner arcs and rims inscribed) at two fine levels L and L + 1, the arcs'
-        steps halved with the level, extrapolated as (4·M_{L+1} − M_L)/3 like
-        `revsub.kernel.profile.limit_measures`; a hollow solid's outer surface by that
-        function."""
-        from .kernel.profile import polygon_measures
-        from .kernel.shell import shell_profile
-
-        n = self.profile.points.shape[0]
-        level = 8
-        while level > 3 and n * 2 ** (level + 1) > 1 << 16:
-            level -= 1
-        out = []
-        for k in (level, level + 1):
-            four = Shape(self.name, self.kind, self.profile, 4, k, self.poles, self.ends,
-                         self.limit, self.spec)
-            m = four.mesh()
-            corners = _corner_mask(m.profile, self.profile)
-            items = shell_profile(m.profile, m.profile_normals, corners, self.shell,
-                                  kind=self.profile.kind, rim=self.rim,
-                                  arc_step=2 * np.pi / (4 * 2**k))
-            pts, _, closed, _, _ = items[0]
-            out.append(polygon_measures(pts, closed=closed))
-        (v0, a0), (v1, a1) = out
-        volume, area = (4.0 * v1 - v0) / 3.0, (4.0 * a1 - a0) / 3.0
-        if self.profile.kind == "open":
-            return volume, area
-        outer_v, outer_a = self.whole.limit_measures
-        return outer_v - volume, outer_a + area
-
-    def mesh(self):
-        """The wall: a `revsub.kernel.RevolvedMesh` (an open profile's closed wall) or a
-        `ShellMesh` (a hollow solid)."""
-        from .kernel.revolve import SampleLayout, tensor_mesh
-
-        outer = self.whole.mesh()
-        ring = outer.ring
-        meshes = []
-        for pts, tan, closed, first, last in self._items:
-            layout = SampleLayout(pts.shape[0], (), closed, first, last)
-            meshes.append(tensor_mesh(pts, tan, ring, ring, layout))
-        if self.profile.kind == "open":
-            return meshes[0]
-        inner = meshes[0]
-        n = outer.vertices.shape[0]
-        tris = np.concatenate([outer.triangulate(), inner.triangulate()[:, ::-1] + n])
-        return ShellMesh(np.concatenate([outer.vertices, inner.vertices]),
-                         np.concatenate([outer.normals, -inner.normals]), tris,
-                         outer.profile, ring)
-
-
-def _corner_mask(samples: np.ndarray, profile: ProfileCurve) -> np.ndarray:
-    """(T,) bool: which profile samples (T, 2) are the sharp corners of ``profile``, the
-    points of runs of three or more equal control points (the limit passes through them)."""
-    pts = profile.points
-    same = np.all(pts[1:] == pts[:-1], axis=1)
-    corner_pts = [pts[i] for i in range(1, pts.shape[0] - 1) if same[i - 1] and same[i]]
-    out = np.zeros(samples.shape[0], dtype=bool)
-    size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
-    for c in corner_pts:
-        out |= np.linalg.norm(samples - c, axis=1) <= 1e-12 * size
-    if profile.kind == "open":
-        out[0] = out[-1] = False
-    return out
-
-
-def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
-    """The wall can be made: T below every radius of curvature on the offset side (of the
-    profile, and around the axis), checked on dense exact limit samples; its profile does not
-    cross itself (nor the cavity the outer surface). A problem is reported at the thickness,
-    naming where."""
-    from .kernel.profile import limit_profile
-    from .kernel.shell import ShellError, curvature_problem
-
-    prof = shape.profile
-    span = shape.spec.spans.get("shell", shape.spec.span)
-    n = prof.points.shape[0]
-    level = max(shape.levels, 6)
-    while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
-        level -= 1
-    dense, _, corners = limit_profile(prof.points, prof.tensions, kind=prof.kind,
-                                      poles=shape.poles, ends=shape.ends, levels=level)
-    mask = np.zeros(dense.shape[0], dtype=bool)
-    mask[list(corners)] = True
-    T = shape.shell
-    if prof.kind == "open":
-        if dense[-1, 0] == 0.0 and dense[0, 0] != 0.0:
-            dense, mask = dense[::-1], mask[::-1]
-        signed = T
-    else:  # inward: the left of travel when the profile (closed along the axis) runs
-        # counter-clockwise, its inside on the left
-        x, z = dense[:, 0], dense[:, 1]
-        area = float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))
-        signed = T if area > 0 else -T
-    problem = curvature_problem(dense, mask, signed, kind=prof.kind)
-    if problem is not None:
-        where, radius, what = problem
-        near = _point_near(prof, where) if prof.spec.points else None
-        at = (f" (the profile near line {near.span.line}, column {near.span.column})"
-              if near is not None else "")
-        kind = ("the radius of curvature of the profile" if what == "profile" else
-                "the distance to the axis along the offset (the radius of curvature around "
-                "the axis)")
-        d.add(span, f"shell {_fmt(abs(T))} is too thick: {kind} on the offset side is "
-                    f"{_fmt(radius)} at ({_fmt(where[0])}, {_fmt(where[1])}){at}, and the "
-                    "wall would fold there: use a thickness below it", shape.spec.causes)
-        return False
-    try:
-        items = shape._items
-    except ShellError as exc:
-        d.add(span, f"shell {_fmt(abs(T))}: {exc} ({_fmt(exc.where[0])}, {_fmt(exc.where[1])})",
-              shape.spec.causes)
-        return False
-    for pts, _, _closed, _first, _last in items:
-        crossing = _first_crossing(pts, True)  # an axis wall is closed along the axis
-        if crossing is not None:
-            where = _crossing_point(pts, *crossing)
-            d.add(span, f"shell {_fmt(abs(T))}: the wall crosses itself near "
-                        f"({_fmt(where[0])}, {_fmt(where[1])}): use a thinner wall",
-                  shape.spec.causes)
-            return False
-    return True
-
-
-# -- shapes from shapes (contract 7.3) ---------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Leaf:
-    """A revolved shape under one affine map: ``matrix`` (4, 4) float64 acting on column
-    vectors (x, y, z, 1); ``span`` where the shape is named."""
-
-    shape: Shape
-    matrix: np.ndarray
-    span: Span
-
-
-@dataclass(frozen=True)
-class Boolean:
-    """``op`` ("union" | "difference" | "intersection") of ``parts`` (nodes: Leaf or Boolean),
-    left to right: a − b − c is (a − b) − c. ``span``: the operator (or the ``around``);
-    ``texts``: each part as the model writes it, for messages."""
-
-    op: str
-    parts: tuple
-    span: Span
-    texts: tuple[str, ...]
-
-
-_OPS = {"+": "union", "-": "difference", "&": "intersection"}
-#: the triangles a boolean's output is budgeted at, per input triangle. manifold3d keeps the
-#: triangles away from the intersection curves and retriangulates those the curves cross, so the
-#: output is the inputs' triangles plus about one per crossing (a curve crossing k edges adds
-#: O(k)); that is not bounded by the inputs' sum, and twice it holds the cases measured (see
-#: docs/language.md): the budget is checked on this estimate before any geometry and the actual
-#: result is checked against the budget again once built.
-BOOLEAN_GROWTH = 2
-
-
-def _rotation(axis: int, degrees: float) -> np.ndarray:
-    c, s = cos_deg(degrees), sin_deg(degrees)  # exact at multiples of 90° (and 30°, 45°)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    m = np.eye(4)
-    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
-    return m
-
-
-def placement_matrix(kind: str, values: tuple[float, ...]) -> np.ndarray:
-    """The (4, 4) float64 affine map of ``move``, ``rotate`` (about x, then y, then z, as
-    OpenSCAD: Rz·Ry·Rx), ``scale`` or ``mirror`` (I − 2 n nᵀ / |n|²)."""
-    m = np.eye(4)
-    if kind == "move":
-        m[:3, 3] = values
-    elif kind == "rotate":
-        m = _rotation(2, values[2]) @ _rotation(1, values[1]) @ _rotation(0, values[0])
-    elif kind == "scale":
-        f = values * 3 if len(values) == 1 else values
-        m[0, 0], m[1, 1], m[2, 2] = f
-    elif kind == "mirror":
-        n = np.asarray(values, dtype=np.float64)
-        m[:3, :3] -= 2.0 * np.outer(n, n) / float(n @ n)
-    else:
-        raise ValueError(kind)
-    return m
-
-
-@dataclass(frozen=True)
-class Composite:
-    """``solid NAME = EXPRESSION`` (or a placed ``surface``): shapes defined before it,
-    placed and combined. Its `tree` has every placement pushed down to the revolved shapes
-    (booleans commute with affine maps, and ``around N`` is the union of N turned copies), so
-    every revolved vertex is mapped once, in float64, from its exact limit position."""
-
-    name: str
-    kind: Literal["solid", "surface"]
-    spec: CompositeSpec
-    shapes: dict  # the shapes before it, by name (Shape or Composite)
-    source: Source
-    tolerance = None
-    genus = None  # whatever manifold3d reports of the result (contract 7.7)
-
-    @cached_property
-    def counts(self) -> tuple[int, int, int, int]:
-        """(leaf copies, booleans, vertices, triangles) of every placed revolved shape, from
-        topology alone, without building the tree (nested ``around``s multiply)."""
-        return _count(self.spec.expr, self.shapes)
-
-    @cached_property
-    def size(self) -> tuple[int, int]:
-        """(vertices, triangles) budgeted for the result, from its inputs alone: the revolved
-        shapes' counts (every copy counted), times BOOLEAN_GROWTH when there is a boolean."""
-        _, booleans, v, t = self.counts
-        grow = BOOLEAN_GROWTH if booleans else 1
-        return v * grow, t * grow
-
-    @cached_property
-    def step_points(self) -> int:
-        """Profile control points of the distinct revolved shapes (each B-rep is fitted once
-        and its copies placed)."""
-        return sum(s.profile.points.shape[0] for s in self.revolved.values())
-
-    @cached_property
-    def revolved(self) -> dict:
-        """The distinct revolved shapes it is made of, by name."""
-        return {leaf.shape.name: leaf.shape for leaf in self.leaves}
-
-    @cached_property
-    def leaves(self) -> list[Leaf]:
-        out, stack = [], [self.tree]
-        while stack:
-            n = stack.pop()
-            if isinstance(n, Leaf):
-                out.append(n)
-            else:
-                stack.extend(reversed(n.parts))
-        return out
-
-    @cached_property
-    def tree(self):
-        """Leaf | Boolean: the expression with placements pushed down to the leaves."""
-        return _tree(self.spec.expr, np.eye(4), self.shapes, self.source)
-
-
-def _count(e, shapes) -> tuple[int, int, int, int]:
-    if isinstance(e, RefSpec):
-        s = shapes[e.name]
-        if isinstance(s, Composite):
-            return s.counts
-        return (1, 0, *s.size)
-    if isinstance(e, PlacedSpec):
-        copies, booleans, v, t = _count(e.operand, shapes)
-        for p in e.placements:
-            if p.kind == "around":
-                n = int(p.values[0])
-                copies, booleans, v, t = copies * n, booleans * n + (n > 1), v * n, t * n
-        return copies, booleans, v, t
-    parts = [_count(e.first, shapes), *(_count(x, shapes) for _, _, x in e.rest)]
-    return (sum(p[0] for p in parts), sum(p[1] for p in parts) + len(e.rest),
-            sum(p[2] for p in parts), sum(p[3] for p in parts))
-
-
-def post_order(node, leaf, boolean):
-    """Fold a tree of Leaf and Boolean nodes bottom-up without recursion (an expression may
-    chain thousands of operators): ``leaf(Leaf)`` and ``boolean(Boolean, results of its
-    parts)``."""
-    done: dict[int, object] = {}
-    stack = [(node, False)]
-    while stack:
-        n, ready = stack.pop()
-        if isinstance(n, Leaf):
-            done[id(n)] = leaf(n)
-        elif ready:
-            done[id(n)] = boolean(n, [done[id(p)] for p in n.parts])
-        elif id(n) not in done:
-            stack.append((n, True))
-            stack.extend((p, False) for p in reversed(n.parts))
-    return done[id(node)]
-
-
-def _moved(node, m: np.ndarray):
-    return post_order(node, lambda leaf: Leaf(leaf.shape, m @ leaf.matrix, leaf.span),
-                      lambda b, parts: Boolean(b.op, tuple(parts), b.span, b.texts))
-
-
-def _text(source: Source, span: Span) -> str:
-    if span.line != span.end_line:
-        return "the expression on line " + str(span.line)
-    return source.lines[span.line - 1][span.column - 1 : span.end_column - 1]
-
-
-def _tree(e, m: np.ndarray, shapes, source: Source):
-    if isinstance(e, RefSpec):
-        s = shapes[e.name]
-        if isinstance(s, Composite):
-            return _moved(s.tree, m)
-        return Leaf(s, m.copy(), e.span)
-    if isinstance(e, PlacedSpec):
-        return _placed(e.operand, e.placements, m, shapes, source)
-    acc = _tree(e.first, m, shapes, source)
-    acc_span = e.first.span
-    chained = False  # acc is this chain's own boolean: a run of one operator stays one node
-    for op, sp, x in e.rest:
-        part = _tree(x, m, shapes, source)
-        if chained and acc.op == _OPS[op]:  # a - b - c = a - (b + c): one n-ary boolean
-            acc = Boolean(acc.op, (*acc.parts, part), acc.span, (*acc.texts,
-                                                                 _text(source, x.span)))
-        else:
-            texts = (_text(source, acc_span), _text(source, x.span))
-            acc = Boolean(_OPS[op], (acc, part), sp, texts)
-        chained = True
-        acc_span = acc_span.join(x.span)
-    return acc
-
-
-def _placed(operand, placements, m: np.ndarray, shapes, source: Source):
-    """``operand p1 … pn`` under ``m``, left to right (p1 first, ``m`` last), in one pass: the
-    maps between two ``around``s are multiplied into one."""
-    tree = _tree(operand, np.eye(4), shapes, source)
-    what = _text(source, operand.span)
-    acc = np.eye(4)
-    for p in placements:
-        if p.kind != "around":
-            acc = placement_matrix(p.kind, p.values) @ acc
-            continue
-        n = int(p.values[0])
-        tree = _moved(tree, acc)
-        acc = np.eye(4)
-        if n > 1:
-            copies = tuple(_moved(tree, _rotation(2, 360.0 * k / n)) for k in range(n))
-            tree = Boolean("union", copies, p.span,
-                           tuple(f"{what} (copy {k + 1})" for k in range(n)))
-    return _moved(tree, m @ acc)
-
-
-def _composite(spec: CompositeSpec, shapes: dict, source: Source) -> Composite | None:
-    """A Composite when every shape it names was built (the others' problems are reported)."""
-    stack = [spec.expr]
-    while stack:
-        e = stack.pop()
-        if isinstance(e, RefSpec):
-            if e.name not in shapes:
-                return None
-        elif isinstance(e, PlacedSpec):
-            stack.append(e.operand)
-        elif isinstance(e, CombineSpec):
-            stack.append(e.first)
-            stack.extend(x for _, _, x in e.rest)
-    return Composite(spec.name, spec.kind, spec, dict(shapes), source)
-
-
 @dataclass(frozen=True)
 class ExportTarget:
     """One file a run writes: the shape, the absolute path, the format, and where it was asked
@@ -1457,3 +910,555 @@ def load(
         only = only(desc)
     return build_model(desc, max_triangles=max_triangles, only=only, diagnostics=d,
                        out_dir=out_dir, tolerance=tolerance)
+
+
+# ---------------------------------------------------------------------------------------------
+# Version 2 shapes (contract 7.2, 7.3): kept at the end of the module, apart from the profiles' code
+# ---------------------------------------------------------------------------------------------
+
+
+# -- partial revolves (the revolve option angle, contract 7.2) ---------------------------------
+
+
+@dataclass(frozen=True)
+class PartialShape(Shape):
+    """A ``solid`` or ``surface`` revolved through ``angle`` degrees (0 < angle < 360) from +x
+    counter-clockwise about +z; a solid is closed by the two flat faces of the profile's region.
+
+    Built on the whole revolve of the same profile (`Shape`'s own profile samples, welding,
+    poles and orientation, whatever its profile items): the profile samples of its mesh are
+    revolved through the exact arc of `revsub.kernel.partial.arc_ring`. Around the axis: with
+    levels, ``segments`` polygon segments over the arc, subdivided ``levels`` times (tension
+    cos(A/M), the extending end rule); with a tolerance, as many arc segments as the whole
+    revolve's ring has over the same angle, so the deviation stays within its share."""
+
+    angle: float = 360.0
+
+    @property
+    def genus(self) -> int | None:
+        """A partial revolve of an axis or closed profile is a ball (genus 0)."""
+        return 0 if self.kind == "solid" else None
+
+    @cached_property
+    def whole(self) -> Shape:
+        """The whole revolve whose profile samples it turns (4 copies around the axis in
+        levels mode: only the profile direction is used)."""
+        fields = {f: getattr(self, f) for f in ("name", "kind", "profile", "segments",
+                                                 "levels", "poles", "ends", "limit", "spec",
+                                                 "tolerance")}
+        if self.tolerance is None:
+            fields["segments"] = 4
+        return Shape(**fields)
+
+    def _whole_ring(self) -> int:
+        if self.tolerance is None:
+            return 4 * 2**self.levels
+        return int(self.whole._sampling.ring)
+
+    @cached_property
+    def arc_segments(self) -> tuple[int, int]:
+        """(polygon segments M over the arc, levels k): R = M·2^k arc segments."""
+        if self.tolerance is None:
+            return self.segments, self.levels
+        # as many segments as the whole ring has over the same angle (rounded up)
+        return max(1, math.ceil(self._whole_ring() * self.angle / 360.0 - 1e-9)), 0
+
+    @cached_property
+    def _rows(self) -> tuple[int, int]:
+        """(profile samples off the axis, poles), from the whole revolve's counts."""
+        v, _ = self.whole.size
+        R = self._whole_ring()
+        return v // R, v % R
+
+    @cached_property
+    def size(self) -> tuple[int, int]:
+        from .kernel.partial import partial_size
+
+        rows, poles = self._rows
+        M, k = self.arc_segments
+        return partial_size(rows, poles, self.profile.kind == "closed", M * 2**k,
+                            self.kind == "solid")
+
+    @cached_property
+    def limit_measures(self) -> tuple[float | None, float]:
+        """The whole revolve's measures × A/360, plus for a solid the two flat faces: the
+        region's area (a circle's by formula, else extrapolated from exact limit points at two
+        fine levels like `revsub.kernel.profile.limit_measures`)."""
+        volume, area = self.whole.limit_measures
+        f = self.angle / 360.0
+        if volume is None:
+            return None, area * f
+        return volume * f, area * f + 2.0 * self._region_area
+
+    @cached_property
+    def _region_area(self) -> float:
+        from .kernel.profile import limit_profile
+
+        c = self.profile.spec.circle
+        if c is not None:
+            whole = np.pi * c.radius**2
+            return whole / 2 if self.profile.kind == "axis" else whole
+        n = self.profile.points.shape[0]
+        level = 10
+        while level > 3 and n * 2 ** (level + 1) > 1 << 20:
+            level -= 1
+        out = []
+        for k in (level, level + 1):
+            s, _, _ = limit_profile(self.profile.points, self.profile.tensions,
+                                    kind=self.profile.kind, poles=self.poles, ends=self.ends,
+                                    levels=k)
+            x, z = s[:, 0], s[:, 1]
+            out.append(abs(float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))) / 2)
+        return (4.0 * out[1] - out[0]) / 3.0
+
+    def mesh(self):
+        """The partial revolve, a `revsub.kernel.partial.PartialMesh`."""
+        from .kernel.partial import arc_ring, partial_revolve
+
+        M, k = self.arc_segments
+        ring = arc_ring(self.angle, M, k)
+        pos = None if self.limit else arc_ring(self.angle, M, k, limit=False)
+        return partial_revolve(self.whole.mesh(), ring, solid=self.kind == "solid",
+                               pos_ring=pos)
+
+
+# -- walls (the revolve option shell, contract 7.2) --------------------------------------------
+
+
+@dataclass(frozen=True)
+class ShellMesh:
+    """A hollow solid: the outer surface and the cavity's, turned inside out. vertices (N, 3)
+    and normals (N, 3) float64 (outward from the material: the cavity's point into it),
+    ``profile`` (T, 2) and ``ring`` (R, 2) the outer surface's."""
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    triangles: np.ndarray
+    profile: np.ndarray
+    ring: np.ndarray
+
+    def triangulate(self) -> np.ndarray:
+        return self.triangles
+
+
+@dataclass(frozen=True)
+class ShellShape(Shape):
+    """A ``solid`` with a wall of thickness ``shell`` (contract 7.2), built on the whole
+    revolve's exact profile samples and normals (`Shape.mesh`, whatever its profile items) by
+    `revsub.kernel.shell.shell_profile` and revolved on the same ring, so every offset vertex
+    lies on the exact offset surface. Open profile: one closed wall (genus 1, or 0 when one end
+    is on the axis) with flat or round rims; axis or closed profile: a hollow solid, the outer
+    surface and a cavity offset inward by T (two shells: genus −1 or 1 by Euler, one body)."""
+
+    shell: float = 0.0
+    rim: str = "flat"
+
+    @property
+    def genus(self) -> int | None:
+        if self.profile.kind == "open":
+            return 1 if self._items[0][2] else 0  # a closed wall profile revolves into a ring
+        return -1 if self.profile.kind == "axis" else 1  # two spheres; two tori (χ = 0)
+
+    @cached_property
+    def whole(self) -> Shape:
+        """The revolve whose surface the wall is made from (the outer surface)."""
+        return Shape(*(getattr(self, f) for f in ("name", "kind", "profile", "segments",
+                                                   "levels", "poles", "ends", "limit", "spec",
+                                                   "tolerance")))
+
+    @cached_property
+    def _base(self):
+        """(profile samples (T, 2), their unit outward normals (T, 2), ring count R): in levels
+        mode from a 4-copy revolve (the profile direction does not depend on the copies), with a
+        tolerance from the whole revolve's sampling."""
+        if self.tolerance is None:
+            four = Shape(*(getattr(self, f) for f in ("name", "kind", "profile")), 4,
+                         *(getattr(self, f) for f in ("levels", "poles", "ends", "limit",
+                                                      "spec")))
+            m = four.mesh()
+            return m.profile, m.profile_normals, self.segments * 2**self.levels
+        m = self.whole.mesh()
+        return m.profile, m.profile_normals, m.ring.shape[0]
+
+    @cached_property
+    def corners(self) -> np.ndarray:
+        """(T,) bool: the profile samples that are sharp corners (the limit passes through a
+        run of three or more equal control points there), the ends of an open profile not."""
+        return _corner_mask(self._base[0], self.profile)
+
+    @cached_property
+    def _items(self):
+        from .kernel.shell import shell_profile
+
+        samples, normals, R = self._base
+        return shell_profile(samples, normals, self.corners, self.shell, kind=self.profile.kind,
+                             rim=self.rim, arc_step=2 * np.pi / R)
+
+    @cached_property
+    def size(self) -> tuple[int, int]:
+        """(vertices, triangles) from the wall's profile samples (1-D work) and the ring
+        count: equal to the built mesh's."""
+        R = self._base[2]
+        v = t = 0
+        if self.profile.kind != "open":
+            v, t = self.whole.size
+        for pts, _, closed, first, last in self._items:
+            n = pts.shape[0]
+            if closed:
+                v, t = v + R * n, t + 2 * R * n
+            else:
+                nb = n - int(first) - int(last)
+                v += R * nb + int(first) + int(last)
+                t += 2 * R * (nb - 1) + R * (int(first) + int(last))
+        return v, t
+
+    @cached_property
+    def limit_measures(self) -> tuple[float | None, float]:
+        """(volume, area) of the exact wall: the revolves of its exact profile samples (offset
+        limit points, corner arcs and rims inscribed) at two fine levels L and L + 1, the arcs'
+        steps halved with the level, extrapolated as (4·M_{L+1} − M_L)/3 like
+        `revsub.kernel.profile.limit_measures`; a hollow solid's outer surface by that
+        function."""
+        from .kernel.profile import polygon_measures
+        from .kernel.shell import shell_profile
+
+        n = self.profile.points.shape[0]
+        level = 8
+        while level > 3 and n * 2 ** (level + 1) > 1 << 16:
+            level -= 1
+        out = []
+        for k in (level, level + 1):
+            four = Shape(self.name, self.kind, self.profile, 4, k, self.poles, self.ends,
+                         self.limit, self.spec)
+            m = four.mesh()
+            corners = _corner_mask(m.profile, self.profile)
+            items = shell_profile(m.profile, m.profile_normals, corners, self.shell,
+                                  kind=self.profile.kind, rim=self.rim,
+                                  arc_step=2 * np.pi / (4 * 2**k))
+            pts, _, closed, _, _ = items[0]
+            out.append(polygon_measures(pts, closed=closed))
+        (v0, a0), (v1, a1) = out
+        volume, area = (4.0 * v1 - v0) / 3.0, (4.0 * a1 - a0) / 3.0
+        if self.profile.kind == "open":
+            return volume, area
+        outer_v, outer_a = self.whole.limit_measures
+        return outer_v - volume, outer_a + area
+
+    def mesh(self):
+        """The wall: a `revsub.kernel.RevolvedMesh` (an open profile's closed wall) or a
+        `ShellMesh` (a hollow solid)."""
+        from .kernel.revolve import SampleLayout, tensor_mesh
+
+        outer = self.whole.mesh()
+        ring = outer.ring
+        meshes = []
+        for pts, tan, closed, first, last in self._items:
+            layout = SampleLayout(pts.shape[0], (), closed, first, last)
+            meshes.append(tensor_mesh(pts, tan, ring, ring, layout))
+        if self.profile.kind == "open":
+            return meshes[0]
+        inner = meshes[0]
+        n = outer.vertices.shape[0]
+        tris = np.concatenate([outer.triangulate(), inner.triangulate()[:, ::-1] + n])
+        return ShellMesh(np.concatenate([outer.vertices, inner.vertices]),
+                         np.concatenate([outer.normals, -inner.normals]), tris,
+                         outer.profile, ring)
+
+
+def _corner_mask(samples: np.ndarray, profile: ProfileCurve) -> np.ndarray:
+    """(T,) bool: which profile samples (T, 2) are the sharp corners of ``profile``, the
+    points of runs of three or more equal control points (the limit passes through them)."""
+    pts = profile.points
+    same = np.all(pts[1:] == pts[:-1], axis=1)
+    corner_pts = [pts[i] for i in range(1, pts.shape[0] - 1) if same[i - 1] and same[i]]
+    out = np.zeros(samples.shape[0], dtype=bool)
+    size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
+    for c in corner_pts:
+        out |= np.linalg.norm(samples - c, axis=1) <= 1e-12 * size
+    if profile.kind == "open":
+        out[0] = out[-1] = False
+    return out
+
+
+def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
+    """The wall can be made: T below every radius of curvature on the offset side (of the
+    profile, and around the axis), checked on dense exact limit samples; its profile does not
+    cross itself (nor the cavity the outer surface). A problem is reported at the thickness,
+    naming where."""
+    from .kernel.profile import limit_profile
+    from .kernel.shell import ShellError, curvature_problem
+
+    prof = shape.profile
+    span = shape.spec.spans.get("shell", shape.spec.span)
+    n = prof.points.shape[0]
+    level = max(shape.levels, 6)
+    while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
+        level -= 1
+    dense, _, corners = limit_profile(prof.points, prof.tensions, kind=prof.kind,
+                                      poles=shape.poles, ends=shape.ends, levels=level)
+    mask = np.zeros(dense.shape[0], dtype=bool)
+    mask[list(corners)] = True
+    T = shape.shell
+    if prof.kind == "open":
+        if dense[-1, 0] == 0.0 and dense[0, 0] != 0.0:
+            dense, mask = dense[::-1], mask[::-1]
+        signed = T
+    else:  # inward: the left of travel when the profile (closed along the axis) runs
+        # counter-clockwise, its inside on the left
+        x, z = dense[:, 0], dense[:, 1]
+        area = float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))
+        signed = T if area > 0 else -T
+    problem = curvature_problem(dense, mask, signed, kind=prof.kind)
+    if problem is not None:
+        where, radius, what = problem
+        near = _point_near(prof, where) if prof.spec.points else None
+        at = (f" (the profile near line {near.span.line}, column {near.span.column})"
+              if near is not None else "")
+        kind = ("the radius of curvature of the profile" if what == "profile" else
+                "the distance to the axis along the offset (the radius of curvature around "
+                "the axis)")
+        d.add(span, f"shell {_fmt(abs(T))} is too thick: {kind} on the offset side is "
+                    f"{_fmt(radius)} at ({_fmt(where[0])}, {_fmt(where[1])}){at}, and the "
+                    "wall would fold there: use a thickness below it", shape.spec.causes)
+        return False
+    try:
+        items = shape._items
+    except ShellError as exc:
+        d.add(span, f"shell {_fmt(abs(T))}: {exc} ({_fmt(exc.where[0])}, {_fmt(exc.where[1])})",
+              shape.spec.causes)
+        return False
+    for pts, _, _closed, _first, _last in items:
+        crossing = _first_crossing(pts, True)  # an axis wall is closed along the axis
+        if crossing is not None:
+            where = _crossing_point(pts, *crossing)
+            d.add(span, f"shell {_fmt(abs(T))}: the wall crosses itself near "
+                        f"({_fmt(where[0])}, {_fmt(where[1])}): use a thinner wall",
+                  shape.spec.causes)
+            return False
+    return True
+
+
+# -- shapes from shapes (contract 7.3) ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Leaf:
+    """A revolved shape under one affine map: ``matrix`` (4, 4) float64 acting on column
+    vectors (x, y, z, 1); ``span`` where the shape is named."""
+
+    shape: Shape
+    matrix: np.ndarray
+    span: Span
+
+
+@dataclass(frozen=True)
+class Boolean:
+    """``op`` ("union" | "difference" | "intersection") of ``parts`` (nodes: Leaf or Boolean),
+    left to right: a − b − c is (a − b) − c. ``span``: the operator (or the ``around``);
+    ``texts``: each part as the model writes it, for messages."""
+
+    op: str
+    parts: tuple
+    span: Span
+    texts: tuple[str, ...]
+
+
+_OPS = {"+": "union", "-": "difference", "&": "intersection"}
+#: the triangles a boolean's output is budgeted at, per input triangle. manifold3d keeps the
+#: triangles away from the intersection curves and retriangulates those the curves cross, so the
+#: output is the inputs' triangles plus about one per crossing (a curve crossing k edges adds
+#: O(k)); that is not bounded by the inputs' sum, and twice it holds the cases measured (see
+#: docs/language.md): the budget is checked on this estimate before any geometry and the actual
+#: result is checked against the budget again once built.
+BOOLEAN_GROWTH = 2
+
+
+def _rotation(axis: int, degrees: float) -> np.ndarray:
+    c, s = cos_deg(degrees), sin_deg(degrees)  # exact at multiples of 90° (and 30°, 45°)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    m = np.eye(4)
+    m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+    return m
+
+
+def placement_matrix(kind: str, values: tuple[float, ...]) -> np.ndarray:
+    """The (4, 4) float64 affine map of ``move``, ``rotate`` (about x, then y, then z, as
+    OpenSCAD: Rz·Ry·Rx), ``scale`` or ``mirror`` (I − 2 n nᵀ / |n|²)."""
+    m = np.eye(4)
+    if kind == "move":
+        m[:3, 3] = values
+    elif kind == "rotate":
+        m = _rotation(2, values[2]) @ _rotation(1, values[1]) @ _rotation(0, values[0])
+    elif kind == "scale":
+        f = values * 3 if len(values) == 1 else values
+        m[0, 0], m[1, 1], m[2, 2] = f
+    elif kind == "mirror":
+        n = np.asarray(values, dtype=np.float64)
+        m[:3, :3] -= 2.0 * np.outer(n, n) / float(n @ n)
+    else:
+        raise ValueError(kind)
+    return m
+
+
+@dataclass(frozen=True)
+class Composite:
+    """``solid NAME = EXPRESSION`` (or a placed ``surface``): shapes defined before it,
+    placed and combined. Its `tree` has every placement pushed down to the revolved shapes
+    (booleans commute with affine maps, and ``around N`` is the union of N turned copies), so
+    every revolved vertex is mapped once, in float64, from its exact limit position."""
+
+    name: str
+    kind: Literal["solid", "surface"]
+    spec: CompositeSpec
+    shapes: dict  # the shapes before it, by name (Shape or Composite)
+    source: Source
+    tolerance = None
+    genus = None  # whatever manifold3d reports of the result (contract 7.7)
+
+    @cached_property
+    def counts(self) -> tuple[int, int, int, int]:
+        """(leaf copies, booleans, vertices, triangles) of every placed revolved shape, from
+        topology alone, without building the tree (nested ``around``s multiply)."""
+        return _count(self.spec.expr, self.shapes)
+
+    @cached_property
+    def size(self) -> tuple[int, int]:
+        """(vertices, triangles) budgeted for the result, from its inputs alone: the revolved
+        shapes' counts (every copy counted), times BOOLEAN_GROWTH when there is a boolean."""
+        _, booleans, v, t = self.counts
+        grow = BOOLEAN_GROWTH if booleans else 1
+        return v * grow, t * grow
+
+    @cached_property
+    def step_points(self) -> int:
+        """Profile control points of the distinct revolved shapes (each B-rep is fitted once
+        and its copies placed)."""
+        return sum(s.profile.points.shape[0] for s in self.revolved.values())
+
+    @cached_property
+    def revolved(self) -> dict:
+        """The distinct revolved shapes it is made of, by name."""
+        return {leaf.shape.name: leaf.shape for leaf in self.leaves}
+
+    @cached_property
+    def leaves(self) -> list[Leaf]:
+        out, stack = [], [self.tree]
+        while stack:
+            n = stack.pop()
+            if isinstance(n, Leaf):
+                out.append(n)
+            else:
+                stack.extend(reversed(n.parts))
+        return out
+
+    @cached_property
+    def tree(self):
+        """Leaf | Boolean: the expression with placements pushed down to the leaves."""
+        return _tree(self.spec.expr, np.eye(4), self.shapes, self.source)
+
+
+def _count(e, shapes) -> tuple[int, int, int, int]:
+    if isinstance(e, RefSpec):
+        s = shapes[e.name]
+        if isinstance(s, Composite):
+            return s.counts
+        return (1, 0, *s.size)
+    if isinstance(e, PlacedSpec):
+        copies, booleans, v, t = _count(e.operand, shapes)
+        for p in e.placements:
+            if p.kind == "around":
+                n = int(p.values[0])
+                copies, booleans, v, t = copies * n, booleans * n + (n > 1), v * n, t * n
+        return copies, booleans, v, t
+    parts = [_count(e.first, shapes), *(_count(x, shapes) for _, _, x in e.rest)]
+    return (sum(p[0] for p in parts), sum(p[1] for p in parts) + len(e.rest),
+            sum(p[2] for p in parts), sum(p[3] for p in parts))
+
+
+def post_order(node, leaf, boolean):
+    """Fold a tree of Leaf and Boolean nodes bottom-up without recursion (an expression may
+    chain thousands of operators): ``leaf(Leaf)`` and ``boolean(Boolean, results of its
+    parts)``."""
+    done: dict[int, object] = {}
+    stack = [(node, False)]
+    while stack:
+        n, ready = stack.pop()
+        if isinstance(n, Leaf):
+            done[id(n)] = leaf(n)
+        elif ready:
+            done[id(n)] = boolean(n, [done[id(p)] for p in n.parts])
+        elif id(n) not in done:
+            stack.append((n, True))
+            stack.extend((p, False) for p in reversed(n.parts))
+    return done[id(node)]
+
+
+def _moved(node, m: np.ndarray):
+    return post_order(node, lambda leaf: Leaf(leaf.shape, m @ leaf.matrix, leaf.span),
+                      lambda b, parts: Boolean(b.op, tuple(parts), b.span, b.texts))
+
+
+def _text(source: Source, span: Span) -> str:
+    if span.line != span.end_line:
+        return "the expression on line " + str(span.line)
+    return source.lines[span.line - 1][span.column - 1 : span.end_column - 1]
+
+
+def _tree(e, m: np.ndarray, shapes, source: Source):
+    if isinstance(e, RefSpec):
+        s = shapes[e.name]
+        if isinstance(s, Composite):
+            return _moved(s.tree, m)
+        return Leaf(s, m.copy(), e.span)
+    if isinstance(e, PlacedSpec):
+        return _placed(e.operand, e.placements, m, shapes, source)
+    acc = _tree(e.first, m, shapes, source)
+    acc_span = e.first.span
+    chained = False  # acc is this chain's own boolean: a run of one operator stays one node
+    for op, sp, x in e.rest:
+        part = _tree(x, m, shapes, source)
+        if chained and acc.op == _OPS[op]:  # a - b - c = a - (b + c): one n-ary boolean
+            acc = Boolean(acc.op, (*acc.parts, part), acc.span, (*acc.texts,
+                                                                 _text(source, x.span)))
+        else:
+            texts = (_text(source, acc_span), _text(source, x.span))
+            acc = Boolean(_OPS[op], (acc, part), sp, texts)
+        chained = True
+        acc_span = acc_span.join(x.span)
+    return acc
+
+
+def _placed(operand, placements, m: np.ndarray, shapes, source: Source):
+    """``operand p1 … pn`` under ``m``, left to right (p1 first, ``m`` last), in one pass: the
+    maps between two ``around``s are multiplied into one."""
+    tree = _tree(operand, np.eye(4), shapes, source)
+    what = _text(source, operand.span)
+    acc = np.eye(4)
+    for p in placements:
+        if p.kind != "around":
+            acc = placement_matrix(p.kind, p.values) @ acc
+            continue
+        n = int(p.values[0])
+        tree = _moved(tree, acc)
+        acc = np.eye(4)
+        if n > 1:
+            copies = tuple(_moved(tree, _rotation(2, 360.0 * k / n)) for k in range(n))
+            tree = Boolean("union", copies, p.span,
+                           tuple(f"{what} (copy {k + 1})" for k in range(n)))
+    return _moved(tree, m @ acc)
+
+
+def _composite(spec: CompositeSpec, shapes: dict, source: Source) -> Composite | None:
+    """A Composite when every shape it names was built (the others' problems are reported)."""
+    stack = [spec.expr]
+    while stack:
+        e = stack.pop()
+        if isinstance(e, RefSpec):
+            if e.name not in shapes:
+                return None
+        elif isinstance(e, PlacedSpec):
+            stack.append(e.operand)
+        elif isinstance(e, CombineSpec):
+            stack.append(e.first)
+            stack.extend(x for _, _, x in e.rest)
+    return Composite(spec.name, spec.kind, spec, dict(shapes), source)
