@@ -121,13 +121,17 @@ def _answer(src: Source) -> None:
         return
     event(f"built {min(len(model.shapes), 2)} shapes")
     for shape in model.shapes.values():
+        if not hasattr(shape, "mesh"):  # a shape expression: built by a Run (test_compose.py)
+            continue
         mesh = shape.mesh()
         tri = TriMesh.from_revolved(mesh)
         assert (tri.vertices.shape[0], tri.triangles.shape[0]) == shape.size
         rep = measure(tri)
         assert rep.finite
         if shape.kind == "solid":
-            genus = 1 if shape.profile.kind == "closed" else 0
+            genus = shape.genus  # a partial revolve or a wall has its own (contract 7.2)
+            assert genus == (1 if shape.profile.kind == "closed" else 0) or shape.spec.angle \
+                or shape.spec.shell
             assert rep.watertight and rep.genus == genus
             assert rep.volume > 0
             to_manifold(tri, genus=genus)  # manifold3d accepts it (raises otherwise)
