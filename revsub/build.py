@@ -275,21 +275,31 @@ class Run:
                     self._empty, post_order)
                 return self._breps[key]
             tolerance = None if fewest_faces else VOLUME_TOLERANCE
+            from .model import ShellShape
+
+            if isinstance(shape, ShellShape):  # a hollow solid: the whole less its offset
+                from .export.brep import occ_hollow
+
+                occ, info = occ_shape(shape.whole, volume_tolerance=tolerance)
+                self._breps[key] = (occ_hollow(occ, shape.shell, shape.name),
+                                    {**info, "method": f"{info['method']}+offset"})
+                return self._breps[key]
             self._breps[key] = occ_shape(shape, volume_tolerance=tolerance)
         return self._breps[key]
 
     def _no_shell_brep(self, shape) -> None:
-        """A smooth B-rep of a wall (``shell``) is not made yet: the offset of the fitted
-        B-spline profile would not keep the 1e-12 the meshes keep. Refused at the thickness."""
+        """The smooth B-rep of an open profile's wall (``shell`` with rims) is not made yet;
+        refused at the thickness. (A hollow solid's is: `revsub.export.brep.occ_hollow`.)"""
         from .model import ShellShape
 
         parts = shape.revolved.values() if isinstance(shape, Composite) else (shape,)
         for s in parts:
-            if isinstance(s, ShellShape):
+            if isinstance(s, ShellShape) and s.profile.kind == "open":
                 src = self.model.description.source
                 raise RsubError([Diagnostic(
-                    f"STEP of a wall (shell) is not available yet ('{s.name}'): export a mesh "
-                    "format (.stl, .obj, .ply, .3mf, .glb) for it", src,
+                    f"STEP of the wall (shell) of an open profile is not available yet "
+                    f"('{s.name}'; a hollow solid's is): export a mesh format (.stl, .obj, "
+                    ".ply, .3mf, .glb) for it", src,
                     s.spec.spans.get("shell", s.spec.span))])
 
     # -- writing --------------------------------------------------------------------------

@@ -151,12 +151,38 @@ def test_too_thick_for_the_curvature_is_named(tmp_path):
     assert "on the offset side is 10" in err
 
 
-def test_step_of_a_wall_is_refused_at_the_thickness(tmp_path):
+def test_step_of_an_open_wall_is_refused_at_the_thickness(tmp_path):
     p = tmp_path / "m.rsub"
     p.write_text(MODELS + 'export mug "mug.step"\n')
     status, _, err = run_cli("build", str(p))
-    assert status == 2 and "STEP of a wall (shell) is not available yet" in err
+    assert status == 2 and "STEP of the wall (shell) of an open profile is not available" in err
+    assert "m.rsub:8:31:" in err
     assert not (tmp_path / "mug.step").exists()
+
+
+def test_step_of_hollow_solids():
+    from cad_extra import need
+
+    need("OCP")
+    from revsub.export.brep import _volume
+
+    text = MODELS + """
+profile vase { (0, 0) (8, 0) (12, 6) (5, 14) (7, 20) (0, 20) }
+solid thin = revolve vase shell 0.5 tolerance 0.001
+"""
+    run = Run(load(Source("m.rsub", text)))
+    for name, exact in [("hollow", 4 / 3 * math.pi * (10**3 - 8.5**3)),
+                        ("tube", 2 * math.pi**2 * 20 * (5**2 - 3**2))]:
+        occ, _ = run.brep(name)
+        assert _volume(occ) == pytest.approx(exact, rel=1e-7), name
+    # a free curve: OpenCASCADE's offset of the B-rep against the exact wall's measures, and
+    # the mesh within its deviation bound
+    occ, info = run.brep("thin")
+    limit = run.model.shapes["thin"].limit_measures[0]
+    assert _volume(occ) == pytest.approx(limit, rel=1e-7)
+    mesh = run.result("thin").report
+    assert abs(mesh.volume - limit) <= mesh.area * 0.001
+    assert info["method"].endswith("+offset")
 
 
 def test_shell_parses_alike_and_its_words_stay_names():

@@ -532,3 +532,35 @@ def occ_compound(shapes):
     for s in shapes:
         builder.Add(compound, s)
     return compound
+
+
+def occ_hollow(outer, thickness: float, name: str):
+    """The B-rep of a hollow solid (``shell T`` on an axis or closed profile, contract 7.2):
+    the solid ``outer`` (TopoDS_Shape of its whole revolve) less its own offset by −T
+    (`BRepOffsetAPI_MakeOffsetShape`, by join with arcs: OpenCASCADE's exact offset surfaces of
+    the B-rep's faces), validated by BRepCheck_Analyzer."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepOffset import BRepOffset_Skin
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape
+    from OCP.GeomAbs import GeomAbs_Arc
+    from OCP.Standard import Standard_Failure
+
+    try:
+        mk = BRepOffsetAPI_MakeOffsetShape()
+        mk.PerformByJoin(outer, -float(thickness), 1e-7, BRepOffset_Skin, False, False,
+                         GeomAbs_Arc)
+        if not mk.IsDone():
+            raise BrepError(f"OpenCASCADE could not offset the B-rep of '{name}' for its wall; "
+                            "export a mesh format")
+        cut = BRepAlgoAPI_Cut(outer, mk.Shape())
+        cut.Build()
+        if not cut.IsDone():
+            raise BrepError(f"OpenCASCADE could not hollow the B-rep of '{name}'; export a mesh "
+                            "format")
+        result = cut.Shape()
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the wall of '{name}'") from exc
+    if not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the hollow B-rep of '{name}' is not valid")
+    return result
