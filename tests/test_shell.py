@@ -151,13 +151,29 @@ def test_too_thick_for_the_curvature_is_named(tmp_path):
     assert "on the offset side is 10" in err
 
 
-def test_step_of_an_open_wall_is_refused_at_the_thickness(tmp_path):
+def test_step_of_a_wall_with_round_rims_is_refused_at_the_thickness(tmp_path):
     p = tmp_path / "m.rsub"
-    p.write_text(MODELS + 'export mug "mug.step"\n')
+    p.write_text(MODELS + 'export mugr "mug.step"\n')
     status, _, err = run_cli("build", str(p))
-    assert status == 2 and "STEP of the wall (shell) of an open profile is not available" in err
-    assert "m.rsub:8:31:" in err
+    assert status == 2 and "STEP of a wall with round rims" in err
+    assert "m.rsub:9:32:" in err
     assert not (tmp_path / "mug.step").exists()
+
+
+def test_step_of_open_walls_with_flat_rims():
+    from cad_extra import need
+
+    need("OCP")
+    from revsub.export.brep import _volume
+
+    text = MODELS + "profile back { (10, 12) sharp (10, 0) sharp (0, 0) sharp }\n" \
+                    "solid back = revolve back shell 1 tolerance 0.001\n"
+    run = Run(load(Source("m.rsub", text)))
+    cup = math.pi * (10**2 * 12 - 9**2 * 11)
+    for name, exact in [("mug", cup), ("back", cup), ("shade", wall_volume(0.5, False)),
+                        ("outside", wall_volume(-0.5, False))]:
+        occ, _ = run.brep(name)
+        assert _volume(occ) == pytest.approx(exact, rel=1e-7), name
 
 
 def test_step_of_hollow_solids():

@@ -564,3 +564,30 @@ def occ_hollow(outer, thickness: float, name: str):
     if not BRepCheck_Analyzer(result).IsValid():
         raise BrepError(f"the hollow B-rep of '{name}' is not valid")
     return result
+
+
+def occ_thick(sheet, offset: float, name: str):
+    """The B-rep of an open profile's wall with flat rims (``shell T``, contract 7.2): the
+    revolved sheet ``sheet`` thickened by ``offset`` along OpenCASCADE's face normals
+    (`BRepOffset_MakeOffset` with thickening, by join with arcs): its offset surfaces exact,
+    its free boundaries closed by ruled faces along the normals (the flat rims). Validated by
+    BRepCheck_Analyzer."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepOffset import BRepOffset_MakeOffset, BRepOffset_Skin
+    from OCP.GeomAbs import GeomAbs_Arc
+    from OCP.Standard import Standard_Failure
+
+    try:
+        mk = BRepOffset_MakeOffset()
+        mk.Initialize(sheet, float(offset), 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc,
+                      True, False)
+        mk.MakeOffsetShape()
+        if not mk.IsDone():
+            raise BrepError(f"OpenCASCADE could not thicken the B-rep of '{name}' into its wall; "
+                            "export a mesh format")
+        result = mk.Shape()
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the wall of '{name}'") from exc
+    if not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the B-rep of the wall of '{name}' is not valid")
+    return result
