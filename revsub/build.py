@@ -289,7 +289,7 @@ class Run:
         (`occ_thick`), on the side the mesh's wall is (OpenCASCADE's face normals follow the
         profile's order: the offset is −T read from the profile's first point), checked
         against the exact wall's volume."""
-        from .export.brep import _volume, occ_hollow, occ_shape, occ_thick
+        from .export.brep import occ_hollow, occ_shape, occ_thick, occ_volume
 
         occ, info = occ_shape(shape.whole, volume_tolerance=tolerance)
         info = {**info, "method": f"{info['method']}+offset"}
@@ -301,7 +301,7 @@ class Run:
         for offset in ((shape.shell, -shape.shell) if reversed_ else
                        (-shape.shell, shape.shell)):
             wall = occ_thick(occ, offset, shape.name)
-            if abs(_volume(wall) - exact) <= 1e-6 * exact:
+            if abs(occ_volume(wall) - exact) <= 1e-6 * exact:
                 return wall, info
         raise InternalError(f"solid {shape.name}: the B-rep of its wall does not have the "
                             "wall's volume")

@@ -318,6 +318,11 @@ def _volume(s) -> float:
     return props.Mass()
 
 
+def occ_volume(s) -> float:
+    """The volume of a B-rep (Gauss–Kronrod integration to 1e-9)."""
+    return _volume(s)
+
+
 def _first_solid(s):
     from OCP.TopAbs import TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
