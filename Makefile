@@ -40,6 +40,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/profile_items.py
 	$(PY) benchmarks/sweep_speed.py
 	$(PY) benchmarks/view.py
+	$(PY) benchmarks/booleans.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

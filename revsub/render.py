@@ -174,6 +174,9 @@ def _copies_segments(points: np.ndarray, M: int, *, closed: bool) -> np.ndarray:
 
 def _mesh_arrays(shape, mesh):
     """(vertices, unit normals, triangles) of a RevolvedMesh-like object (or a TriMesh)."""
+    if mesh is None and not hasattr(shape, "mesh"):  # a shape expression: built by a Run
+        raise ValueError(f"'{shape.name}' is a shape expression: pass its mesh "
+                         "(revsub.build.Run.result(name).mesh)")
     if mesh is None:
         mesh = shape.mesh()
     v = np.asarray(mesh.vertices, dtype=np.float64)
@@ -476,7 +479,7 @@ def _levels(levels) -> tuple[int, ...]:
 def _profile_options(model, name: str) -> tuple[str, str]:
     """The end rules the profile is revolved with: those of its first shape, else the defaults."""
     for shape in model.shapes.values():
-        if shape.profile.name == name:
+        if getattr(shape, "profile", None) is not None and shape.profile.name == name:
             return shape.poles, shape.ends
     return "pi", "interpolate"
 

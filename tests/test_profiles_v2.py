@@ -362,12 +362,15 @@ def test_random_chains_are_exact_where_they_say(case):
         assert exc.diagnostics and all(d.span is not None for d in exc.diagnostics)
         return
     size = 60.0
+    arcs = [pc for pc in s.profile.pieces or () if pc.arc is not None]
     for r, a0, a1 in expect["arcs"]:
-        ang = np.degrees(np.arctan2(samples[:, 1], samples[:, 0] - 40)) % 360
-        lo, hi = a0 % 360, a1 % 360
-        inside = ((ang - lo) % 360 <= (hi - lo) % 360) & (np.abs(
-            np.hypot(samples[:, 0] - 40, samples[:, 1]) - r) < 0.05 * r)
-        assert on_circle(samples[inside], 40, 0, r).max(initial=0) <= 1e-12 * size
+        # the arc is one piece of the chain, exact on its circle, its ends samples of the chain
+        (pc,) = [pc for pc in arcs if pc.arc[2] == r and abs(pc.arc[3] - math.radians(a0)) < 1e-12
+                 and abs(pc.arc[4] - math.radians(a1)) < 1e-12]
+        own, _, _ = chain_samples([pc], 6, closed=False)
+        assert on_circle(own, 40, 0, r).max() <= 1e-12 * size
+        for end in pc.ends:
+            assert np.hypot(*(samples - end).T).min() == 0.0
     for p in expect["through"]:
         assert np.hypot(*(samples - p).T).min() <= 1e-11 * size
 

@@ -350,8 +350,9 @@ def _wire(curve: Curve, pieces):
     return wire.Wire()
 
 
-def _revolve(profile_shape):
-    """Revolve through 2π about the z axis.
+def _revolve(profile_shape, turn: float = 2.0 * math.pi):
+    """Revolve through ``turn`` radians (2π: a whole revolve; less for ``angle``, contract 7.2)
+    about the z axis.
 
     `BRepPrimAPI_MakeRevol` refuses a profile that it finds touching the axis anywhere but at a
     vertex. A curve leaving a sharp pole does so with zero speed (the limit curve moves like
@@ -365,11 +366,11 @@ def _revolve(profile_shape):
     from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt
 
     axis = gp_Ax1(gp_Pnt(0.0, 0.0, 0.0), gp_Dir(0.0, 0.0, 1.0))
-    mk = BRepPrimAPI_MakeRevol(profile_shape, axis, 2.0 * math.pi)
+    mk = BRepPrimAPI_MakeRevol(profile_shape, axis, turn)
     mk.Build()
     if mk.IsDone():
         return mk.Shape()
-    return BRepSweep_Revol(profile_shape, axis, 2.0 * math.pi, False).Shape()
+    return BRepSweep_Revol(profile_shape, axis, turn, False).Shape()
 
 
 def _volume(s) -> float:
@@ -379,6 +380,11 @@ def _volume(s) -> float:
     props = GProp_GProps()
     BRepGProp.VolumePropertiesGK_s(s, props, 1e-9, True)
     return props.Mass()
+
+
+def occ_volume(s) -> float:
+    """The volume of a B-rep (Gauss–Kronrod integration to 1e-9)."""
+    return _volume(s)
 
 
 def _first_solid(s):
@@ -450,19 +456,21 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
             pieces, volume_error = _pieces(curve, method, FIT_TOLERANCE * curve.size, tolerance)
         deviation = _measure(curve, pieces, method, circle)
     wire = _wire(curve, pieces)
+    angle = getattr(shape, "angle", None)  # a partial revolve (revsub.model.PartialShape)
+    turn = math.radians(angle) if angle is not None else 2.0 * math.pi
     if curve.kind == "open":
-        result = _revolve(wire)
+        result = _revolve(wire, turn)
     else:
         mk = BRepBuilderAPI_MakeFace(wire, True)
         if not mk.IsDone():
             raise BrepError(f"OCC could not make the profile's face ({mk.Error()})")
         face = mk.Face()
-        result = _revolve(face)
+        result = _revolve(face, turn)
         solid = _first_solid(result)
         if solid is None:
             raise BrepError("revolving the profile did not give a solid")
         if _volume(solid) < 0:  # the face's normal ran against the revolution
-            result = _first_solid(_revolve(face.Reversed()))
+            result = _first_solid(_revolve(face.Reversed(), turn))
         else:
             result = solid
     if not BRepCheck_Analyzer(result).IsValid():
@@ -484,3 +492,176 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
         "volume_error": volume_error,
     }
     return result, info
+
+
+# ---------------------------------------------------------------------------------------------
+# Shapes from shapes (contract 7.3): the same expression on the smooth B-reps
+# ---------------------------------------------------------------------------------------------
+
+
+def _placed_occ(occ, matrix: np.ndarray):
+    """``occ`` under the affine map ``matrix`` (4, 4): a gp_Trsf for a similarity (rotations,
+    mirrors, moves and uniform scales keep every surface exact: a sphere stays a sphere), a
+    gp_GTrsf (surfaces turned into B-splines by OCC) for a non-uniform scale."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_GTransform, BRepBuilderAPI_Transform
+    from OCP.gp import gp_GTrsf, gp_Mat, gp_Trsf, gp_XYZ
+
+    a = matrix[:3, :3]
+    if np.array_equal(matrix, np.eye(4)):
+        return occ
+    s2 = abs(float(np.linalg.det(a))) ** (2.0 / 3.0)
+    m = [float(x) for x in matrix[:3, :].reshape(-1)]
+    if np.allclose(a.T @ a, s2 * np.eye(3), rtol=0, atol=1e-12 * s2):
+        trsf = gp_Trsf()
+        trsf.SetValues(*m)
+        return BRepBuilderAPI_Transform(occ, trsf, True).Shape()
+    g = gp_GTrsf(gp_Mat(*m[0:3], *m[4:7], *m[8:11]), gp_XYZ(m[3], m[7], m[11]))
+    return BRepBuilderAPI_GTransform(occ, g, True).Shape()
+
+
+def _solids(s) -> int:
+    from OCP.TopAbs import TopAbs_SOLID
+
+    return _count_of(s, TopAbs_SOLID)
+
+
+def _count_of(s, kind) -> int:
+    from OCP.TopExp import TopExp_Explorer
+
+    n, ex = 0, TopExp_Explorer(s, kind)
+    while ex.More():
+        n += 1
+        ex.Next()
+    return n
+
+
+def occ_composite(shape, leaf_brep, on_empty, fold):
+    """(TopoDS_Shape, info) of a `revsub.model.Composite`: each leaf's B-rep
+    (``leaf_brep(leaf)`` → (TopoDS_Shape, info)) placed (`_placed_occ`), then
+    BRepAlgoAPI_Fuse / Cut / Common left to right; ``on_empty(node)`` raises for a boolean
+    whose result has no solid; ``fold(tree, leaf, boolean)`` walks the tree bottom-up
+    (`revsub.model.post_order`). Validated by BRepCheck_Analyzer. info: "method" "boolean",
+    "max_deviation" (the largest of the leaves'), "size" (the largest leaf's), "faces",
+    "bodies" (solids), "volume_error" (the largest of the leaves')."""
+    try:
+        from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
+        from OCP.Standard import Standard_Failure
+    except ImportError as exc:
+        from ..errors import MissingDependency
+
+        raise MissingDependency(
+            "the smooth B-rep needs OCP: pip install 'revsub[cad]' (or revsub[build123d] / "
+            "revsub[cadquery])"
+        ) from exc
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.TopAbs import TopAbs_FACE
+
+    infos = []
+    ops = {"union": BRepAlgoAPI_Fuse, "difference": BRepAlgoAPI_Cut,
+           "intersection": BRepAlgoAPI_Common}
+
+    def leaf(node):
+        occ, info = leaf_brep(node)
+        infos.append(info)
+        return _placed_occ(occ, node.matrix)
+
+    def combine(node, parts):
+        acc = parts[0]
+        for part in parts[1:]:
+            mk = ops[node.op](acc, part)
+            mk.Build()
+            if not mk.IsDone():
+                raise BrepError(f"OpenCASCADE could not compute the {node.op} at line "
+                                f"{node.span.line}, column {node.span.column} of '{shape.name}'; "
+                                "export a mesh format")
+            acc = mk.Shape()
+        if node.op != "union" and _solids(acc) == 0:
+            on_empty(node)
+        return acc
+
+    try:
+        result = fold(shape.tree, leaf, combine)
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the booleans of '{shape.name}'") from exc
+    if shape.kind == "solid" and not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the B-rep of '{shape.name}' is not valid")
+    info = {
+        "method": "boolean",
+        "max_deviation": max(i["max_deviation"] for i in infos),
+        "size": max(i["size"] for i in infos),
+        "faces": _count_of(result, TopAbs_FACE),
+        "bodies": _solids(result),
+        "volume_error": max(i["volume_error"] for i in infos),
+    }
+    return result, info
+
+
+def occ_compound(shapes):
+    """One TopoDS_Compound of several B-reps (``export (A, B, ...)`` to STEP)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    builder, compound = BRep_Builder(), TopoDS_Compound()
+    builder.MakeCompound(compound)
+    for s in shapes:
+        builder.Add(compound, s)
+    return compound
+
+
+def occ_hollow(outer, thickness: float, name: str):
+    """The B-rep of a hollow solid (``shell T`` on an axis or closed profile, contract 7.2):
+    the solid ``outer`` (TopoDS_Shape of its whole revolve) less its own offset by −T
+    (`BRepOffsetAPI_MakeOffsetShape`, by join with arcs: OpenCASCADE's exact offset surfaces of
+    the B-rep's faces), validated by BRepCheck_Analyzer."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepOffset import BRepOffset_Skin
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape
+    from OCP.GeomAbs import GeomAbs_Arc
+    from OCP.Standard import Standard_Failure
+
+    try:
+        mk = BRepOffsetAPI_MakeOffsetShape()
+        mk.PerformByJoin(outer, -float(thickness), 1e-7, BRepOffset_Skin, False, False,
+                         GeomAbs_Arc)
+        if not mk.IsDone():
+            raise BrepError(f"OpenCASCADE could not offset the B-rep of '{name}' for its wall; "
+                            "export a mesh format")
+        cut = BRepAlgoAPI_Cut(outer, mk.Shape())
+        cut.Build()
+        if not cut.IsDone():
+            raise BrepError(f"OpenCASCADE could not hollow the B-rep of '{name}'; export a mesh "
+                            "format")
+        result = cut.Shape()
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the wall of '{name}'") from exc
+    if not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the hollow B-rep of '{name}' is not valid")
+    return result
+
+
+def occ_thick(sheet, offset: float, name: str):
+    """The B-rep of an open profile's wall with flat rims (``shell T``, contract 7.2): the
+    revolved sheet ``sheet`` thickened by ``offset`` along OpenCASCADE's face normals
+    (`BRepOffset_MakeOffset` with thickening, by join with arcs): its offset surfaces exact,
+    its free boundaries closed by ruled faces along the normals (the flat rims). Validated by
+    BRepCheck_Analyzer."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepOffset import BRepOffset_MakeOffset, BRepOffset_Skin
+    from OCP.GeomAbs import GeomAbs_Arc
+    from OCP.Standard import Standard_Failure
+
+    try:
+        mk = BRepOffset_MakeOffset()
+        mk.Initialize(sheet, float(offset), 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc,
+                      True, False)
+        mk.MakeOffsetShape()
+        if not mk.IsDone():
+            raise BrepError(f"OpenCASCADE could not thicken the B-rep of '{name}' into its wall; "
+                            "export a mesh format")
+        result = mk.Shape()
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the wall of '{name}'") from exc
+    if not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the B-rep of the wall of '{name}' is not valid")
+    return result

@@ -21,10 +21,13 @@ STATEMENTS = ("units", "param", "let", "profile", "solid", "surface", "export", 
 #: words of version 2 (contract section 7): keywords only where the grammar expects them, so a
 #: version-1 model that uses one as a name keeps working
 CONTEXTUAL = frozenset(
-    "tolerance arc from to through svg path scale move range step group".split()
+    "tolerance arc from to through svg path scale move range step group "  # 7.1, 7.4
+    "angle shell rim rotate mirror around".split()  # revolve options and placements (7.3)
 )
 #: revolve options that take a number
-NUMBER_OPTIONS = ("segments", "levels", "tolerance")
+NUMBER_OPTIONS = ("segments", "levels", "tolerance", "angle", "shell")
+#: the rims of ``shell T rim WORD`` (the first is the default)
+RIMS = ("flat", "round")
 #: revolve options that take a word, with their words (the first is the default)
 OPTION_WORDS = {
     "poles": ("pi", "interpolate"),
@@ -73,3 +76,6 @@ MAX_STEP_POINTS = 1_000
 SWEEP_MAX_FILES = 10_000
 SWEEP_MAX_BYTES = 16 * 1024**3
 SWEEP_MAX_TRIANGLES = 500_000_000
+#: most copies of one ``around`` (contract 7.3); the copies of nested ones multiply, and the
+#: triangle budget bounds them all
+MAX_AROUND = 10_000
