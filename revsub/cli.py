@@ -121,6 +121,17 @@ def _parser() -> argparse.ArgumentParser:
     pp.add_argument("--profile", metavar="NAME", help="only this profile")
     pr = sub.add_parser("params", parents=[model], help="list the params and their default values")
     pr.add_argument("--json", action="store_true", help='print {"NAME": value, ...}')
+    fm = sub.add_parser("fmt", parents=[debug], help="format models in the canonical layout",
+                        description="Print each model in the canonical layout (comments kept), "
+                        "or check or rewrite the files. Exit status 1 with --check if a file "
+                        "would change.")
+    fm.add_argument("files", metavar="FILE.rsub", nargs="+", help="the models")
+    how = fm.add_mutually_exclusive_group()
+    how.add_argument("--check", action="store_true", help="only name the files that would change")
+    how.add_argument("--write", action="store_true", help="rewrite the files in place (atomic)")
+    sub.add_parser("lsp", parents=[debug], help="the language server (LSP over stdio)",
+                   description="Run the .rsub language server on standard input and output "
+                   "(needs the [lsp] extra).")
     return p
 
 
@@ -457,8 +468,21 @@ def _cmd_compare(args) -> int:
     return EXIT_OK
 
 
+def _cmd_fmt(args) -> int:
+    from .fmt import run
+
+    return run(args.files, check=args.check, write=args.write)
+
+
+def _cmd_lsp(args) -> int:
+    from .lsp import serve
+
+    return serve()
+
+
 _COMMANDS = {"build": _cmd_build, "check": _cmd_check, "params": _cmd_params,
-             "compare": _cmd_compare, "render": _cmd_render, "plot-profile": _cmd_plot_profile}
+             "compare": _cmd_compare, "render": _cmd_render, "plot-profile": _cmd_plot_profile,
+             "fmt": _cmd_fmt, "lsp": _cmd_lsp}
 
 
 if __name__ == "__main__":  # pragma: no cover
