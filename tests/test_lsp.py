@@ -3,6 +3,7 @@ diagnostics on open and as the user types (exact ranges), hover, completion, def
 references, rename, symbols, formatting, bad input, shutdown."""
 
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -20,7 +21,7 @@ VASE = (ROOT / "examples" / "vase.rsub").read_text()
 
 
 # one server for the module (each test opens its own documents): as in an editor session
-pytestmark = pytest.mark.asyncio(loop_scope="module")
+aio = pytest.mark.asyncio(loop_scope="module")
 
 
 @pytest_lsp.fixture(
@@ -78,6 +79,7 @@ def _pos(text, needle, offset=0, nth=0):
     return T.Position(line, i - (text.rfind("\n", 0, i) + 1))
 
 
+@aio
 async def test_capabilities(client):
     result = client.initialized_with
     caps = result.capabilities
@@ -89,6 +91,7 @@ async def test_capabilities(client):
     assert " " in caps.completion_provider.trigger_characters
 
 
+@aio
 async def test_diagnostics_on_open_and_as_the_user_types(client, tmp_path):
     uri = _uri(tmp_path)
     assert await _open(client, uri, VASE) == []
@@ -120,16 +123,27 @@ async def test_diagnostics_on_open_and_as_the_user_types(client, tmp_path):
 
 
 def load_errors(text):
+    """`revsub check`'s diagnostics of a text as (message, LSP range) (a position past the end
+    of its line is at the line's end, as LSP reads it)."""
     from revsub.lang.source import RsubError
+
+    lines = text.split("\n")
+
+    def at(line, column):
+        if line > len(lines):
+            return len(lines) - 1, len(lines[-1])
+        return line - 1, min(column - 1, len(lines[line - 1]))
 
     try:
         load(Source("m.rsub", text))
     except RsubError as exc:
-        return [(d.message, (d.span.line - 1, d.span.column - 1, d.span.end_line - 1,
-                             d.span.end_column - 1)) for d in exc.diagnostics]
+        return [(d.message, (*at(d.span.line, d.span.column), *at(d.span.end_line,
+                                                                    d.span.end_column))
+                 if d.span else (0, 0, 0, 0)) for d in exc.diagnostics]
     return []
 
 
+@aio
 async def test_ranges_are_in_utf16_units(client, tmp_path):
     uri = _uri(tmp_path)
     # '𝑥' is outside the BMP: one character for revsub, two UTF-16 units for the client
@@ -145,6 +159,7 @@ async def test_ranges_are_in_utf16_units(client, tmp_path):
     del text
 
 
+@aio
 async def test_hover(client, tmp_path):
     uri = _uri(tmp_path)
     await _open(client, uri, VASE)
@@ -167,6 +182,7 @@ async def test_hover(client, tmp_path):
     assert await hover("# vase.rsub", 3) is None
 
 
+@aio
 async def test_completion(client, tmp_path):
     uri = _uri(tmp_path)
     await _open(client, uri, VASE)
@@ -199,6 +215,7 @@ async def test_completion(client, tmp_path):
     assert names == ["a"]
 
 
+@aio
 async def test_definition_references_rename(client, tmp_path):
     uri = _uri(tmp_path)
     await _open(client, uri, VASE)
@@ -256,6 +273,7 @@ def _apply(text, edits):
     return "\n".join(lines)
 
 
+@aio
 async def test_symbols_and_formatting(client, tmp_path):
     uri = _uri(tmp_path)
     await _open(client, uri, VASE)
@@ -282,6 +300,7 @@ async def test_symbols_and_formatting(client, tmp_path):
         doc, T.FormattingOptions(tab_size=4, insert_spaces=True)))
 
 
+@aio
 async def test_bad_input_never_stops_the_server(client, tmp_path):
     uri = _uri(tmp_path)
     await _open(client, uri, VASE)
@@ -307,6 +326,7 @@ async def test_bad_input_never_stops_the_server(client, tmp_path):
     assert "triangles" in h.contents.value
 
 
+@aio
 async def test_a_document_outside_any_folder(client, tmp_path):
     uri = "untitled:Untitled-1"
     diags = await _open(client, uri, "let a = b\n")
@@ -317,3 +337,98 @@ async def test_a_document_outside_any_folder(client, tmp_path):
     diags = await _change(client, uri, VASE.replace('"vase.stl"', '"../vase.stl"'), 2)
     assert [d.message for d in diags] == [
         "'../vase.stl' leaves the model's folder: a model writes only inside its own folder"]
+
+
+@pytest_lsp.fixture(
+    config=ClientServerConfig(server_command=[sys.executable, "-m", "revsub", "lsp"],
+                              server_env=dict(os.environ, PYTHONPATH=str(ROOT))),
+    scope="module",
+)
+async def nvim(lsp_client: LanguageClient):
+    # Neovim offers UTF-8 positions first: the server then speaks UTF-8 byte offsets
+    lsp_client.initialized_with = await lsp_client.initialize_session(
+        T.InitializeParams(capabilities=client_capabilities("neovim")))
+    yield
+    await lsp_client.shutdown_session()
+
+
+@aio
+async def test_ranges_in_utf8_units_for_neovim(nvim, tmp_path):
+    assert nvim.initialized_with.capabilities.position_encoding == "utf-8"
+    uri = _uri(tmp_path)
+    # 'é' is two bytes, '𝑥' four: zz starts at character 18, byte 22
+    diags = await _open(nvim, uri, 'export s "é𝑥.stl" zz\n')
+    assert _range(diags[0]) == (0, 22, 0, 24)
+    text = "let é_not_a_name = 1\n"
+    diags = await _change(nvim, uri, "param r = 1 # é𝑥\nlet a = r\n", 2)
+    assert diags == []
+    got = await nvim.text_document_definition_async(T.DefinitionParams(
+        text_document=T.TextDocumentIdentifier(uri), position=T.Position(1, 8)))
+    assert [(g.range.start.line, g.range.start.character) for g in got] == [(0, 6)]
+    del text
+
+
+@aio
+async def test_the_configuration_notification_of_vs_code_is_harmless(client, tmp_path):
+    # the extension's client synchronises the `revsub` settings section
+    client.workspace_did_change_configuration(T.DidChangeConfigurationParams(
+        settings={"revsub": {"server": {"path": "revsub"}, "trace": {"server": "off"}}}))
+    uri = _uri(tmp_path)
+    assert await _open(client, uri, VASE) == []
+
+
+@aio
+async def test_check_s_diagnostics_on_every_repository_file(client):
+    """The server's diagnostics are `revsub check`'s (before meshes): every example and error
+    case, replayed as edits of one document."""
+    uri = "untitled:replay"
+    files = sorted((ROOT / "examples").glob("*.rsub")) + sorted(
+        (ROOT / "tests" / "errors").glob("*.rsub"))
+    await _open(client, uri, "")
+    for version, path in enumerate(files, start=2):
+        try:
+            text = Source.from_file(str(path)).text
+        except Exception:
+            continue  # not text (invalid UTF-8): covered by the bad-input test
+        diags = await _change(client, uri, text, version)
+        got = [(d.message, _range(d)) for d in diags]
+        want = load_errors(text)
+        if len(want) == 100:  # the server adds the "... more" line of the CLI
+            got = got[:100]
+        assert got == want, path.name
+
+
+def test_the_server_imports_neither_ocp_nor_a_mesh_library():
+    code = (
+        "import sys\n"
+        "from revsub.lsp import analyse, hover_text, completions, make_server\n"
+        "make_server()\n"
+        f"t = open({str(ROOT / 'examples' / 'goblet.rsub')!r}).read()\n"
+        "an = analyse(t)\n"
+        "assert an.model is not None and not an.diagnostics\n"
+        "line = t.split(chr(10)).index('solid goblet = revolve goblet segments 8 levels 4')\n"
+        "print(hover_text(an, line + 1, 8)[0].split(chr(10))[2])\n"
+        "bad = [m for m in ('OCP', 'build123d', 'cadquery', 'manifold3d', 'matplotlib')"
+        " if m in sys.modules]\n"
+        "print(bad)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[-1] == "[]"
+    assert "vertices" in r.stdout
+
+
+def test_help_does_not_import_pygls_and_a_missing_pygls_is_a_clear_error():
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    code = ("import sys, contextlib, io\nfrom revsub.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    try:\n        main(['--help'])\n    except SystemExit:\n        pass\n"
+            "print([m for m in ('pygls', 'lsprotocol', 'lark') if m in sys.modules])\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert r.stdout.strip() == "[]", r.stderr
+    code = ("import sys\nsys.modules['pygls'] = None\nfrom revsub.cli import main\n"
+            "sys.exit(main(['lsp']))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert r.returncode == 2
+    assert r.stderr.strip() == "revsub: error: revsub lsp needs pygls: pip install 'revsub[lsp]'"
