@@ -277,3 +277,15 @@ def test_the_formatter_refuses_to_change_a_model(monkeypatch):
     monkeypatch.setattr(fmt, "_render", lambda lines: "param x = 2\n")
     with pytest.raises(InternalError):
         format_source(Source("m", "param x = 1\n"))
+
+
+def test_the_documented_example():
+    """docs/editors.md shows a model before and after `revsub fmt`: they agree."""
+    import re
+
+    text = (ROOT / "docs" / "editors.md").read_text()
+    part = text[text.index("## Formatting"):]
+    before = re.search(r"Before:\n\n```text\n(.*?)```", part, re.S).group(1)
+    after = re.search(r"After `revsub fmt`:\n\n```rsub\n(.*?)```", part, re.S).group(1)
+    assert format_text(before) == after
+    assert assert_formats_well(after) == after

@@ -9,12 +9,16 @@ from pathlib import Path
 
 import pytest
 import pytest_lsp
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from lsprotocol import types as T
 from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
+from test_fuzz import mutated, programs
 
 from revsub.build import load
 from revsub.fmt import format_text
 from revsub.lang.source import Source
+from revsub.lsp import analyse, completions, hover_text, rename_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 VASE = (ROOT / "examples" / "vase.rsub").read_text()
@@ -432,3 +436,29 @@ def test_help_does_not_import_pygls_and_a_missing_pygls_is_a_clear_error():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert r.returncode == 2
     assert r.stderr.strip() == "revsub: error: revsub lsp needs pygls: pip install 'revsub[lsp]'"
+
+
+# -- the analysis in-process, on the property corpus --------------------------------------------
+
+@settings(max_examples=300, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.one_of(programs, mutated().map(lambda b: b.decode("utf-8", "surrogateescape"))),
+       st.data())
+def test_any_text_gets_answers_and_never_an_exception(text, data):
+    """Whatever the text (generated, mutated, invalid), the analysis gives located diagnostics,
+    and hover, completion and rename answer at any position without raising."""
+    an = analyse(text)
+    lines = text.split("\n")
+    for d in an.diagnostics:
+        assert d.message and "internal error" not in d.message, d.message
+        if d.span is not None:
+            assert 1 <= d.span.line <= len(lines) + 1
+    for _ in range(5):
+        line = data.draw(st.integers(1, len(lines)))
+        column = data.draw(st.integers(1, len(lines[line - 1]) + 1))
+        hover_text(an, line, column)
+        for label, kind, _detail in completions(an, text, line, column):
+            assert label and kind
+        occ = an.at(line, column)
+        if occ is not None:
+            assert all(o.name == occ.name for o in an.same(occ))
+            assert rename_problem(an, occ, "sin") is not None
