@@ -35,6 +35,7 @@ from functools import cache
 from typing import TYPE_CHECKING
 
 from .errors import InternalError
+from .lang.fastparse import paused_gc
 from .lang.parser import grammar_text, parse
 from .lang.source import Source
 
@@ -286,10 +287,12 @@ def format_source(source: Source) -> str:
     """The canonical text of ``source``. Raises RsubError (located) for a syntax error, and
     InternalError if the formatted text would not parse into the same AST."""
     program = parse(source)  # the user's errors, in the user's words, and the limits
-    tree, comments = concrete(source.text)
-    toks = _flatten(tree)
-    end_comments = _attach(toks, comments)
-    text = _render(_lines(toks, end_comments))
+    with paused_gc():  # many small objects, no cycles: the collector would only slow it down
+        tree, comments = concrete(source.text)
+        toks = _flatten(tree)
+        end_comments = _attach(toks, comments)
+        text = _render(_lines(toks, end_comments))
+        del tree, toks
     try:
         again = parse(Source(source.name, text, source.path))
     except Exception as exc:  # a formatter bug must never hand on a broken model

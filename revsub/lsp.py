@@ -768,7 +768,7 @@ def make_server():
         return out
 
     @server.feature(T.TEXT_DOCUMENT_FORMATTING)
-    def formatting(ls, params: T.DocumentFormattingParams):
+    async def formatting(ls, params: T.DocumentFormattingParams):
         from .fmt import format_source
 
         doc = docs.get(params.text_document.uri)
@@ -777,7 +777,8 @@ def make_server():
         try:
             source = Source.from_bytes(doc.text.encode("utf-8", "surrogatepass"),
                                        doc.path or doc.uri, doc.path)
-            text = format_source(source)
+            # off the request loop: a very long file takes seconds
+            text = await asyncio.to_thread(format_source, source)
         except RsubError:
             return None  # a syntax error (shown as a diagnostic): nothing to format
         if text == source.text:
