@@ -462,3 +462,29 @@ def test_any_text_gets_answers_and_never_an_exception(text, data):
         if occ is not None:
             assert all(o.name == occ.name for o in an.same(occ))
             assert rename_problem(an, occ, "sin") is not None
+
+
+def test_hover_shows_a_param_s_range_and_description_when_the_ast_has_them():
+    """Another branch adds ``range``, ``step`` and ``description`` to ast.Param; the hover reads
+    them when they are there (here a subclass stands in for that Param)."""
+    import dataclasses
+
+    from revsub.lang import ast
+
+    @dataclasses.dataclass(frozen=True)
+    class RangedParam(ast.Param):
+        range: tuple = None
+        step: object = None
+        description: str | None = None
+
+    text = "param r = 20\nlet a = r\n"
+    an = analyse(text)
+    st = an.program.statements[0]
+    lo, hi = ast.Number(10.0, "10", st.expr.span), ast.Number(30.0, "30", st.expr.span)
+    ranged = RangedParam(st.name, st.name_span, st.expr, True, st.span, range=(lo, hi),
+                         step=ast.Number(2.0, "2", st.expr.span), description="the radius")
+    an.program = ast.Program((ranged, *an.program.statements[1:]))
+    an._occurrences = None
+    shown, _ = hover_text(an, 2, 9)
+    assert "= 20" in shown and "the radius" in shown
+    assert "range 20 to 20 step 20" in shown  # the text at the (borrowed) spans
