@@ -42,7 +42,7 @@ from .lang.source import Source
 if TYPE_CHECKING:
     from lark import Lark, Token
 
-__all__ = ["INDENT", "concrete", "format_source", "format_text", "run", "strip_spans"]
+__all__ = ["INDENT", "concrete", "format_source", "format_text", "layout", "run", "strip_spans"]
 
 INDENT = "    "
 #: trailing comments start at a multiple of this column (0-based), so that one longer line
@@ -283,16 +283,22 @@ def concrete(text: str):
     return tree, sorted(sink, key=lambda c: (c.line, c.column))
 
 
+def layout(tree, comments) -> str:
+    """The canonical text of a lark concrete tree (every token kept) and its comments in order:
+    the generic rules alone, for this grammar or any grammar that extends it."""
+    toks = _flatten(tree)
+    end_comments = _attach(toks, comments)
+    return _render(_lines(toks, end_comments))
+
+
 def format_source(source: Source) -> str:
     """The canonical text of ``source``. Raises RsubError (located) for a syntax error, and
     InternalError if the formatted text would not parse into the same AST."""
     program = parse(source)  # the user's errors, in the user's words, and the limits
     with paused_gc():  # many small objects, no cycles: the collector would only slow it down
         tree, comments = concrete(source.text)
-        toks = _flatten(tree)
-        end_comments = _attach(toks, comments)
-        text = _render(_lines(toks, end_comments))
-        del tree, toks
+        text = layout(tree, comments)
+        del tree
     try:
         again = parse(Source(source.name, text, source.path))
     except Exception as exc:  # a formatter bug must never hand on a broken model

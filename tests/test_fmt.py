@@ -289,3 +289,44 @@ def test_the_documented_example():
     after = re.search(r"After `revsub fmt`:\n\n```rsub\n(.*?)```", part, re.S).group(1)
     assert format_text(before) == after
     assert assert_formats_well(after) == after
+
+
+def test_syntax_added_to_the_grammar_is_laid_out_by_the_generic_rules():
+    """Version 2's syntax (being added elsewhere) in a grammar extended here: a block inside a
+    profile item, shape expressions with placements, an export of several shapes."""
+    from lark import Lark
+
+    from revsub.fmt import layout
+    from revsub.lang.parser import grammar_text
+
+    g = grammar_text()
+    g = g.replace("?item: point | default_tension | circle",
+                  '?item: point | default_tension | circle | through\n'
+                  'through: "through" "{" point* "}"')
+    g = g.replace('export_stmt: "export" NAME STRING',
+                  'export_stmt: "export" (NAME | "(" NAME ("," NAME)* ")") STRING')
+    g = g.replace('shape_stmt: (SOLID | SURFACE) NAME "=" "revolve" NAME option*',
+                  'shape_stmt: (SOLID | SURFACE) NAME "=" ("revolve" NAME option* | shape_expr)\n'
+                  "shape_expr: NAME ((PLUS | MINUS | AMP) NAME)* placement*\n"
+                  'placement: "move" "(" expr "," expr ")" | "rotate" expr\nAMP: "&"')
+    comments = []
+    parser = Lark(g, parser="lalr", lexer="contextual", keep_all_tokens=True,
+                  maybe_placeholders=False, lexer_callbacks={"COMMENT": comments.append})
+    src = ("profile p { (0,0) through { (1,2) (3,4) # mid\n } (0,5) }\nsolid a = revolve p\n"
+           'solid c = a+b &d move(1,-2) rotate -30 # placed\nexport (a,c) "x.stl"\n')
+    out = layout(parser.parse(src), comments)
+    assert out == (
+        "profile p {\n"
+        "    (0, 0)\n"
+        "    through {\n"
+        "        (1, 2)\n"
+        "        (3, 4)          # mid\n"
+        "    }\n"
+        "    (0, 5)\n"
+        "}\n"
+        "solid a = revolve p\n"
+        "solid c = a + b & d move (1, -2) rotate -30     # placed\n"
+        'export (a, c) "x.stl"\n'
+    )
+    comments.clear()
+    assert layout(parser.parse(out), comments) == out
