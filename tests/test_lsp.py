@@ -139,7 +139,7 @@ def load_errors(text):
         return line - 1, min(column - 1, len(lines[line - 1]))
 
     try:
-        load(Source("m.rsub", text))
+        load(Source.from_bytes(text.encode("utf-8", "surrogatepass"), "m.rsub"))
     except RsubError as exc:
         return [(d.message, (*at(d.span.line, d.span.column), *at(d.span.end_line,
                                                                     d.span.end_column))
@@ -488,3 +488,23 @@ def test_hover_shows_a_param_s_range_and_description_when_the_ast_has_them():
     shown, _ = hover_text(an, 2, 9)
     assert "= 20" in shown and "the radius" in shown
     assert "range 20 to 20 step 20" in shown  # the text at the (borrowed) spans
+
+
+REPLAY = {"version": 1000}
+
+
+@aio
+@settings(max_examples=2000, deadline=None, suppress_health_check=list(HealthCheck))
+@given(text=st.one_of(programs, mutated().map(lambda b: b.decode("utf-8", "surrogateescape"))))
+async def test_the_property_corpus_through_the_server(client, text):
+    """test_fuzz.py's generated and mutated programs (2,000, as many as test_fuzz.py runs), as
+    edits of one document: the server answers each with check's diagnostics, ranges included,
+    and stays up."""
+    REPLAY["version"] += 1
+    version = REPLAY["version"]
+    uri = "untitled:corpus"
+    if version == 1001:
+        await _open(client, uri, "", version)
+    else:
+        diags = await _change(client, uri, text, version)
+        assert [(d.message, _range(d)) for d in diags][:100] == load_errors(text)
