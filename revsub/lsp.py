@@ -38,8 +38,9 @@ __all__ = ["Analysis", "Occurrence", "analyse", "completions", "hover_text", "se
 
 #: seconds the server waits after a change before it analyses the text again
 DEBOUNCE = 0.05
-#: most characters before the cursor lark's interactive parser reads for a completion
-COMPLETION_WINDOW = 64 * 1024
+#: most characters before the cursor lark's interactive parser reads for a completion (more of
+#: a long block is cut to its header and last lines)
+COMPLETION_WINDOW = 2048
 
 SIGNATURES = {
     "sin": ("sin(a)", "the sine of an angle in degrees"),
@@ -347,6 +348,11 @@ def _code_part(line: str) -> str:
     return line
 
 
+def _code(line: str) -> str:
+    """`_code_part`, quick for the usual line without a comment or a path."""
+    return line if "#" not in line and '"' not in line else _code_part(line)
+
+
 def _expected(window: str) -> set[str] | None:
     from lark.exceptions import LarkError
 
@@ -382,23 +388,38 @@ def completions(an: Analysis, text: str, line: int, column: int) -> list[tuple[s
     partial = _WORD_BEFORE.search(code)
     cut = code[:partial.start()] if partial else code
     # from the last statement word before the cursor: statements start only with those words
-    window = None
+    first = None  # the line where that statement starts (0-based) and its text from the word
+    size = len(cut)
     for i in range(line - 1, -1, -1):
-        part = cut if i == line - 1 else _code_part(lines[i])
-        found = list(_STATEMENT_WORD.finditer(part))
+        part = cut if i == line - 1 else _code(lines[i])
+        # (the substring test first: most lines of a long block have no statement word)
+        found = any(w in part for w in STATEMENTS) and list(_STATEMENT_WORD.finditer(part))
         if found:
-            start = found[-1].start()
-            window = "\n".join([part[start:], *(_code_part(x) for x in lines[i + 1:line - 1])]
-                               + ([cut] if i != line - 1 else []))
+            first = (i, part[found[-1].start():])
             break
-        if sum(len(x) for x in lines[i:line]) > COMPLETION_WINDOW:
-            break
-    if window is None:
-        window = "" if all(not _code_part(x).strip() for x in lines[:line - 1]) and \
-            not cut.strip() else None
-    expected = _expected(window) if window is not None else None
-    before = cut.rstrip().split()[-1] if cut.strip() else (
-        window.split()[-1] if window and window.split() else "")
+        size += len(part) + 1
+    expected = None
+    if first is None:
+        if not cut.strip() and all(not _code(x).strip() for x in lines[:line - 1]):
+            expected = _expected("")  # the start of the file
+    else:
+        i, head = first
+        if i == line - 1:
+            window = head
+        elif size <= COMPLETION_WINDOW or "{" not in head:
+            window = "\n".join([head, *(_code(x) for x in lines[i + 1:line - 1]), cut])
+        else:  # a long block: its header and the items on its last lines (each independent)
+            tail, got = [], 0
+            for j in range(line - 2, i, -1):
+                if got > COMPLETION_WINDOW:
+                    break
+                tail.append(_code(lines[j]))
+                got += len(lines[j]) + 1
+            window = "\n".join([head[:head.index("{") + 1], *reversed(tail), cut])
+        expected = _expected(window)
+    earlier = reversed(lines[max(0, line - 200):line - 1])  # the word before, if not on this line
+    before = cut.split()[-1] if cut.strip() else next(
+        (w for x in earlier for w in reversed(_code(x).split())), "")
     if expected is None:  # the text before the cursor does not parse: offer what is usual
         expected = {w.upper() for w in STATEMENTS} | {"NAME", "FUNC", "PI"}
     return _items(an, expected, before, line)
