@@ -508,3 +508,14 @@ async def test_the_property_corpus_through_the_server(client, text):
     else:
         diags = await _change(client, uri, text, version)
         assert [(d.message, _range(d)) for d in diags][:100] == load_errors(text)
+
+
+def test_completion_deep_in_a_long_profile_reads_only_its_end():
+    an = analyse("param a = 1\n")
+    n = 20_000
+    text = "profile p {\n" + "    (1, 2)\n" * n + "    (1, 2) "
+    labels = [c[0] for c in completions(an, text, n + 2, 12)]
+    assert labels == ["circle", "default", "sharp", "tension"]
+    text = "param a = 1\nprofile p {\n" + "    (1, 2)\n" * n + "    (1, a + "
+    labels = [c[0] for c in completions(an, text, n + 3, 14)]
+    assert labels[:2] == ["pi", "a"] and "sqrt" in labels
