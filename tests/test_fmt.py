@@ -11,8 +11,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from revsub.lang.source import Source
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_fuzz import mutated, programs
