@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/kernel_speed.py
 	$(PY) benchmarks/text_formats.py
 	$(PY) benchmarks/parser_speed.py
+	$(PY) benchmarks/svg_import.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

@@ -489,7 +489,10 @@ def _parse_d(text: str, what: str):
             segs.append(("C", cur, c1, c2, p, cmd_pos))
             cur, last_ctrl = p, ("C", c2)
         elif up in "QT":
-            q = _at(cur, rel, sc.number(), sc.number()) if up == "Q" else _reflect(cur, last_ctrl, "Q")
+            if up == "Q":
+                q = _at(cur, rel, sc.number(), sc.number())
+            else:
+                q = _reflect(cur, last_ctrl, "Q")
             p = _at(cur, rel, sc.number(), sc.number())
             c1 = (cur[0] + 2.0 / 3.0 * (q[0] - cur[0]), cur[1] + 2.0 / 3.0 * (q[1] - cur[1]))
             c2 = (p[0] + 2.0 / 3.0 * (q[0] - p[0]), p[1] + 2.0 / 3.0 * (q[1] - p[1]))
@@ -708,8 +711,11 @@ def _to_model(segs, closed, ctm, scale, move, what, d_text):
     lin = np.array([[a, c], [-b, -d]]) * scale
     off = np.array([e, -f]) * scale + np.asarray(move, dtype=np.float64)
 
+    l00, l01, l10, l11 = (float(v) for v in lin.ravel())
+    o0, o1 = float(off[0]), float(off[1])
+
     def tr(p):
-        return lin @ np.asarray(p, dtype=np.float64) + off
+        return (l00 * p[0] + l01 * p[1] + o0, l10 * p[0] + l11 * p[1] + o1)
 
     out = []
     for i, s in enumerate(segs):
@@ -764,7 +770,7 @@ def _arc(s, lin, tr, where):
     if dth == 0.0:
         return []
     jac = lin @ np.array([[cphi, -sphi], [sphi, cphi]]) @ np.diag([rx, ry])
-    centre = tr((cx, cy))
+    centre = np.array(tr((cx, cy)))
     ends = np.array([tr(p0), tr(p1)])
     sig = np.linalg.svd(jac, compute_uv=False)
     if sig[1] <= 0:
@@ -794,7 +800,7 @@ def _clean(segs: list[_Seg], closed: bool, size: float):
     for s in segs:
         if out:
             _move_start(s, out[-1].pts[-1])
-        length = float(np.abs(np.diff(s.pts, axis=0)).max()) if s.kind in "LC" else 1.0
+        length = float(np.abs(s.pts[1:] - s.pts[:-1]).max()) if s.kind in "LC" else 1.0
         if s.kind == "L" and length <= eps:
             continue
         if s.kind == "C":
@@ -819,7 +825,7 @@ def _clean(segs: list[_Seg], closed: bool, size: float):
 
 
 def _move_start(s: _Seg, p: np.ndarray):
-    if np.array_equal(s.pts[0], p):
+    if s.pts[0, 0] == p[0] and s.pts[0, 1] == p[1]:
         return
     s.pts = s.pts.copy()
     s.pts[0] = p
@@ -831,7 +837,7 @@ def _move_start(s: _Seg, p: np.ndarray):
 
 
 def _move_end(s: _Seg, p: np.ndarray):
-    if np.array_equal(s.pts[-1], p):
+    if s.pts[-1, 0] == p[0] and s.pts[-1, 1] == p[1]:
         return
     s.pts = s.pts.copy()
     s.pts[-1] = p
@@ -863,27 +869,25 @@ def _straight(p: np.ndarray, eps: float) -> bool:
 
 
 def _split_cusps(s: _Seg) -> list[_Seg]:
-    """A cubic split where its derivative vanishes inside (a cusp: a corner of the curve)."""
+    """A cubic split where its derivative vanishes inside (a cusp: a corner of the curve).
+
+    B'(t)/3 = A t² + B t + C per coordinate: a cusp is a root of one coordinate's quadratic where
+    the other's vanishes too (to 1e-7 of the control polygon's length)."""
     p = s.pts
-    t = np.linspace(0.0, 1.0, 257)
-    d1 = _cubic_d1(p[None], t[None])[0]
-    speed2 = np.einsum("ij,ij->i", d1, d1)
-    k = int(np.argmin(speed2[1:-1])) + 1
-    tk = t[k]
-    for _ in range(30):  # Newton on d/dt |B'|² = 2 B'·B''
-        b1 = _cubic_d1(p[None], np.array([[tk]]))[0, 0]
-        b2 = _cubic_d2(p[None], np.array([[tk]]))[0, 0]
-        g = float(b1 @ b2)
-        h = float(b2 @ b2)
-        if h <= 0:
-            break
-        tk = min(max(tk - g / h, 1e-6), 1 - 1e-6)
-    b1 = _cubic_d1(p[None], np.array([[tk]]))[0, 0]
+    qa = -p[0] + 3 * p[1] - 3 * p[2] + p[3]
+    qb = 2 * (p[0] - 2 * p[1] + p[2])
+    qc = p[1] - p[0]
     poly = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
-    if float(np.hypot(*b1)) > 1e-7 * 3 * poly or not 1e-6 < tk < 1 - 1e-6:
-        return [s]
-    left, right = _de_casteljau(p, tk)
-    return [_Seg("C", left, s.where), _Seg("C", right, s.where)]
+    cands = _quadratic_roots(*(float(v) for v in (qa[0], qb[0], qc[0])))
+    cands += _quadratic_roots(*(float(v) for v in (qa[1], qb[1], qc[1])))
+    for tk in sorted(cands):
+        if not 1e-6 < tk < 1 - 1e-6:
+            continue
+        d = qa * tk * tk + qb * tk + qc
+        if math.hypot(float(d[0]), float(d[1])) <= 1e-7 * poly:
+            left, right = _de_casteljau(p, tk)
+            return [_Seg("C", left, s.where), _Seg("C", right, s.where)]
+    return [s]
 
 
 def _de_casteljau(p: np.ndarray, t: float):
@@ -919,18 +923,19 @@ def _bbox(segs: list[_Seg]) -> tuple[float, float, float, float]:
             ang = np.concatenate([base, base + np.pi])
             ang = ang[_in_sweep(ang, th0, dth)]
             pts.append(c + np.column_stack([np.cos(ang), np.sin(ang)]) @ j.T)
-        elif s.kind == "C":
-            p = s.pts
-            # B'(t)/3 = A t² + B t + C per coordinate
-            qa = -p[0] + 3 * p[1] - 3 * p[2] + p[3]
-            qb = 2 * (p[0] - 2 * p[1] + p[2])
-            qc = p[1] - p[0]
-            ts = []
-            for k in range(2):
-                ts += _quadratic_roots(qa[k], qb[k], qc[k])
-            ts = np.array([t for t in ts if 0 < t < 1])
-            if ts.size:
-                pts.append(_cubic_eval(p[None], ts[None])[0])
+    cub = [s.pts for s in segs if s.kind == "C"]
+    if cub:
+        p = np.array(cub)  # (N, 4, 2); B'(t)/3 = A t² + B t + C per coordinate
+        qa = -p[:, 0] + 3 * p[:, 1] - 3 * p[:, 2] + p[:, 3]
+        qb = 2 * (p[:, 0] - 2 * p[:, 1] + p[:, 2])
+        qc = p[:, 1] - p[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            root = np.sqrt(np.maximum(qb * qb - 4 * qa * qc, 0.0))
+            lin = np.abs(qa) <= 1e-12 * np.maximum(np.abs(qb), np.abs(qc))
+            ts = np.stack([np.where(lin, -qc / qb, (-qb + root) / (2 * qa)),
+                           np.where(lin, -qc / qb, (-qb - root) / (2 * qa))], axis=2)
+        ts = np.where(np.isfinite(ts) & (ts > 0) & (ts < 1), ts, 0.0).reshape(len(cub), 4)
+        pts.append(_cubic_eval(p, ts).reshape(-1, 2))
     allp = np.concatenate(pts)
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
@@ -1010,20 +1015,21 @@ def _cubic_d2(p: np.ndarray, t: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
-def _tangent(s: _Seg, at_end: bool) -> np.ndarray:
-    """The unit direction of travel at a segment's start or end."""
-    p = s.pts
+def _tangent(s: _Seg, at_end: bool) -> tuple[float, float]:
+    """The unit direction of travel at a segment's start or end (the first non-zero one of the
+    Bézier's handle, its other handle, its chord)."""
+    p = s.pts.tolist()
     if s.kind == "C":
-        cands = (p[3] - p[2], p[3] - p[1], p[3] - p[0]) if at_end else \
-            (p[1] - p[0], p[2] - p[0], p[3] - p[0])
-        scale = float(np.abs(p - p[0]).max())
-        for v in cands:
-            n = float(np.hypot(*v))
-            if n > 1e-12 * scale:
-                return v / n
-        return np.zeros(2)
-    v = p[-1] - p[0]
-    return v / max(float(np.hypot(*v)), 1e-300)
+        order = ((3, 2), (3, 1), (3, 0)) if at_end else ((1, 0), (2, 0), (3, 0))
+        scale = max(abs(v - w) for q in p for v, w in zip(q, p[0], strict=True))
+    else:
+        order, scale = ((len(p) - 1, 0),), 0.0
+    for i, j in order:
+        vx, vy = p[i][0] - p[j][0], p[i][1] - p[j][1]
+        n = math.hypot(vx, vy)
+        if n > 1e-12 * scale:
+            return vx / n, vy / n
+    return 0.0, 0.0
 
 
 def _smooth(a: _Seg, b: _Seg) -> bool:
@@ -1031,7 +1037,7 @@ def _smooth(a: _Seg, b: _Seg) -> bool:
     if a.kind != "C" or b.kind != "C":
         return False
     ta, tb = _tangent(a, True), _tangent(b, False)
-    return float(ta @ tb) > 0 and abs(float(ta[0] * tb[1] - ta[1] * tb[0])) <= math.sin(
+    return ta[0] * tb[0] + ta[1] * tb[1] > 0 and abs(ta[0] * tb[1] - ta[1] * tb[0]) <= math.sin(
         math.radians(SMOOTH_ANGLE_DEG))
 
 
@@ -1115,22 +1121,25 @@ class _Stretch:
     spacing: np.ndarray = field(init=False)
     knots: np.ndarray = field(init=False)
 
+    table_in: np.ndarray | None = None  # its arc-length table when already known
+
     def __post_init__(self):
-        self.table = _arc_tables(self.cubics)
+        self.table = _arc_tables(self.cubics) if self.table_in is None else self.table_in
         self.starts = np.concatenate([[0.0], np.cumsum(self.table[:, -1])])
         self.length = float(self.starts[-1])
         grid = (self.table[:, :-1] + self.starts[:-1, None]).ravel()
         self.grid = np.append(grid, self.length)
 
-    def locate(self, s: np.ndarray):
-        """(cubic (N,) int64, t (N,) float64) at arc lengths s along the stretch."""
+    def locate(self, s: np.ndarray, lo=0, hi=None):
+        """(cubic (N,) int64, t (N,) float64) at arc lengths s along the stretch, the cubic kept
+        within [lo, hi] (arrays or numbers: the cubics of one stretch of a joined one)."""
         s = np.mod(s, self.length) if self.loop else np.clip(s, 0.0, self.length)
-        j = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0,
-                    self.cubics.shape[0] - 1)
+        hi = self.cubics.shape[0] - 1 if hi is None else hi
+        j = np.clip(np.searchsorted(self.starts, s, side="right") - 1, lo, hi)
         return j, _t_of_s(self.table, j, s - self.starts[j])
 
-    def points(self, s: np.ndarray) -> np.ndarray:
-        j, t = self.locate(s)
+    def points(self, s: np.ndarray, lo=0, hi=None) -> np.ndarray:
+        j, t = self.locate(s, lo, hi)
         return _cubic_eval(self.cubics[j], t[:, None])[:, 0]
 
 
@@ -1169,16 +1178,19 @@ END_ERROR = 1.0 / 20.0
 SLOPE = 0.05
 
 
-def _initial_spacing(st: _Stretch, tol: float):
-    """Spacing from the curvature: (tol/(INTERIOR_ERROR κ³))^(1/4) inside, sqrt(tol/(END_ERROR
-    κ)) at a corner, then made SLOPE-Lipschitz."""
-    m = st.cubics.shape[0]
-    tt = np.broadcast_to(_T, (m, _T.size))
-    d1, d2 = _cubic_d1(st.cubics, tt), _cubic_d2(st.cubics, tt)
+def _curvature(cubics: np.ndarray) -> np.ndarray:
+    """Curvature (m, T+1) of each cubic at the table's parameters (0 where the speed is 0)."""
+    tt = np.broadcast_to(_T, (cubics.shape[0], _T.size))
+    d1, d2 = _cubic_d1(cubics, tt), _cubic_d2(cubics, tt)
     speed = np.linalg.norm(d1, axis=2)
     cross = np.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
     with np.errstate(over="ignore", invalid="ignore"):
-        kappa = np.where(speed > 0, cross / np.maximum(speed, 1e-300) ** 3, 0.0)
+        return np.where(speed > 0, cross / np.maximum(speed, 1e-300) ** 3, 0.0)
+
+
+def _initial_spacing(st: _Stretch, tol: float, kappa: np.ndarray):
+    """Spacing from the curvature kappa (m, T+1): (tol/(INTERIOR_ERROR κ³))^(1/4) inside,
+    sqrt(tol/(END_ERROR κ)) at a corner, then made SLOPE-Lipschitz."""
     kappa = np.append(kappa[:, :-1].ravel(), kappa[-1, -1])
     kappa = np.maximum(kappa, 1e-300)
     with np.errstate(divide="ignore", over="ignore"):
@@ -1236,8 +1248,14 @@ def _count(stretches) -> int:
 
 def _fit(stretches: list[_Stretch], tol: float) -> float:
     """Place knots on every stretch until the measured deviation is within tol; returns it."""
+    joined = _Stretch(np.concatenate([st.cubics for st in stretches]), False,
+                      [w for st in stretches for w in st.wheres])
+    kappa = _curvature(joined.cubics)
+    first = 0
     for st in stretches:
-        _initial_spacing(st, tol)
+        m = st.cubics.shape[0]
+        _initial_spacing(st, tol, kappa[first:first + m])
+        first += m
         _place(st)
     worst, bad = 0.0, []
     for _ in range(MAX_ROUNDS):
@@ -1249,7 +1267,7 @@ def _fit(stretches: list[_Stretch], tol: float) -> float:
             raise SvgError(f"{where}: following the Béziers within the tolerance {tol:.3g} "
                            f"would need more than {MAX_THROUGH:,} through points: give a "
                            "larger tolerance")
-        dev = _measure(stretches, tol)
+        dev = _measure(stretches, tol, joined)
         worst = max(float(d.max()) for d in dev)
         bad = []
         for st, d in zip(stretches, dev, strict=True):
@@ -1341,22 +1359,40 @@ def _limit(pk: np.ndarray, tk: np.ndarray, closed: bool) -> np.ndarray:
     return out
 
 
-def _measure(stretches: list[_Stretch], tol: float) -> list[np.ndarray]:
+def _measure(stretches: list[_Stretch], tol: float, joined: _Stretch | None = None):
     """Per stretch, the deviation (S,) of every span between consecutive knots: the larger of
     the limit's distance to the Bézier (each limit sample's closest point) and the Bézier's to
-    the limit (dense samples against the limit polyline; computed once the first passes)."""
-    out = []
-    for st, (lim, fine) in zip(stretches, _solve(stretches), strict=True):
-        knots = np.append(st.knots, st.length) if st.loop else st.knots
-        fa, fb = fine[:-1], fine[1:]
-        dev = _limit_to_bezier(st, knots, lim, fa, fb)
-        if np.all(dev <= MARGIN * tol):
-            dev = np.maximum(dev, _bezier_to_limit(st, knots, lim, fa, fb))
-        out.append(dev)
-    return out
+    the limit (dense samples against the limit polyline; computed once the first passes).
+
+    The open stretches are measured together, as one stretch ``joined`` of all their cubics
+    (their arc lengths laid end to end; no span crosses from one to the next)."""
+    solved = _solve(stretches)
+    if stretches[0].loop:
+        (st,), ((lim, fine),) = stretches, solved
+        knots = np.append(st.knots, st.length)
+        lo = np.zeros(st.knots.size, np.int64)
+        groups = [(st, knots[:-1], knots[1:], lim, fine[:-1], fine[1:], lo,
+                   lo + st.cubics.shape[0] - 1)]
+    else:
+        offsets = np.concatenate([[0.0], np.cumsum([st.length for st in stretches])])
+        sa = np.concatenate([st.knots[:-1] + o for st, o in zip(stretches, offsets, strict=False)])
+        sb = np.concatenate([st.knots[1:] + o for st, o in zip(stretches, offsets, strict=False)])
+        fa = np.concatenate([fine[:-1] for _, fine in solved])
+        fb = np.concatenate([fine[1:] for _, fine in solved])
+        first = np.concatenate([[0], np.cumsum([x.cubics.shape[0] for x in stretches])])
+        lo = np.concatenate([np.full(x.knots.size - 1, first[i]) for i, x in enumerate(stretches)])
+        hi = np.concatenate([np.full(x.knots.size - 1, first[i + 1] - 1)
+                             for i, x in enumerate(stretches)])
+        groups = [(joined, sa, sb, solved[0][0], fa, fb, lo, hi)]
+    st, sa, sb, lim, fa, fb, lo, hi = groups[0]
+    dev = _limit_to_bezier(st, sa, sb, lim, fa, fb, lo, hi)
+    if np.all(dev <= MARGIN * tol):
+        dev = np.maximum(dev, _bezier_to_limit(st, sa, sb, lim, fa, fb, lo, hi))
+    cuts = np.cumsum([x.knots.size - (0 if x.loop else 1) for x in stretches])[:-1]
+    return np.split(dev, cuts)
 
 
-def _limit_to_bezier(st, knots, lim, fa, fb) -> np.ndarray:
+def _limit_to_bezier(st, sa, sb, lim, fa, fb, lo, hi) -> np.ndarray:
     """(S,) the largest distance of each span's limit samples to the Bézier: Gauss–Newton from
     the arc-length guess on the cubic of the guess (an upper bound of the true distance)."""
     counts = fb - fa + 1
@@ -1364,8 +1400,8 @@ def _limit_to_bezier(st, knots, lim, fa, fb) -> np.ndarray:
     span = np.repeat(np.arange(fa.size), counts)
     idx = np.repeat(fa, counts) + (np.arange(span.size) - first[span])
     frac = (idx - fa[span]) / (fb - fa)[span]
-    s = knots[span] + frac * (knots[span + 1] - knots[span])
-    seg, t = st.locate(s)
+    s = sa[span] + frac * (sb - sa)[span]
+    seg, t = st.locate(s, lo[span], hi[span])
     p = lim[idx]
     ctrl = st.cubics[seg]
     for _ in range(4):  # Gauss–Newton on |B(t) − p|²
@@ -1377,7 +1413,7 @@ def _limit_to_bezier(st, knots, lim, fa, fb) -> np.ndarray:
     return np.maximum.reduceat(dist, first)
 
 
-def _bezier_to_limit(st, knots, lim, fa, fb) -> np.ndarray:
+def _bezier_to_limit(st, sa, sb, lim, fa, fb, lo, hi) -> np.ndarray:
     """(S,) the largest distance of each span's Bézier samples to the span's limit polyline."""
     out = np.zeros(fa.size)
     lengths = fb - fa
@@ -1386,8 +1422,9 @@ def _bezier_to_limit(st, knots, lim, fa, fb) -> np.ndarray:
     for L in sorted(set(lengths.tolist())):
         sel = np.flatnonzero(lengths == L)
         poly = lim[fa[sel][:, None] + np.arange(L + 1)]  # (S, L+1, 2)
-        s = knots[sel][:, None] + frac * (knots[sel + 1] - knots[sel])[:, None]
-        q = st.points(s.ravel()).reshape(sel.size, m, 2)
+        s = sa[sel][:, None] + frac * (sb - sa)[sel][:, None]
+        q = st.points(s.ravel(), np.repeat(lo[sel], m), np.repeat(hi[sel], m))
+        q = q.reshape(sel.size, m, 2)
         a, ab = poly[:, None, :-1], np.diff(poly, axis=1)[:, None]
         rel = q[:, :, None] - a
         w = np.einsum("smlk,smlk->sml", rel, np.broadcast_to(ab, rel.shape)) / np.maximum(
@@ -1450,8 +1487,11 @@ def read_svg_items(path: str, *, path_id: str | None = None, scale: float = 1.0,
     for s in model:
         flat.extend(_ellipse_cubics(s, tol) if s.kind == "E" else [s])
     pieces, loop = _groups(flat, closed)
-    stretches = [_Stretch(np.array([s.pts for s in run]), loop, [s.where for s in run])
-                 for kind, run in pieces if kind == "C"]
+    runs = [np.array([s.pts for s in run]) for kind, run in pieces if kind == "C"]
+    tables = np.split(_arc_tables(np.concatenate(runs)), np.cumsum([len(r) for r in runs])[:-1]) \
+        if runs else []
+    stretches = [_Stretch(c, loop, [s.where for s in run], t) for c, t, (_, run)
+                 in zip(runs, tables, [p for p in pieces if p[0] == "C"], strict=True)]
     deviation = _fit(stretches, tol) if stretches else 0.0
     items = _items(pieces, stretches, closed, loop)
     ids = tuple(f.elem.get("id") for f in found if f.elem.get("id") is not None)

@@ -102,8 +102,8 @@ def check_chain(items, closed):
         if isinstance(it, SvgArc):
             prev, nxt = items[i - 1], items[(i + 1) % n]
             assert isinstance(prev, SvgCorner) and isinstance(nxt, SvgCorner)
-            assert np.allclose(arc_point(it, it.start_deg), corner_xy(prev), rtol=0, atol=1e-12 * 100)
-            assert np.allclose(arc_point(it, it.end_deg), corner_xy(nxt), rtol=0, atol=1e-12 * 100)
+            assert np.allclose(arc_point(it, it.start_deg), corner_xy(prev), rtol=0, atol=1e-10)
+            assert np.allclose(arc_point(it, it.end_deg), corner_xy(nxt), rtol=0, atol=1e-10)
             assert 0 < abs(it.end_deg - it.start_deg) <= 360
         if isinstance(it, SvgThrough) and n > 1:
             prev, nxt = items[i - 1], items[(i + 1) % n]
@@ -403,7 +403,7 @@ def test_a_bezier_beyond_the_point_budget_is_an_error(tmp_path, monkeypatch):
 
 
 def test_file_errors(tmp_path):
-    with pytest.raises(SvgError, match="cannot find the SVG file 'nope.svg'"):
+    with pytest.raises(SvgError, match=r"cannot find the SVG file 'nope\.svg'"):
         read_svg_items(str(tmp_path / "nope.svg"))
     (tmp_path / "dir.svg").mkdir()
     with pytest.raises(SvgError, match="is a folder"):
@@ -510,7 +510,7 @@ def test_an_inkscape_vase_profile(tmp_path):
     check_chain(r.items, r.closed)
     # the side: two cubics joined smoothly (the second's first handle mirrors the first's last)
     ctrl = [[(22, 0), (34, -6), (36, -22), (28, -38)], [(28, -38), (20, -54), (14, -70), (20, -86)]]
-    bez = np.vstack([cubic_samples(flip(np.array(c) + (0, 100))) for c in ctrl])
+    bez = np.vstack([cubic_samples(flip(np.array(c) + np.array([0.0, 100.0]))) for c in ctrl])
     lim = stretch_limit(corner_xy(r.items[1]), r.items[2].points, corner_xy(r.items[3]))
     assert two_way(bez, lim) <= r.tolerance
     assert r.tolerance == pytest.approx(1e-3 * 90)
