@@ -33,7 +33,8 @@ def profile_svg(segments: int) -> str:
     while drawn < segments - 2:
         step = 4.0
         sway = 3.0 if k % 2 else -3.0
-        d.append(f"C {x + sway:.3f},{y - 1.5:.3f} {x + sway:.3f},{y - 2.5:.3f} {x:.3f},{y - step:.3f}")
+        d.append(f"C {x + sway:.3f},{y - 1.5:.3f} {x + sway:.3f},{y - 2.5:.3f} "
+                 f"{x:.3f},{y - step:.3f}")
         y -= step
         d.append(f"S {x - sway:.3f},{y - 2.5:.3f} {x:.3f},{y - step:.3f}")
         y -= step
@@ -50,7 +51,7 @@ def profile_svg(segments: int) -> str:
         y -= 2
         drawn += 6
         k += 1
-    d.append(f"H 0 Z")
+    d.append("H 0 Z")
     return ('<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" '
             f'viewBox="0 0 100 100"><g transform="translate(0, 0)"><path id="side" '
             f'd="{" ".join(d)}"/></g></svg>')
