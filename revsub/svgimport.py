@@ -673,9 +673,7 @@ def _choose(found: list[_Found], by_id: dict, path_id: str | None, name: str) ->
 
 
 def _within(elem, ancestor) -> bool:
-    if elem is ancestor:
-        return True
-    return any(_within(elem, child) for child in ancestor)
+    return any(e is elem for e in ancestor.iter())
 
 
 def _list_ids(ids, limit: int = 12) -> str:
