@@ -515,3 +515,33 @@ def test_an_inkscape_vase_profile(tmp_path):
     assert two_way(bez, lim) <= r.tolerance
     assert r.tolerance == pytest.approx(1e-3 * 90)
     assert r.bbox[1] == -100.0 and r.bbox[3] == -10.0
+
+
+def test_deeply_nested_groups_apply_every_transform(tmp_path):
+    depth = 3000
+    body = ('<g transform="translate(1,0)">' * depth + '<path id="p" d="M0 0 L 1 1"/>'
+            + "</g>" * depth)
+    r = read_svg_items(write(tmp_path, body), path_id="p")
+    assert [corner_xy(c) for c in r.items] == [(3000.0, 0.0), (3001.0, -1.0)]
+
+
+def test_the_declared_document_units_are_reported_not_applied(tmp_path):
+    px = ('<svg xmlns="http://www.w3.org/2000/svg" width="100" height="50">'
+          '<path d="M0 0 L 96 0"/></svg>')
+    r = read_svg_items(write(tmp_path, px, "px.svg", raw=True))
+    assert r.mm_per_unit is None and r.items[1] == SvgCorner(96.0, 0.0)
+    inch = ('<svg xmlns="http://www.w3.org/2000/svg" width="2in" height="1in" '
+            'viewBox="0 0 192 96"><path d="M0 0 L 96 0"/></svg>')
+    r = read_svg_items(write(tmp_path, inch, "in.svg", raw=True))
+    assert r.mm_per_unit == pytest.approx(25.4 / 96) and r.items[1] == SvgCorner(96.0, 0.0)
+
+
+def test_a_closed_single_bezier_has_its_corner_where_it_closes(tmp_path):
+    # one cubic from (0, 0) back to (0, 0): leaving along (20, -10), arriving along (20, 10)
+    f = write(tmp_path, '<path d="M 0 0 C 20 10 -20 10 0 0 Z"/>')
+    r = read_svg_items(f, tolerance=1e-3)
+    assert r.closed and [type(i) for i in r.items] == [SvgCorner, SvgThrough]
+    assert corner_xy(r.items[0]) == (0.0, 0.0)
+    bez = cubic_samples(flip([(0, 0), (20, 10), (-20, 10), (0, 0)]))
+    lim = stretch_limit(corner_xy(r.items[0]), r.items[1].points, corner_xy(r.items[0]))
+    assert two_way(bez, lim) <= 1e-3
