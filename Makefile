@@ -41,6 +41,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/sweep_speed.py
 	$(PY) benchmarks/view.py
 	$(PY) benchmarks/booleans.py
+	$(PY) benchmarks/svg_import.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
