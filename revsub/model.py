@@ -882,16 +882,21 @@ def _chain_nodes(spec: ProfileSpec, d: Diagnostics) -> list | None:
             nodes.append(_ArcNode(part.cx, part.cz, part.radius, part.start, part.end,
                                   part.points, part.tension, part))
         elif isinstance(part, SvgSpec):
-            got = _svg_nodes(part, d)
+            got = _svg_nodes(part, d, spec.closed)
             if got is None:
                 return None
             nodes.extend(got)
     return nodes
 
 
-def _svg_nodes(part: SvgSpec, d: Diagnostics) -> list | None:
+def _svg_nodes(part: SvgSpec, d: Diagnostics, closed: bool) -> list | None:
     """The nodes of an ``svg`` item: the file found inside the model's folder (contract 7.6),
-    read by `revsub.svgimport`."""
+    read by `revsub.svgimport`: corners, exact arcs, and through points (with tension 1, the
+    tension the importer measured its tolerance with). A closed SVG path in a profile that is
+    not ``closed`` is opened at its straight segment on the axis (a half-profile drawn as a
+    closed shape, as CAD sketches are): the profile runs from the axis to the axis."""
+    from .svgimport import SvgArc, SvgCorner, SvgError, SvgThrough, read_svg_items
+
     root, problem = export_root(d.source, None) if d.source is not None else (os.getcwd(), None)
     path = None
     if problem is None:
@@ -900,30 +905,52 @@ def _svg_nodes(part: SvgSpec, d: Diagnostics) -> list | None:
         d.add(part.file_span, problem, part.causes)
         return None
     try:
-        from .svgimport import SvgArc, SvgCorner, SvgError, SvgThrough, read_svg_items
-    except ImportError:  # pragma: no cover - the importer ships with revsub
-        d.add(part.span, "svg items need revsub.svgimport, which is missing from this install")
-        return None
-    try:
         svg = read_svg_items(path, path_id=part.path_id, scale=part.scale, move=part.move,
-                             tolerance=part.tolerance)
+                             tolerance=part.tolerance, display_name=part.file)
     except SvgError as exc:
-        d.add(part.id_span if getattr(exc, "about_id", False) and part.id_span else
-              part.file_span, f"{part.file}: {exc}", part.causes)
+        about_id = part.path_id is not None and part.id_span is not None and (
+            repr(part.path_id) in str(exc) or f'"{part.path_id}"' in str(exc))
+        d.add(part.id_span if about_id else part.file_span, str(exc), part.causes)
         return None
+    items = list(svg.items)
+    if svg.closed and not closed:
+        items = _open_at_axis(items, svg)
+        if items is None:
+            d.add(part.span, "the SVG path is closed, but the profile is not: write 'profile "
+                  "NAME closed { ... }' for a ring, or draw the half-profile from the axis to "
+                  "the axis (a closed path may include its segment on the axis, x = 0, where "
+                  "revsub opens it)", part.causes)
+            return None
     out: list = []
-    for it in svg.items:
+    for it in items:
         if isinstance(it, SvgCorner):
-            out.append(_Node(float(it.x), float(it.z), True, part.tension, False, None, part))
+            out.append(_Node(float(it.x), float(it.z), True, 1.0, False, None, part))
         elif isinstance(it, SvgArc):
             sweep = abs(it.end_deg - it.start_deg)
             count = max(ARC_MIN_POINTS, int(np.ceil(sweep / ARC_DEGREES_PER_POINT - 1e-9)))
             out.append(_ArcNode(float(it.cx), float(it.cz), float(it.r), float(it.start_deg),
-                                float(it.end_deg), count, part.tension, part))
+                                float(it.end_deg), count, 1.0, part))
         elif isinstance(it, SvgThrough):
-            out.extend(_Node(float(x), float(z), False, part.tension, True, None, part)
+            out.extend(_Node(float(x), float(z), False, 1.0, True, None, part)
                        for x, z in it.points)
     return out
+
+
+def _open_at_axis(items: list, svg) -> list | None:
+    """The items of a closed SVG path opened at a straight segment between two corners on the
+    axis (x within MIN_GAP of the path's size of 0): the profile starts at the second of them
+    and ends at the first. None when the path has no such segment."""
+    from .svgimport import SvgCorner
+
+    x0, z0, x1, z1 = svg.bbox
+    near = MIN_GAP * max(float(np.hypot(x1 - x0, z1 - z0)), MIN_SIZE)
+    n = len(items)
+    for k in range(n):
+        a, b = items[k], items[(k + 1) % n]
+        if (isinstance(a, SvgCorner) and isinstance(b, SvgCorner) and abs(a.x) <= near
+                and abs(b.x) <= near and (a.x, a.z) != (b.x, b.z)):
+            return items[k + 1:] + items[: k + 1]
+    return None
 
 
 def confined_input(root: str, written: str) -> tuple[str | None, str | None]:

@@ -393,3 +393,41 @@ def test_whole_circles_and_spheres_from_arcs(text, volume):
     centre = 20.0 if "closed" in text else 0.0
     r = 5.0 if "closed" in text else 10.0
     assert np.abs(np.hypot(rho - centre, v[:, 2]) - r).max() <= 1e-12 * 50
+
+
+# -- svg items -------------------------------------------------------------------------------------
+
+VASE_SVG = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
+  <g transform="translate(0, 0)">
+    <path id="outline" d="M 0 0 L 20 0 L 20 -2 C 30 -20 10 -40 15 -60 A 3 3 0 0 1 12 -63
+                          L 0 -63 Z"/>
+  </g>
+</svg>"""
+
+
+def test_svg_profile_is_exact_where_the_drawing_is(tmp_path):
+    (tmp_path / "vase.svg").write_text(VASE_SVG)
+    m = tmp_path / "vase.rsub"
+    m.write_text('profile body { svg "vase.svg" path "outline" tolerance 0.01 }\n'
+                 "solid vase = revolve body levels 3\n")
+    shape = load(Source.from_file(str(m))).shapes["vase"]
+    assert shape.profile.kind == "axis"  # the closed drawing opened at its axis segment
+    s = shape.limit_profile(8)
+    # the corners are on the limit exactly, the straight spans straight
+    for p in ((20, 0), (20, 2), (15, 60), (12, 63), (0, 63)):
+        assert np.hypot(*(s - p).T).min() <= 1e-12 * 63
+    bottom = s[s[:, 1] == 0]
+    assert bottom.shape[0] >= 2 and bottom[:, 0].max() == 20
+    # the Bézier (SVG y -> -z) within the tolerance of the limit, measured densely here
+    t = np.linspace(0, 1, 2001)[:, None]
+    b = np.array([(20, 2), (30, 20), (10, 40), (15, 60)], float)
+    bez = ((1 - t) ** 3 * b[0] + 3 * (1 - t) ** 2 * t * b[1] + 3 * (1 - t) * t**2 * b[2]
+           + t**3 * b[3])
+    side = s[(s[:, 1] > 2) & (s[:, 1] < 60)]
+    d = np.min(np.hypot(bez[:, None, 0] - side[None, :, 0], bez[:, None, 1] - side[None, :, 1]),
+               axis=1)
+    assert d.max() <= 0.01 * 1.02
+    # the arc lip: exact on its circle (centre (12, 60) or (15, 63), radius 3)
+    lip = s[(s[:, 1] > 60 + 1e-9) & (s[:, 0] > 12 + 1e-9)]
+    centre = min(((12, 60), (15, 63)), key=lambda c: np.abs(on_circle(lip, *c, 3)).max())
+    assert on_circle(lip, *centre, 3).max() <= 1e-12 * 63

@@ -207,6 +207,19 @@ class Description:
     #: the shapes made of shapes (contract 7.3) whose values all evaluated
     composites: dict[str, CompositeSpec] = field(default_factory=dict)
 
+    @property
+    def files(self) -> tuple[str, ...]:
+        """The files besides the model that its items read (``svg``), as the absolute paths
+        they name beside the model (revsub.model checks that they stay inside its folder)."""
+        import os
+
+        if self.source.path is None:
+            return ()
+        folder = os.path.dirname(os.path.realpath(self.source.path))
+        names = {p.file for prof in self.profiles.values() for p in prof.parts
+                 if isinstance(p, SvgSpec)}
+        return tuple(sorted(os.path.normpath(os.path.join(folder, n)) for n in names))
+
 
 def _names_in(expr: ast.Expr):
     """Every Name node in an expression (iteratively)."""
