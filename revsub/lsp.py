@@ -184,6 +184,21 @@ def _names_inside(node) -> list[ast.Name]:
     return out
 
 
+def _shape_refs(node) -> list[ast.ShapeRef]:
+    """Every shape named in a shape expression (iteratively: the tree is as deep as its
+    parentheses)."""
+    out, stack = [], [node]
+    while stack:
+        x = stack.pop()
+        if isinstance(x, ast.ShapeRef):
+            out.append(x)
+        elif isinstance(x, tuple | list):
+            stack.extend(x)
+        elif hasattr(type(x), "__dataclass_fields__") and not isinstance(x, Span):
+            stack.extend(getattr(x, f) for f in _fields(type(x)))
+    return out
+
+
 def _occurrences(program: ast.Program) -> list[Occurrence]:
     out: list[Occurrence] = []
     for st in program.statements:
@@ -198,6 +213,12 @@ def _occurrences(program: ast.Program) -> list[Occurrence]:
             out.append(Occurrence("profile", st.profile, st.profile_span, False, st))
         elif isinstance(st, ast.Export):
             out.append(Occurrence("shape", st.name, st.name_span, False, st))
+        elif isinstance(st, ast.ComposeDef):  # version 2: a shape made of shapes
+            out.append(Occurrence("shape", st.name, st.name_span, True, st))
+            out.extend(Occurrence("shape", r.name, r.span, False, st) for r in _shape_refs(st))
+        elif isinstance(st, ast.ExportMany):
+            out.extend(Occurrence("shape", n, sp, False, st)
+                       for n, sp in zip(st.names, st.name_spans, strict=True))
     out.sort(key=lambda o: (o.span.line, o.span.column))
     return out
 

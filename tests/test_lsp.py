@@ -519,3 +519,18 @@ def test_completion_deep_in_a_long_profile_reads_only_its_end():
     text = "param a = 1\nprofile p {\n" + "    (1, 2)\n" * n + "    (1, a + "
     labels = [c[0] for c in completions(an, text, n + 3, 14)]
     assert labels[:2] == ["pi", "a"] and "sqrt" in labels
+
+
+def test_shapes_named_in_shape_expressions_and_export_groups_are_references():
+    """Version 2: a shape used in a shape expression or an export group is a use of it (go to
+    definition, references and rename find it); a composite defines its name."""
+    from revsub.lsp import analyse
+
+    text = ('profile p { (0,0) (5,0) (0,5) }\nsolid a = revolve p\n'
+            'solid b = a + a move (1, 0, 0)\nexport (a, b) "x.3mf"\n')
+    an = analyse(text)
+    occ = an.at(2, 7)
+    uses = sorted((o.span.line, o.span.column) for o in an.same(occ))
+    assert uses == [(2, 7), (3, 11), (3, 15), (4, 9)]
+    b = an.at(4, 12)
+    assert an.declaration(b.space, b.name).span.line == 3
