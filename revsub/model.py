@@ -916,10 +916,10 @@ def _svg_nodes(part: SvgSpec, d: Diagnostics, closed: bool) -> list | None:
     if svg.closed and not closed:
         items = _open_at_axis(items, svg)
         if items is None:
-            d.add(part.span, "the SVG path is closed, but the profile is not: write 'profile "
-                  "NAME closed { ... }' for a ring, or draw the half-profile from the axis to "
-                  "the axis (a closed path may include its segment on the axis, x = 0, where "
-                  "revsub opens it)", part.causes)
+            d.add(part.span, "the SVG path is closed, but the profile is not: declare the "
+                  "profile closed for a ring, or draw the half-profile from the axis to the axis "
+                  "(a closed path may include its segment on the axis, x = 0, where revsub "
+                  "opens it)", part.causes)
             return None
     out: list = []
     for it in items:
