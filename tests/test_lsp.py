@@ -201,13 +201,14 @@ async def test_completion(client, tmp_path):
     assert await labels(VASE + "export ", 2) == ["vase"]
     assert await labels(VASE + "solid x = revolve ", 3) == ["body"]
     after = await labels(VASE + "solid x = revolve body ", 31)
-    assert after[:6] == ["ends", "levels", "limit", "poles", "segments", "tolerance"]
+    assert after[:8] == ["angle", "ends", "levels", "limit", "poles", "segments", "shell",
+                         "tolerance"]
     assert "solid" in after and "sharp" not in after
     assert await labels(VASE + "solid x = revolve body poles ", 4) == ["pi", "interpolate"]
     expr = await labels(VASE + "let q = 1 + ", 5)
     assert expr[:4] == ["pi", "r", "h", "foot"] and "sqrt" in expr and "solid" not in expr
-    assert await labels(VASE + "profile p {\n  (1, 2) ", 7) == ["circle", "default", "sharp",
-                                                                 "tension"]
+    assert await labels(VASE + "profile p {\n  (1, 2) ", 7) == [
+        "arc", "circle", "default", "round", "sharp", "svg", "tension", "through"]
     assert await labels(VASE + "units ", 8) == ["mm", "cm", "m", "in"]
     assert await labels(VASE + "let q = 1 # a comment ", 9) == []
     # names declared further down are not in scope
@@ -515,7 +516,7 @@ def test_completion_deep_in_a_long_profile_reads_only_its_end():
     n = 20_000
     text = "profile p {\n" + "    (1, 2)\n" * n + "    (1, 2) "
     labels = [c[0] for c in completions(an, text, n + 2, 12)]
-    assert labels == ["circle", "default", "sharp", "tension"]
+    assert labels == ["arc", "circle", "default", "round", "sharp", "svg", "tension", "through"]
     text = "param a = 1\nprofile p {\n" + "    (1, 2)\n" * n + "    (1, a + "
     labels = [c[0] for c in completions(an, text, n + 3, 14)]
     assert labels[:2] == ["pi", "a"] and "sqrt" in labels
