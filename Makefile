@@ -15,6 +15,9 @@ $(STAMP): pyproject.toml constraints.txt
 	@$(PIP) install --upgrade pip
 	@echo "revsub: installing revsub with the pinned dependencies of constraints.txt (a few minutes the first time)"
 	@PYTHONWARNINGS=ignore $(PIP) install -c constraints.txt -e ".[test,cad]"
+	@# an editable install compiles nothing, and PYTHONDONTWRITEBYTECODE may be set: compile revsub
+	@# once, as pip does for a wheel, so that a command does not compile its modules every run
+	@$(PY) -m compileall -q revsub
 	@touch $(STAMP)
 	@echo "revsub: $(VENV) is ready"
 
@@ -28,7 +31,7 @@ docs: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m ruff check .
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py

@@ -495,12 +495,14 @@ REPLAY = {"version": 1000}
 
 
 @aio
-@settings(max_examples=2000, deadline=None, suppress_health_check=list(HealthCheck))
+# the slowest property run of the suite (about 70 ms a case): 2,000 cases in CI, 300 locally
+@settings(max_examples=2000 if os.environ.get("CI") else 300, deadline=None,
+          suppress_health_check=list(HealthCheck))
 @given(text=st.one_of(programs, mutated().map(lambda b: b.decode("utf-8", "surrogateescape"))))
 async def test_the_property_corpus_through_the_server(client, text):
-    """test_fuzz.py's generated and mutated programs (2,000, as many as test_fuzz.py runs), as
-    edits of one document: the server answers each with check's diagnostics, ranges included,
-    and stays up."""
+    """test_fuzz.py's generated and mutated programs (2,000 in CI, as many as test_fuzz.py
+    runs), as edits of one document: the server answers each with check's diagnostics, ranges
+    included, and stays up."""
     REPLAY["version"] += 1
     version = REPLAY["version"]
     uri = "untitled:corpus"

@@ -41,7 +41,7 @@ def flip(points, scale=1.0, move=(0.0, 0.0)):
     return np.column_stack([p[:, 0], -p[:, 1]]) * scale + np.asarray(move)
 
 
-def cubic_samples(ctrl, n=3000):
+def cubic_samples(ctrl, n=1000):
     c = np.asarray(ctrl, dtype=np.float64)
     t = np.linspace(0.0, 1.0, n)[:, None]
     return ((1 - t) ** 3 * c[0] + 3 * (1 - t) ** 2 * t * c[1] + 3 * (1 - t) * t * t * c[2]

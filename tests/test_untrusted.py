@@ -186,14 +186,21 @@ def test_hostile_models(tmp_path_factory, text):
     folder.mkdir()
     (folder / "m.rsub").write_text(text, encoding="utf-8", errors="surrogatepass")
     t = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     # 256 MB of writing, not the default gigabyte: writing 1 GiB takes longer than the 5 s
     # bound on two cores (the default is tested in test_every_budget_refuses_...)
     p = subprocess.run([sys.executable, "-m", "revsub", "build", "m.rsub",
                         "--max-bytes", str(256 * 2**20)], cwd=folder,
                        capture_output=True, text=True, preexec_fn=_limit_memory, timeout=60)
     elapsed = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     assert p.returncode in (0, 2), p.stderr[-2000:]
-    assert elapsed < 5.0, f"{elapsed:.1f} s"
+    # the work a model can cause is bounded in CPU seconds; the wall clock also counts whatever
+    # else the machine runs (the suite runs on two cores, two tests at a time), so it only
+    # guards against a hang
+    assert cpu < 5.0, f"{cpu:.1f} s of CPU"
+    assert elapsed < 30.0, f"{elapsed:.1f} s"
     assert_clean(p.stdout + p.stderr)
     assert sorted(x.name for x in root.iterdir()) == ["model"], "wrote outside the folder"
 
