@@ -65,7 +65,7 @@ def polygon_measures(samples: np.ndarray, *, closed: bool) -> tuple[float, float
 
 
 #: exact limit points the measures of `limit_measures` are extrapolated from, at most
-MEASURE_POINTS = 1 << 18
+MEASURE_POINTS = 1 << 16
 
 
 def limit_measures(points, tensions, *, kind: str, poles: str, ends: str):
