@@ -170,33 +170,29 @@ def _fields(cls: type) -> tuple[str, ...]:
     return names
 
 
-def _names_inside(node) -> list[ast.Name]:
-    """Every ast.Name under ``node`` (iterative: the tree is as deep as the parentheses)."""
-    out, stack = [], [node]
-    while stack:
-        x = stack.pop()
-        if isinstance(x, ast.Name):
-            out.append(x)
-        elif isinstance(x, tuple | list):
-            stack.extend(x)
-        elif hasattr(type(x), "__dataclass_fields__"):
-            stack.extend(getattr(x, f) for f in _fields(type(x)))
-    return out
-
-
-def _shape_refs(node) -> list[ast.ShapeRef]:
-    """Every shape named in a shape expression (iteratively: the tree is as deep as its
+def _nodes_of(node, cls) -> list:
+    """Every node of class ``cls`` under ``node`` (iterative: the tree is as deep as the
     parentheses)."""
     out, stack = [], [node]
     while stack:
         x = stack.pop()
-        if isinstance(x, ast.ShapeRef):
+        if isinstance(x, cls):
             out.append(x)
         elif isinstance(x, tuple | list):
             stack.extend(x)
         elif hasattr(type(x), "__dataclass_fields__") and not isinstance(x, Span):
             stack.extend(getattr(x, f) for f in _fields(type(x)))
     return out
+
+
+def _names_inside(node) -> list[ast.Name]:
+    """Every ast.Name under ``node``: the uses of numbers."""
+    return _nodes_of(node, ast.Name)
+
+
+def _shape_refs(node) -> list[ast.ShapeRef]:
+    """Every shape named in a shape expression."""
+    return _nodes_of(node, ast.ShapeRef)
 
 
 def _occurrences(program: ast.Program) -> list[Occurrence]:

@@ -957,15 +957,11 @@ def confined_input(root: str, written: str) -> tuple[str | None, str | None]:
     """(absolute path, None), or (None, problem) for a file a model reads (an ``svg`` file):
     inside the model's folder (contract 7.6: no absolute path, no ``..`` or link out), an
     existing regular file."""
-    if os.path.isabs(written) or (os.sep != "/" and os.path.splitdrive(written)[0]):
-        return None, ("a file a model reads must be named relative to the model's folder: a "
-                      "model reads only inside its own folder")
-    target = os.path.normpath(os.path.join(root, written))
+    target, problem = _confined(root, written, "a file a model reads must be named",
+                                "reads", "")
+    if problem is not None:
+        return None, problem
     real = os.path.realpath(target)
-    for p, what in ((target, "leaves the model's folder"),
-                    (real, "leads out of the model's folder through a symbolic link")):
-        if os.path.commonpath([root, p]) != root:
-            return None, f"'{written}' {what}: a model reads only inside its own folder"
     try:
         st = os.stat(real)
     except FileNotFoundError:
@@ -1443,15 +1439,22 @@ def export_root(source: Source, out_dir: str | None) -> tuple[str | None, str | 
 def confined_target(root: str, written: str) -> tuple[str | None, str | None]:
     """(absolute path, None), or (None, problem) for an export path that is absolute or that
     leaves ``root`` (by ``..`` or through a symbolic link): contract section 7.6."""
+    return _confined(root, written, "an export path must be", "writes",
+                     " (use -o or --out-dir to write elsewhere)")
+
+
+def _confined(root: str, written: str, what: str, verb: str, hint: str):
+    """(root/written normalised, None), or (None, problem) when ``written`` is absolute or
+    leaves ``root`` by ``..`` or through a symbolic link."""
     if os.path.isabs(written) or (os.sep != "/" and os.path.splitdrive(written)[0]):
-        return None, ("an export path must be relative to the model's folder: a model writes "
-                      "only inside its own folder (use -o or --out-dir to write elsewhere)")
+        return None, (f"{what} relative to the model's folder: a model {verb} only inside its "
+                      f"own folder{hint}")
     target = os.path.normpath(os.path.join(root, written))
     real = os.path.realpath(target)
-    for p, what in ((target, "leaves the model's folder"),
-                    (real, "leads out of the model's folder through a symbolic link")):
+    for p, how in ((target, "leaves the model's folder"),
+                   (real, "leads out of the model's folder through a symbolic link")):
         if os.path.commonpath([root, p]) != root:
-            return None, f"'{written}' {what}: a model writes only inside its own folder"
+            return None, f"'{written}' {how}: a model {verb} only inside its own folder"
     return target, None
 
 
