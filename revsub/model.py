@@ -1604,7 +1604,6 @@ class PartialShape(Shape):
 
     @cached_property
     def _region_area(self) -> float:
-        from .kernel.profile import limit_profile
 
         c = self.profile.spec.circle
         if c is not None:
@@ -1616,9 +1615,7 @@ class PartialShape(Shape):
             level -= 1
         out = []
         for k in (level, level + 1):
-            s, _, _ = limit_profile(self.profile.points, self.profile.tensions,
-                                    kind=self.profile.kind, poles=self.poles, ends=self.ends,
-                                    levels=k)
+            s = self.limit_profile(k)  # a chain's too
             x, z = s[:, 0], s[:, 1]
             out.append(abs(float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))) / 2)
         return (4.0 * out[1] - out[0]) / 3.0
@@ -1780,9 +1777,15 @@ class ShellShape(Shape):
 def _corner_mask(samples: np.ndarray, profile: ProfileCurve) -> np.ndarray:
     """(T,) bool: which profile samples (T, 2) are the sharp corners of ``profile``, the
     points of runs of three or more equal control points (the limit passes through them)."""
-    pts = profile.points
-    same = np.all(pts[1:] == pts[:-1], axis=1)
-    corner_pts = [pts[i] for i in range(1, pts.shape[0] - 1) if same[i - 1] and same[i]]
+    if profile.pieces is not None:  # a chain: its joins and its pieces' own corners
+        from .kernel.chain import chain_samples
+
+        s0, _, idx = chain_samples(profile.pieces, 0, closed=profile.kind == "closed")
+        corner_pts = [s0[i] for i in idx]
+    else:
+        pts = profile.points
+        same = np.all(pts[1:] == pts[:-1], axis=1)
+        corner_pts = [pts[i] for i in range(1, pts.shape[0] - 1) if same[i - 1] and same[i]]
     out = np.zeros(samples.shape[0], dtype=bool)
     size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
     for c in corner_pts:
@@ -1806,8 +1809,13 @@ def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
     level = max(shape.levels, 6)
     while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
         level -= 1
-    dense, _, corners = limit_profile(prof.points, prof.tensions, kind=prof.kind,
-                                      poles=shape.poles, ends=shape.ends, levels=level)
+    if prof.pieces is not None:  # a chain: its exact samples, joins as corners
+        from .kernel.chain import chain_samples
+
+        dense, _, corners = chain_samples(prof.pieces, level, closed=prof.kind == "closed")
+    else:
+        dense, _, corners = limit_profile(prof.points, prof.tensions, kind=prof.kind,
+                                          poles=shape.poles, ends=shape.ends, levels=level)
     mask = np.zeros(dense.shape[0], dtype=bool)
     mask[list(corners)] = True
     T = shape.shell

@@ -431,3 +431,17 @@ def test_svg_profile_is_exact_where_the_drawing_is(tmp_path):
     lip = s[(s[:, 1] > 60 + 1e-9) & (s[:, 0] > 12 + 1e-9)]
     centre = min(((12, 60), (15, 63)), key=lambda c: np.abs(on_circle(lip, *c, 3)).max())
     assert on_circle(lip, *centre, 3).max() <= 1e-12 * 63
+
+
+# -- walls and partial revolves of chains ----------------------------------------------------------
+
+def test_a_wall_of_a_chain_is_the_exact_offset(tmp_path):
+    """shell T of the cup (a hemisphere, a cylinder and a round): its cavity is the cup of
+    radius r − T, height h − T and fillet R − T, so the wall's volume is known in closed form;
+    the joins of the chain are its corners (no false self-crossing at a fillet's ends)."""
+    T = 1.5
+    s = shape_of(CUP.replace("levels LEVEL", f"levels 3 shell {T}"), "cup")
+    exact = cup_volume() - cup_volume(10 - T, 20 - T, 3 - T)
+    assert s.limit_measures[0] == pytest.approx(exact, rel=1e-9)
+    half = shape_of(CUP.replace("levels LEVEL", "levels 3 angle 90"), "cup")
+    assert half.limit_measures[0] == pytest.approx(cup_volume() / 4, rel=1e-9)
