@@ -4,6 +4,8 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# the last file web/vendor.sh writes: three.js for `revsub view` is installed
+THREE := revsub/view/static/vendor/three/VERSION
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
 .PHONY: demo docs test bench lint clean vsix peers bench-peers three chromium
@@ -22,18 +24,18 @@ $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: $(VENV) is ready"
 
 # Everything goes into out/: a fresh clone stays clean.
-demo: $(STAMP)
+demo: $(STAMP) $(THREE)
 	$(PY) examples/demo.py out
 
 # Refresh the pictures and the accuracy report that the README and docs/ show.
-docs: $(STAMP)
+docs: $(STAMP) $(THREE)
 	$(PY) examples/demo.py out --docs
 
-test: $(STAMP)
+test: $(STAMP) $(THREE)
 	$(PY) -m ruff check .
 	$(PY) -m pytest -n auto
 
-bench: $(STAMP)
+bench: $(STAMP) $(THREE)
 	$(PY) benchmarks/run.py
 	$(PY) benchmarks/pipeline.py
 	$(PY) benchmarks/render.py
@@ -61,13 +63,20 @@ bench-peers: $(STAMP)
 vsix:
 	cd editors/vscode && npm ci --no-audit --no-fund && npm run package
 
-# three.js for `revsub view`, refreshed from npm: the version pinned in web/package.json and
-# web/package-lock.json, copied into revsub/view/static/vendor/three/ (committed, so that a clone
-# and a wheel need no Node.js). To move to another version: edit web/package.json, run
-# `cd web && npm install --package-lock-only`, then `make three` and commit the copies.
+# three.js for `revsub view`: the version that web/package.json and web/package-lock.json pin,
+# installed by `npm ci` and copied into revsub/view/static/vendor/three/ (git-ignored; a wheel
+# built afterwards carries it, so `pip install` of the wheel needs no Node.js). `make demo`,
+# `make test` and `make docs` run this step first. To move to another version: edit
+# web/package.json, run `cd web && npm install --package-lock-only`, then `make three`.
+$(THREE): web/package.json web/package-lock.json web/vendor.sh
+	@command -v npm >/dev/null 2>&1 || { echo "revsub: installing three.js for revsub view needs Node.js and npm (https://nodejs.org)"; exit 1; }
+	@echo "revsub: installing three.js $$(sed -n 's/.*"three": "\(.*\)".*/\1/p' web/package.json) from web/package-lock.json (npm ci)"
+	@cd web && npm ci --no-audit --no-fund --loglevel=error
+	@sh web/vendor.sh
+
 three:
-	cd web && npm ci --no-audit --no-fund
-	sh web/vendor.sh
+	@rm -f $(THREE)
+	@$(MAKE) --no-print-directory $(THREE)
 
 # Debian's chromium for the browser tests of `revsub view` (tests/test_view_browser.py, which
 # are skipped, saying so, without it); Playwright (the [test] extra) drives it as it is.

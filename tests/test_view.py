@@ -380,7 +380,7 @@ def test_the_page_logic_under_node():
 
 def test_the_vendored_three_is_the_locked_npm_package(tmp_path):
     """revsub/view/static/vendor/three holds exactly the files of the three.js version that
-    web/package-lock.json pins (`make three` copies them from `npm ci`)."""
+    web/package-lock.json pins (the Makefile installs them with `npm ci`; git keeps none)."""
     npm = shutil.which("npm")
     if npm is None or shutil.which("node") is None:
         pytest.skip("npm is not on PATH: checking the vendored three.js against the npm "
@@ -401,6 +401,9 @@ def test_the_vendored_three_is_the_locked_npm_package(tmp_path):
     fresh = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
     ours = sorted(p.relative_to(vendor).as_posix() for p in vendor.rglob("*") if p.is_file())
     assert fresh == ours
+    tracked = subprocess.run(["git", "ls-files", "revsub/view/static/vendor"], cwd=ROOT,
+                             capture_output=True, text=True)
+    assert tracked.returncode != 0 or tracked.stdout == "", "three.js is in git"
     for rel in ours:
         assert (out / rel).read_bytes() == (vendor / rel).read_bytes(), rel
 
@@ -477,3 +480,16 @@ def test_ctrl_c_during_the_first_build_stops_at_once(tmp_path):
     finally:
         if p.poll() is None:
             p.kill()
+
+
+def test_a_checkout_without_three_says_how_to_install_it(tmp_path, monkeypatch):
+    from revsub.errors import MissingDependency
+    from revsub.view import server
+
+    monkeypatch.setattr(server, "THREE", tmp_path / "none")
+    with pytest.raises(MissingDependency, match=r"make three"):
+        server.check_three()
+    model = tmp_path / "m.rsub"
+    model.write_text("profile p { (0,0) (5,0) (0,5) }\nsolid s = revolve p\n")
+    with pytest.raises(MissingDependency):
+        server.serve(str(model), open_browser=False)

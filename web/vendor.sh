@@ -1,8 +1,8 @@
 #!/bin/sh
 # Copy the files `revsub view` serves from the npm install of web/ (run `npm ci` in web/ first;
-# `make three` does both) into DEST (default revsub/view/static/vendor/three). The copies are
-# committed so that a clone or a wheel needs no Node.js; tests/test_view.py checks that they are
-# byte for byte the files of the version web/package-lock.json pins.
+# the Makefile does both) into DEST (default revsub/view/static/vendor/three, git-ignored; a
+# wheel built afterwards carries them). VERSION is written last: the Makefile's mark that the
+# copy is complete. tests/test_view.py checks the files against a fresh `npm ci`.
 set -eu
 HERE=$(cd "$(dirname "$0")" && pwd)
 SRC="$HERE/node_modules/three"

@@ -20,7 +20,7 @@ import re
 from ..build import Options
 from ..lang.source import Source
 from .payload import param_rows
-from .server import STATIC, build_payload
+from .server import STATIC, build_payload, check_three
 
 #: (file under static/, [(text, replacement), ...]) of the modules the page imports, by name
 _MODULES = {
@@ -95,6 +95,7 @@ def show(model, *, solid: str | None = None, height: int = 520, levels: int | No
     """Build ``model`` (a path to a .rsub file, or .rsub text) with ``params`` as its param
     overrides (like ``-D``) and return it for display. Raises what ``revsub build`` reports
     (`revsub.RevsubError`; ``str()`` is the located message)."""
+    check_three()
     if isinstance(model, os.PathLike) or (isinstance(model, str) and "\n" not in model
                                           and os.path.isfile(model)):
         source = Source.from_file(os.fspath(model))

@@ -44,11 +44,23 @@ from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
 from ..build import Options, Run, load
-from ..errors import RevsubError, UsageError
+from ..errors import MissingDependency, RevsubError, UsageError
 from ..lang.source import RsubError, Source, printable
 from .payload import encode, param_rows
 
 STATIC = Path(__file__).resolve().parent / "static"
+#: three.js, installed from web/package-lock.json by the Makefile (not kept in git)
+THREE = STATIC / "vendor" / "three"
+
+
+def check_three() -> None:
+    """Raise MissingDependency (exit status 2) when three.js is not installed beside the page:
+    a source checkout that has not run ``make three`` (a wheel always carries it)."""
+    need = ("three.module.js", "three.core.js", "addons/controls/OrbitControls.js", "VERSION")
+    if not all((THREE / rel).is_file() for rel in need):
+        raise MissingDependency("revsub view needs three.js in revsub/view/static/vendor/three, "
+                                "which this checkout has not installed: run `make three` (it "
+                                "needs Node.js and npm), or install revsub from a wheel")
 #: seconds between two looks at the watched files, and of quiet after a change before a build
 POLL = 0.03
 DEBOUNCE = 0.05
@@ -586,6 +598,7 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
     if not os.path.isfile(path):
         raise UsageError(f"{path}: no such file" if not os.path.exists(path)
                          else f"{path}: not a file")
+    check_three()
     viewer = Viewer(Session(path, solid=solid, options=options), port, quiet=quiet)
     try:  # from here on, Ctrl-C (even in the middle of this print) stops cleanly
         print(f"revsub view: {viewer.session.shown} at {viewer.url}  (Ctrl-C stops)",
@@ -608,4 +621,5 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
     return 0
 
 
-__all__ = ["DEBOUNCE", "POLL", "Session", "Viewer", "build_payload", "error_text", "serve"]
+__all__ = ["DEBOUNCE", "POLL", "Session", "Viewer", "build_payload", "check_three", "error_text",
+           "serve"]
