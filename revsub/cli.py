@@ -11,7 +11,8 @@
     revsub render FILE.rsub -o FILE.png [--solid NAME] [--view iso|front|top] [--size WxH]
                   [--cage]
     revsub plot-profile FILE.rsub -o FILE.png [--profile NAME]
-    revsub view FILE.rsub [--solid NAME] [-D NAME=VALUE]... [--port P] [--no-browser]
+    revsub view FILE.rsub [--solid NAME] [-D NAME=VALUE]... [-p FILE.json -P SET] [--port P]
+                [--host HOST] [--no-browser]
     revsub --version | --help
 
 Exit status: 0 success, 2 a problem with the input, the arguments or the output path, 1 an
@@ -138,7 +139,7 @@ def _parser() -> argparse.ArgumentParser:
                         "subdivided polygons and limit curve (needs matplotlib).")
     pp.add_argument("-o", dest="output", metavar="FILE.png", required=True, help="the picture")
     pp.add_argument("--profile", metavar="NAME", help="only this profile")
-    vw = sub.add_parser("view", parents=[model, build],
+    vw = sub.add_parser("view", parents=[model, build, sets],
                         help="show the model in the browser, rebuilt on every save",
                         description="Serve a page on 127.0.0.1 that shows every solid and "
                         "surface (orbit, pan, zoom, fit, cage, section), a control per param, "
@@ -147,6 +148,9 @@ def _parser() -> argparse.ArgumentParser:
     vw.add_argument("--port", type=_port, default=0, metavar="P",
                     help="the port (default: a free one)")
     vw.add_argument("--no-browser", action="store_true", help="print the URL, open no browser")
+    vw.add_argument("--host", metavar="HOST", default=None,
+                    help="serve on this address (0.0.0.0: every interface) instead of 127.0.0.1; "
+                    "anyone who can reach it can see the model")
     pr = sub.add_parser("params", parents=[model, defines, sets],
                         help="list the params and their default values")
     pr_out = pr.add_mutually_exclusive_group()
@@ -632,7 +636,8 @@ def _cmd_view(args) -> int:
     from .view import serve
 
     return serve(args.file, solid=args.solid, options=_options(args), port=args.port,
-                 open_browser=not args.no_browser, quiet=not getattr(args, "debug", False))
+                 open_browser=not args.no_browser, quiet=not getattr(args, "debug", False),
+                 host=args.host)
 
 
 def _cmd_fmt(args) -> int:

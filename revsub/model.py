@@ -170,6 +170,14 @@ class Shape:
         return limit_profile(self.profile.points, self.profile.tensions, levels=levels,
                              **self._args())[0]
 
+    def _repr_html_(self) -> str:
+        """The shape in a notebook: the viewer of ``revsub view`` inline, offline, with its mesh
+        and three.js in the HTML (`revsub.view.notebook.shape_shown`; imported here only, so
+        loading a model costs nothing more)."""
+        from .view.notebook import shape_shown
+
+        return shape_shown(self)._repr_html_()
+
     def mesh(self):
         """The subdivided surface, a `revsub.kernel.RevolvedMesh`."""
         if self.tolerance is not None:
@@ -212,6 +220,13 @@ class Model:
     @property
     def units(self) -> str:
         return self.description.units
+
+    def _repr_html_(self) -> str:
+        """Every shape in a notebook, in the viewer of ``revsub view`` inline and offline
+        (`revsub.view.notebook.model_shown`; imported here only)."""
+        from .view.notebook import model_shown
+
+        return model_shown(self)._repr_html_()
 
     def check_limit(self, name: str) -> None:
         """Raise RsubError if the limit curve of shape ``name`` crosses itself. This check
@@ -1934,6 +1949,13 @@ class Composite:
     source: Source
     tolerance = None
     genus = None  # whatever manifold3d reports of the result (contract 7.7)
+
+    def _repr_html_(self) -> str:
+        """The shape in a notebook, as `Shape._repr_html_` shows one: its booleans built by
+        manifold3d (`revsub.view.notebook.shape_shown`; imported here only)."""
+        from .view.notebook import shape_shown
+
+        return shape_shown(self)._repr_html_()
 
     @cached_property
     def counts(self) -> tuple[int, int, int, int]:

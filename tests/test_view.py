@@ -493,3 +493,165 @@ def test_a_checkout_without_three_says_how_to_install_it(tmp_path, monkeypatch):
     model.write_text("profile p { (0,0) (5,0) (0,5) }\nsolid s = revolve p\n")
     with pytest.raises(MissingDependency):
         server.serve(str(model), open_browser=False)
+
+
+# -- who may connect: 127.0.0.1 only, unless --host ---------------------------------------------
+
+
+def _connect(address: str, port: int) -> bool:
+    try:
+        with socket.create_connection((address, port), timeout=5):
+            return True
+    except ConnectionRefusedError:
+        return False
+
+
+def _get_at(address: str, port: int, host: str) -> int:
+    with socket.create_connection((address, port), timeout=10) as s:
+        s.sendall(f"GET /api/state HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+                  .encode())
+        return int(s.recv(64).split()[1])
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="127.0.0.2 is a loopback address on Linux")
+def test_without_host_only_127_0_0_1_is_served_and_with_host_that_address(tmp_path):
+    from revsub.view import Session, Viewer
+    from revsub.view.server import host_warning
+
+    path = model_dir(tmp_path)
+    with running(path) as v:
+        assert v.httpd.server_address[0] == "127.0.0.1" and host_warning(v) is None
+        assert _connect("127.0.0.1", v.port) and not _connect("127.0.0.2", v.port)
+        # a connection from another machine is closed unanswered even if one could arrive
+        assert v.httpd.verify_request(None, ("127.0.0.1", 5000))
+        assert v.httpd.verify_request(None, ("::ffff:127.0.0.1", 5000))
+        for other in ("192.0.2.9", "10.0.0.1", "::ffff:192.0.2.9", "fe80::1%eth0", "x"):
+            assert not v.httpd.verify_request(None, (other, 5000)), other
+        # an IP literal of another interface is no name of this server
+        assert get(v, "/api/state", host=f"192.0.2.9:{v.port}")[0] == 403
+    v = Viewer(Session(str(path)), 0, host="127.0.0.2").start()
+    try:
+        assert v.url == f"http://127.0.0.2:{v.port}/" and host_warning(v) is None  # loopback
+        assert not _connect("127.0.0.1", v.port)
+        assert _get_at("127.0.0.2", v.port, f"127.0.0.2:{v.port}") == 200
+        assert _get_at("127.0.0.2", v.port, f"192.0.2.9:{v.port}") == 200  # an IP: no rebinding
+        assert _get_at("127.0.0.2", v.port, f"[::1]:{v.port}") == 200
+        assert not v.httpd.loopback_only and v.httpd.verify_request(None, ("192.0.2.9", 1))
+        for host in (f"evil.example:{v.port}", f"192.0.2.9:{v.port + 1}", "192.0.2.9",
+                     f"127.0.0.2.nip.io:{v.port}"):
+            assert _get_at("127.0.0.2", v.port, host) == 403, host
+    finally:
+        v.close()
+
+
+def test_host_warns_that_the_network_can_see_the_model(tmp_path):
+    from revsub.view import Session, Viewer
+    from revsub.view.server import host_warning
+
+    v = Viewer(Session(str(model_dir(tmp_path))), 0, host="0.0.0.0")
+    try:
+        assert v.url == f"http://127.0.0.1:{v.port}/"  # the browser here opens it locally
+        warning = host_warning(v)
+        assert warning.startswith("revsub view: warning: --host 0.0.0.0: anyone on the network")
+        assert f"any address of this machine at port {v.port}" in warning
+    finally:
+        v.close()
+    v = SimpleNamespace(host="192.0.2.2", port=8000)
+    assert "who can reach 192.0.2.2:8000 can see the model" in host_warning(v)
+    assert "[fd00::2]:8000" in host_warning(SimpleNamespace(host="fd00::2", port=8000))
+
+
+def test_the_command_with_host_prints_the_warning_and_serves(tmp_path):
+    path = model_dir(tmp_path)
+    p = _start_cli(path, "--host", "0.0.0.0", "--no-browser")
+    try:
+        line = p.stdout.readline()
+        m = re.search(r"at http://127\.0\.0\.1:(\d+)/", line)
+        assert m, line
+        port = int(m.group(1))
+        assert state(SimpleNamespace(port=port))["status"] == "ok"
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=10)
+        assert p.returncode == 0, err
+        assert err.startswith("revsub view: warning: --host 0.0.0.0: anyone on the network who "
+                              f"can reach any address of this machine at port {port} can see "
+                              "the model"), err
+    finally:
+        if p.poll() is None:
+            p.kill()
+    for host, says in (("203.0.113.9", "--host 203.0.113.9: not an address of this machine"),
+                       ("no-such-host.invalid", "--host no-such-host.invalid: not an address")):
+        r = subprocess.run([sys.executable, "-m", "revsub", "view", str(path), "--host", host,
+                            "--no-browser"], capture_output=True, text=True, timeout=30,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)})
+        assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr
+    # the usage line and the help name it
+    r = subprocess.run([sys.executable, "-m", "revsub", "view", "--help"], capture_output=True,
+                       text=True, timeout=30, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert "--host HOST" in r.stdout and "-p FILE.json" in r.stdout and "-P SET" in r.stdout
+
+
+# -- parameter sets and -D, as build takes them ------------------------------------------------
+
+
+def test_the_command_starts_from_a_parameter_set_and_d(tmp_path):
+    path = model_dir(tmp_path)
+    sets = tmp_path / "vase.json"
+    sets.write_text(json.dumps({"fileFormatVersion": "1", "parameterSets": {
+        "big": {"r": "25", "h": "70"}, "small": {"r": "12"}}}))
+    p = _start_cli(path, "-p", str(sets), "-P", "big", "-D", "h=80", "--no-browser")
+    try:
+        port = int(re.search(r":(\d+)/", p.stdout.readline()).group(1))
+        st = state(SimpleNamespace(port=port))
+        assert st["status"] == "ok", st["message"]
+        # the set's r, and -D over the set's h, as `revsub build -p -P -D` applies them
+        assert {row["name"]: row["value"] for row in st["params"]} == {"r": 25.0, "h": 80.0}
+        assert st["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(80.0)
+        # the page's values go over the set's and -D's, and Reset goes back to them
+        status, body = post(SimpleNamespace(port=port, token=_token(port)), "/api/params",
+                            {"values": {"r": 30}})
+        assert status == 200, body
+        deadline = time.monotonic() + 10
+        while (st := state(SimpleNamespace(port=port)))["mesh"]["shapes"][0]["bbox"][1][2] != 80.0 \
+                or st["values"] != {"r": 30.0} or st["building"]:
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        assert {row["name"]: row["value"] for row in st["params"]} == {"r": 30.0, "h": 80.0}
+        assert st["mesh"]["shapes"][0]["bbox"][1][0] > 30.0  # wider: r = 30 (1.3 r at 0.3 h)
+        post(SimpleNamespace(port=port, token=_token(port)), "/api/params",
+             {"values": {}, "reset": True})
+        deadline = time.monotonic() + 10
+        while (st := state(SimpleNamespace(port=port)))["values"] or st["building"] \
+                or st["params"][0]["value"] != 25.0:
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        p.send_signal(signal.SIGINT)
+        p.communicate(timeout=10)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    # the same Options as `revsub check -p -P` builds with: the same mesh
+    from revsub.cli import _options, _parser
+
+    args = _parser().parse_args(["view", str(path), "-p", str(sets), "-P", "small"])
+    with running(path, options=_options(args)) as v:
+        st = state(v)
+        assert {row["name"]: row["value"] for row in st["params"]} == {"r": 12.0, "h": 30.0}
+        r = subprocess.run([sys.executable, "-m", "revsub", "check", str(path), "-p", str(sets),
+                            "-P", "small", "--json"], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)})
+        bbox = json.loads(r.stdout)["solids"][0]["bbox"]
+        assert np.allclose(st["mesh"]["shapes"][0]["bbox"], bbox, rtol=0, atol=1e-9)
+    for args, says in ((["-P", "big"], "-P big: a parameter set needs its file: -p FILE.json"),
+                       (["-p", str(sets)], "holds 2 parameter sets (big, small): pick one"),
+                       (["-p", str(sets), "-P", "huge"], "huge")):
+        r = subprocess.run([sys.executable, "-m", "revsub", "view", str(path), *args,
+                            "--no-browser"], capture_output=True, text=True, timeout=30,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)})
+        assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert "revsub view:" not in r.stdout  # refused before serving
+
+
+def _token(port: int) -> str:
+    _, _, page = get(SimpleNamespace(port=port), "/")
+    return re.search(r'name="revsub-token" content="([^"]+)"', page.decode()).group(1)

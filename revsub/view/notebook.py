@@ -19,7 +19,7 @@ import re
 
 from ..build import Options
 from ..lang.source import Source
-from .payload import param_rows
+from .payload import encode, param_rows
 from .server import STATIC, build_payload, check_three
 
 #: (file under static/, [(text, replacement), ...]) of the modules the page imports, by name
@@ -90,6 +90,23 @@ class Shown:
         write_atomic(path, lambda fh: fh.write(self.html.encode("utf-8")))
 
 
+def _shown(model, run, names, file: str, values: dict, height: int) -> Shown:
+    """The `Shown` of shapes ``names`` of ``model`` built by ``run`` (a `revsub.build.Run`)."""
+    import time
+
+    t0 = time.perf_counter()
+    for name in names:
+        run.result(name)
+    t1 = time.perf_counter()
+    shapes, block = encode(run, names)
+    timing = {"build": t1 - t0, "encode": time.perf_counter() - t1}
+    state = {"revision": 1, "file": file, "status": "ok", "message": None,
+             "params": param_rows(model.description), "values": values,
+             "mesh": {"revision": 1, "url": "", "bytes": len(block), "units": model.units,
+                      "shapes": shapes}, "timing": timing}
+    return Shown(state, block, height)
+
+
 def show(model, *, solid: str | None = None, height: int = 520, levels: int | None = None,
          tolerance: float | None = None, **params) -> Shown:
     """Build ``model`` (a path to a .rsub file, or .rsub text) with ``params`` as its param
@@ -114,4 +131,38 @@ def show(model, *, solid: str | None = None, height: int = 520, levels: int | No
     return Shown(state, block, height)
 
 
-__all__ = ["Shown", "page_html", "show"]
+def model_shown(model, *, height: int = 520) -> Shown:
+    """A built `revsub.model.Model` for display (``Model._repr_html_``): every shape, built
+    and checked by `revsub.build.Run` with the default budgets."""
+    check_three()
+    from ..build import Run
+
+    name = model.description.source.name
+    return _shown(model, Run(model), list(model.shapes), name, {}, height)
+
+
+def shape_shown(shape, *, height: int = 520) -> Shown:
+    """One shape of a Model for display (``_repr_html_`` of `revsub.model.Shape`, its kinds
+    and `revsub.model.Composite`): built and checked by `revsub.build.Run` as ``build`` builds
+    it, a shape expression with its booleans by manifold3d (`revsub.solid`).
+
+    A shape does not know the Model it came from, so it is built in one of its own: the
+    shape, and for a shape expression the revolved shapes it is made of. Its messages name the
+    model's text where the shape carries it (a shape expression), else ``<solid NAME>``; the
+    units are not known (none is shown)."""
+    check_three()
+    from types import SimpleNamespace
+
+    from ..build import Run
+    from ..model import Composite, Model
+
+    if isinstance(shape, Composite):
+        source, shapes = shape.source, {**shape.revolved, shape.name: shape}
+    else:
+        source, shapes = Source(f"<{shape.kind} {shape.name}>", ""), {shape.name: shape}
+    desc = SimpleNamespace(source=source, units="", params={}, param_info={})
+    model = Model(desc, {}, shapes, ())
+    return _shown(model, Run(model), [shape.name], f"{shape.kind} {shape.name}", {}, height)
+
+
+__all__ = ["Shown", "model_shown", "page_html", "shape_shown", "show"]

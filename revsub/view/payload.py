@@ -8,7 +8,7 @@ without parsing (``Float32Array(buffer, offset, count)``):
   float64 in the JSON). WebGL has no float64 vertex attributes, so the display copy has to be
   float32; subtracting the centre first keeps the rounding at about 6e-8 of the shape's size
   even far from the origin (far below a pixel). The files revsub writes stay float64.
-- normals (N, 3) float32: the exact limit surface's unit normals (`RevolvedMesh.normals`).
+- normals (N, 3) float32: the exact limit surface's unit normals (`revsub.build.Result.normals`).
 - indices (F, 3) uint32: the triangles, counter-clockwise from outside.
 - cage (E, 2, 3) float32: the control cage's edges as segments, relative to the same centre.
 
@@ -108,7 +108,9 @@ def encode(run, names) -> tuple[list[dict], bytes]:
         center = (lo + hi) / 2.0
         rel = verts - center
         arrays = {"positions": put(rel.astype(np.float32))}
-        normals = getattr(r.revolved, "normals", None)
+        # the exact limit normals; a shape expression's are its revolved shapes' placed, and
+        # manifold3d's on the intersection curves (`revsub.build.Result.normals`)
+        normals = r.normals
         if normals is not None:
             arrays["normals"] = put(np.asarray(normals, dtype=np.float32))
         arrays["indices"] = put(np.asarray(r.mesh.triangles, dtype=np.uint32))

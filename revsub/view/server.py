@@ -12,14 +12,17 @@ Three parts, each in its own thread:
   and the server waits for it to come back). A change is built once the file has been quiet for
   `DEBOUNCE` seconds. Polling (a stat per file per tick) needs no platform library and works
   on every file system, network ones included.
-- A `ThreadingHTTPServer` bound to 127.0.0.1 serves the page, its static files (read into memory
-  at start: only those names exist, so no path can reach the disk), the state as JSON, the mesh
-  block, and server-sent events that push the state on every change.
+- A `ThreadingHTTPServer` bound to 127.0.0.1 (or ``--host``) serves the page, its static files
+  (read into memory at start: only those names exist, so no path can reach the disk), the state
+  as JSON, the mesh block, and server-sent events that push the state on every change.
 
-Security: requests whose Host is not ``127.0.0.1:PORT`` or ``localhost:PORT`` are refused (DNS
-rebinding); requests that change anything (POST) need the page's random token in a header, which
-a page of another origin can neither read nor send without a CORS preflight that is never
-granted; every response carries a Content-Security-Policy that allows nothing but this server.
+Security: without ``--host`` the socket is bound to 127.0.0.1 and a connection from another
+address is closed unanswered; requests whose Host is not ``127.0.0.1:PORT`` or
+``localhost:PORT`` are refused (DNS rebinding; with ``--host`` also that name and IP literals at
+the port, which no rebinding can produce); requests that change anything (POST) need the page's
+random token in a header, which a page of another origin can neither read nor send without a
+CORS preflight that is never granted; every response carries a Content-Security-Policy that
+allows nothing but this server.
 """
 
 from __future__ import annotations
@@ -28,12 +31,15 @@ import base64
 import contextlib
 import errno
 import hashlib
+import ipaddress
 import json
 import math
 import mimetypes
 import os
 import re
 import secrets
+import socket
+import socketserver
 import sys
 import threading
 import time
@@ -385,6 +391,21 @@ def _static_files() -> dict[str, tuple[bytes, str]]:
 class _Server(ThreadingHTTPServer):
     daemon_threads = True
     quiet = True
+    #: only clients on this machine, unless --host (`Viewer`)
+    loopback_only = True
+
+    def server_bind(self):
+        # HTTPServer.server_bind asks DNS for the host's full name (socket.getfqdn), which can
+        # take seconds where DNS does not answer; the name is never used here
+        socketserver.TCPServer.server_bind(self)
+        self.server_name, self.server_port = str(self.server_address[0]), self.server_address[1]
+
+    def verify_request(self, request, client_address) -> bool:
+        """Without --host, a connection from anywhere but this machine is closed unanswered
+        (bound to 127.0.0.1, none can arrive: this holds even if the binding changes)."""
+        if not self.loopback_only:
+            return True
+        return _is_loopback(client_address[0])
 
     def handle_error(self, request, client_address):
         """A page closed in the middle of a download is normal; anything else is one line on
@@ -400,14 +421,28 @@ class _Server(ThreadingHTTPServer):
 
 
 class Viewer:
-    """A `Session` served over HTTP on 127.0.0.1. ``port`` 0: a free one. `url` is the page;
+    """A `Session` served over HTTP. ``port`` 0: a free one. ``host`` None: on 127.0.0.1,
+    for clients of this machine only; else on that address (``0.0.0.0`` or ``::``: every
+    interface) for anyone who can reach it (``revsub view --host``). `url` is the page;
     `serve_forever` or `start` (in a thread), then `close`."""
 
-    def __init__(self, session: Session, port: int = 0, *, quiet: bool = True):
+    def __init__(self, session: Session, port: int = 0, *, quiet: bool = True,
+                 host: str | None = None):
         self.session = session
         self.token = secrets.token_urlsafe(24)
+        self.host = host
+        bind = "127.0.0.1" if host is None else host.strip("[]")
+        flag = "--port" if host is None else "--host/--port"
         try:
-            self.httpd = _Server(("127.0.0.1", port), _handler(self))
+            family = socket.getaddrinfo(bind, port, type=socket.SOCK_STREAM,
+                                        flags=socket.AI_PASSIVE)[0][0]
+        except (OSError, UnicodeError) as exc:
+            raise UsageError(f"--host {printable(bind)}: not an address of this machine "
+                             f"({getattr(exc, 'strerror', None) or exc})") from None
+        server = _Server if family == socket.AF_INET else type(
+            "_Server6", (_Server,), {"address_family": family})
+        try:
+            self.httpd = server((bind, port), _handler(self))
         except OSError as exc:
             if exc.errno == errno.EADDRINUSE:
                 raise UsageError(f"--port {port}: the port is in use (another revsub view?); "
@@ -415,11 +450,20 @@ class Viewer:
             if exc.errno == errno.EACCES:
                 raise UsageError(f"--port {port}: not allowed to listen on this port (ports "
                                  "below 1024 need privileges); pick one above 1024") from None
-            raise
+            if exc.errno == errno.EADDRNOTAVAIL:
+                raise UsageError(f"--host {printable(bind)}: not an address of this machine "
+                                 "(pick one of its own addresses, or 0.0.0.0 for all)") from None
+            raise UsageError(f"{flag}: cannot listen on {printable(bind)} port {port}: "
+                             f"{exc.strerror or exc}") from None
+        self.httpd.loopback_only = host is None
         self.httpd.quiet = quiet
         self.port = self.httpd.server_address[1]
-        self.url = f"http://127.0.0.1:{self.port}/"
-        self.hosts = {f"127.0.0.1:{self.port}", f"localhost:{self.port}"}
+        wildcard = bind in ("0.0.0.0", "::", "")
+        shown = "127.0.0.1" if host is None or wildcard else _bracketed(bind.lower())
+        self.url = f"http://{shown}:{self.port}/"
+        #: the Host headers answered (DNS rebinding): this server's own names; with --host also
+        #: that name and any IP literal at this port (a rebinding attack needs a DNS name)
+        self.hosts = {f"127.0.0.1:{self.port}", f"localhost:{self.port}", f"{shown}:{self.port}"}
         self.quiet = quiet
         self.static = _static_files()
         page = (STATIC / "index.html").read_text(encoding="utf-8")
@@ -447,6 +491,30 @@ class Viewer:
             self.httpd.shutdown()
             self._thread.join(timeout=5)
         self.httpd.server_close()
+
+
+def _is_loopback(address: str) -> bool:
+    try:
+        ip = ipaddress.ip_address(address.split("%", 1)[0])
+    except ValueError:
+        return False
+    mapped = getattr(ip, "ipv4_mapped", None)  # ::ffff:127.0.0.1 from a dual-stack socket
+    return (mapped or ip).is_loopback
+
+
+def _is_ip_host(host: str) -> bool:
+    """Whether a Host header's name (without the port) is an IP address literal: a name that
+    DNS rebinding cannot have pointed at this server."""
+    name = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return True
+
+
+def _bracketed(host: str) -> str:
+    return f"[{host}]" if ":" in host else host
 
 
 def _handler(viewer: Viewer):
@@ -488,8 +556,13 @@ def _handler(viewer: Viewer):
             host = (self.headers.get("Host") or "").strip().lower()
             if host in viewer.hosts:
                 return True
+            name, sep, port = host.rpartition(":")
+            if (viewer.host is not None and sep and port == str(viewer.port)
+                    and _is_ip_host(name)):
+                return True
             self._fail(HTTPStatus.FORBIDDEN, "revsub view answers only to 127.0.0.1 and "
-                       "localhost at its own port")
+                       "localhost at its own port" + ("" if viewer.host is None else
+                                                      ", to --host and to IP addresses"))
             return False
 
         def do_GET(self):
@@ -546,8 +619,11 @@ def _handler(viewer: Viewer):
         def do_POST(self):
             if not self._host_ok():
                 return
+            # the page's own origin is this very Host (checked above): any other is a page of
+            # another site
             origin = self.headers.get("Origin")
-            if origin is not None and origin.lower() not in {f"http://{h}" for h in viewer.hosts}:
+            own = f"http://{(self.headers.get('Host') or '').strip()}".lower()
+            if origin is not None and origin.lower() != own:
                 return self._fail(HTTPStatus.FORBIDDEN, "requests from other pages are refused")
             if not secrets.compare_digest(self.headers.get("X-Revsub-Token", ""), viewer.token):
                 return self._fail(HTTPStatus.FORBIDDEN, "missing or wrong X-Revsub-Token")
@@ -592,15 +668,37 @@ def _open_browser(url: str) -> bool:
         return False
 
 
+def host_warning(viewer: Viewer) -> str | None:
+    """The warning `serve` prints with ``--host`` (None for a loopback address: only this
+    machine can connect there)."""
+    if viewer.host is None:
+        return None
+    bind = viewer.host.strip("[]")
+    with contextlib.suppress(ValueError):
+        if ipaddress.ip_address(bind).is_loopback:
+            return None
+    where = (f"any address of this machine at port {viewer.port}"
+             if bind in ("0.0.0.0", "::", "") else f"{_bracketed(bind)}:{viewer.port}")
+    return (f"revsub view: warning: --host {printable(bind)}: anyone on the network who can "
+            f"reach {printable(where)} can see the model, its params and its meshes, and "
+            "change its params (the page's token is in the page); without --host only this "
+            "machine can connect")
+
+
 def serve(path: str, *, solid: str | None = None, options: Options | None = None,
-          port: int = 0, open_browser: bool = True, quiet: bool = True) -> int:
-    """`revsub view`: serve until Ctrl-C (or SIGTERM), then stop cleanly. Returns 0."""
+          port: int = 0, open_browser: bool = True, quiet: bool = True,
+          host: str | None = None) -> int:
+    """`revsub view`: serve until Ctrl-C (or SIGTERM), then stop cleanly. Returns 0.
+    ``host``: `Viewer`'s (``--host``); a warning goes to standard error."""
     if not os.path.isfile(path):
         raise UsageError(f"{path}: no such file" if not os.path.exists(path)
                          else f"{path}: not a file")
     check_three()
-    viewer = Viewer(Session(path, solid=solid, options=options), port, quiet=quiet)
+    viewer = Viewer(Session(path, solid=solid, options=options), port, quiet=quiet, host=host)
     try:  # from here on, Ctrl-C (even in the middle of this print) stops cleanly
+        if (warning := host_warning(viewer)) is not None:
+            sys.stderr.write(warning + "\n")
+            sys.stderr.flush()
         print(f"revsub view: {viewer.session.shown} at {viewer.url}  (Ctrl-C stops)",
               flush=True)
         viewer.start()
@@ -622,4 +720,4 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
 
 
 __all__ = ["DEBOUNCE", "POLL", "Session", "Viewer", "build_payload", "check_three", "error_text",
-           "serve"]
+           "host_warning", "serve"]
