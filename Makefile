@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 THREE := revsub/view/static/vendor/three/VERSION
 PIP := $(PY) -m pip --disable-pip-version-check -q
 
-.PHONY: demo docs test bench lint clean vsix peers bench-peers three chromium
+.PHONY: demo docs test bench lint clean vsix peers bench-peers three chromium chromium-if-root
 
 $(STAMP): pyproject.toml constraints.txt
 	@echo "revsub: creating $(VENV) with $$($(PYTHON) --version)"
@@ -31,7 +31,7 @@ demo: $(STAMP) $(THREE)
 docs: $(STAMP) $(THREE)
 	$(PY) examples/demo.py out --docs
 
-test: $(STAMP) $(THREE)
+test: $(STAMP) $(THREE) chromium-if-root
 	$(PY) -m ruff check .
 	$(PY) -m pytest -n auto
 
@@ -78,11 +78,27 @@ three:
 	@rm -f $(THREE)
 	@$(MAKE) --no-print-directory $(THREE)
 
-# Debian's chromium for the browser tests of `revsub view` (tests/test_view_browser.py, which
-# are skipped, saying so, without it); Playwright (the [test] extra) drives it as it is.
+# Debian's chromium for the browser tests of `revsub view` (tests/test_view_browser.py; Playwright,
+# of the [test] extra, drives it as it is). `make chromium` installs it with apt-get (as root, else
+# through sudo), running `apt-get update` first if the install fails (a fresh container has no
+# package lists), and fails if it cannot. `make test` runs the same install only where it needs
+# no password (as root: CI, a container) and goes on without it if it fails; elsewhere it says
+# how. Without a browser the browser tests are skipped, saying so, unless REVSUB_REQUIRE_BROWSER=1
+# (.ci/run sets it): then they fail. REVSUB_CHROMIUM names another Chromium to test with.
+CHROMIUM := /usr/bin/chromium
+APT_INSTALL := env DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium
 chromium:
-	@test -x /usr/bin/chromium || { if [ "$$(id -u)" = 0 ]; then apt-get install -y chromium; \
-	else sudo apt-get install -y chromium; fi; }
+	@test -x $(CHROMIUM) || { \
+	  command -v apt-get >/dev/null 2>&1 || { echo "revsub: no apt-get here: install Chromium yourself and set REVSUB_CHROMIUM to it"; exit 1; }; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  echo "revsub: installing Debian's chromium for the browser tests of revsub view (apt-get)"; \
+	  $$SUDO $(APT_INSTALL) || { $$SUDO apt-get update -q && $$SUDO $(APT_INSTALL); }; }
+
+chromium-if-root:
+	@if test -x $(CHROMIUM) || [ -n "$$REVSUB_CHROMIUM" ]; then :; \
+	elif [ "$$(id -u)" = 0 ]; then $(MAKE) --no-print-directory chromium || \
+	  echo "revsub: chromium could not be installed: the browser tests of revsub view will be skipped, saying so"; \
+	else echo "revsub: no $(CHROMIUM): the browser tests of revsub view will be skipped, saying so (make chromium installs it, with sudo)"; fi
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

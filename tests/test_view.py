@@ -655,3 +655,130 @@ def test_the_command_starts_from_a_parameter_set_and_d(tmp_path):
 def _token(port: int) -> str:
     _, _, page = get(SimpleNamespace(port=port), "/")
     return re.search(r'name="revsub-token" content="([^"]+)"', page.decode()).group(1)
+
+
+# -- a built shape in a notebook (_repr_html_) ---------------------------------------------------
+
+MUG = ROOT / "examples" / "composed" / "mug.rsub"
+
+
+def _inline_page(outer: str) -> tuple[str, dict, bytes]:
+    """(page, state, mesh block) of an ``_repr_html_``: the iframe's srcdoc, checked to need
+    nothing but itself."""
+    import base64
+    import html as html_module
+
+    assert outer.startswith('<iframe sandbox="allow-scripts" srcdoc="')
+    page = html_module.unescape(outer.split('srcdoc="', 1)[1].split('"', 1)[0])
+    imports = json.loads(re.search(r'<script type="importmap">(.*?)</script>', page).group(1))
+    assert set(imports["imports"]) >= {"three", "three/core", "revsub/viewer", "revsub/payload"}
+    assert all(u.startswith("data:text/javascript;base64,") for u in imports["imports"].values())
+    # the page without its modules (data: URLs) and its model (JSON, the mesh in base64)
+    outside = re.sub(r"data:[^\"']+", "", page)
+    outside = re.sub(r'(<script type="application/json" id="revsub-data">).*?</script>', r"\1",
+                     outside, flags=re.S)
+    assert not re.search(r"https?:|//[a-z]", outside), "an address outside the page"
+    assert not re.search(r"""(?:src|href)\s*=\s*["']?[^"'\s>]""", outside), "a resource to fetch"
+    data = json.loads(re.search(r'<script type="application/json" id="revsub-data">(.*?)'
+                                r"</script>", page, re.S).group(1))
+    return page, data["state"], base64.b64decode(data["mesh"])
+
+
+def _same_mesh(block: bytes, row: dict, result) -> None:
+    a = _arrays(block, row)
+    verts = a["positions"].reshape(-1, 3).astype(np.float64) + np.array(row["center"])
+    size = np.ptp(result.mesh.vertices, axis=0).max()
+    assert row["triangles"] == result.report.triangles > 0
+    assert np.abs(verts - result.mesh.vertices).max() <= 1e-7 * size
+    assert np.array_equal(a["indices"].reshape(-1, 3), result.mesh.triangles)
+    assert np.abs(a["normals"].reshape(-1, 3) - result.normals).max() < 1e-6
+
+
+def test_a_built_shape_shows_itself_inline_in_a_notebook():
+    """`_repr_html_` of every kind of shape of `revsub.model.load` (a wall, a partial revolve,
+    a shape expression with its boolean, a plain revolve) and of the Model: the viewer of
+    `revsub.show`, with the shape's own mesh of `revsub.build.Run` inside the HTML."""
+    from revsub.model import Composite, PartialShape, Shape, ShellShape
+    from revsub.model import load as load_model
+    from revsub.view.notebook import page_html
+
+    model = load_model(Source.from_file(str(MUG)))
+    run = Run(model)
+    kinds = {"cup": ShellShape, "handle": PartialShape, "mug": Composite}
+    for name, shape in model.shapes.items():
+        assert type(shape) is kinds[name]
+        page, st, block = _inline_page(shape._repr_html_())
+        (row,) = st["mesh"]["shapes"]
+        assert row["name"] == name and st["file"] == f"solid {name}"
+        _same_mesh(block, row, run.result(name))
+        assert page == page_html(st, block)  # the page of revsub.show, with this state
+    vase = load_model(Source.from_file(str(ROOT / "examples" / "vase.rsub"))).shapes["vase"]
+    assert type(vase) is Shape
+    _, st, block = _inline_page(vase._repr_html_())
+    (row,) = st["mesh"]["shapes"]
+    _same_mesh(block, row, Run(load(Source.from_file(str(ROOT / "examples" / "vase.rsub"))))
+               .result("vase"))
+    _, st, block = _inline_page(model._repr_html_())
+    assert [r["name"] for r in st["mesh"]["shapes"]] == ["cup", "handle", "mug"]
+    assert st["mesh"]["units"] == "mm" and st["file"] == str(MUG)
+    for row in st["mesh"]["shapes"]:
+        _same_mesh(block, row, run.result(row["name"]))
+
+
+def test_a_shape_that_fails_its_build_raises_its_message_in_the_notebook():
+    """The limit curve's check runs when a shape is built (as in build): a shape shown alone
+    raises its located message (the model's text is not the shape's, so its name stands)."""
+    from revsub.errors import RevsubError
+    from revsub.model import load as load_model
+
+    path = ROOT / "tests" / "errors" / "limit_crosses_itself.rsub"
+    model = load_model(Source.from_file(str(path)))
+    with pytest.raises(RevsubError) as built:
+        Run(model).result(next(iter(model.shapes)))
+    with pytest.raises(RevsubError) as err:
+        next(iter(model.shapes.values()))._repr_html_()
+    message = str(built.value).split("\n")[0].split(": error: ", 1)[1]
+    assert "the limit curve of 'p' crosses itself" in message
+    assert str(err.value).split(": error: ", 1)[1] == message
+
+
+def test_loading_a_model_and_the_commands_do_not_import_the_viewer(tmp_path):
+    path = model_dir(tmp_path)
+    tail = "\nimport sys\nprint(sorted(m for m in sys.modules if m.startswith('revsub.view')))"
+    for code in ("from revsub.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n"
+                 "    pass",
+                 f"from revsub.cli import main\nassert main(['check', {str(path)!r}]) == 0",
+                 "import revsub\nfrom revsub.model import load\nfrom revsub.lang.source import "
+                 f"Source\nm = load(Source.from_file({str(path)!r}))\n"
+                 "assert hasattr(m.shapes['vase'], '_repr_html_')"):
+        r = subprocess.run([sys.executable, "-c", code + tail], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+        assert r.returncode == 0, r.stderr
+        assert r.stdout.strip().splitlines()[-1] == "[]", (code, r.stdout)
+
+
+# -- the browser tests fail, not skip, where a browser is required (CI) ---------------------------
+
+
+@pytest.mark.parametrize("chromium", ["missing", "broken"])
+def test_the_browser_tests_fail_without_a_browser_where_one_is_required(tmp_path, chromium):
+    """tests/test_view_browser.py with a Chromium that is not there, or that cannot start:
+    skipped saying why, and with REVSUB_REQUIRE_BROWSER=1 (CI) a failure saying why."""
+    exe = tmp_path / "chromium"
+    if chromium == "broken":
+        exe.write_text("#!/bin/sh\necho 'chromium: cannot open display' >&2\nexit 1\n")
+        exe.chmod(0o755)
+    env = {k: v for k, v in os.environ.items() if k != "REVSUB_REQUIRE_BROWSER"}
+    env.update(PYTHONPATH=str(ROOT), REVSUB_CHROMIUM=str(exe))
+    base = [sys.executable, "-m", "pytest", "-rsE", "-p", "no:cacheprovider", "-p",
+            "no:randomly", str(ROOT / "tests" / "test_view_browser.py"),
+            "-k", "renders_the_model_offline or standard_views"]
+    reason = ("not installed" if chromium == "missing" else "did not start under Playwright")
+    r = subprocess.run(base, capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "2 skipped" in r.stdout and reason in r.stdout, r.stdout
+    r = subprocess.run(base, capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                       env={**env, "REVSUB_REQUIRE_BROWSER": "1"})
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "skipped" not in r.stdout and "2 error" in r.stdout, r.stdout
+    assert "REVSUB_REQUIRE_BROWSER is set, but " in r.stdout and reason in r.stdout, r.stdout

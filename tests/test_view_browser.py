@@ -6,11 +6,12 @@ model (pixels differ from the background), saving the file changes the picture, 
 number box rebuild the model, an error appears in the page with the CLI's text while the last
 good picture stays, and the section cut and the cage change the picture.
 
-Skipped, with the reason, where /usr/bin/chromium or Playwright is missing: Chromium is an apt
-package (``apt-get install -y chromium``), which a clean clone with only Python and the package
-registries (CI) does not have; set ``REVSUB_REQUIRE_BROWSER=1`` where it is installed to make
-its absence a failure. ``playwright install`` is not used: it downloads browsers from a
-CDN, which revsub does not depend on.
+Where Chromium or Playwright is missing, or the browser cannot start, every test here is
+skipped with the reason (a developer's machine without Debian's ``chromium`` package), unless
+``REVSUB_REQUIRE_BROWSER=1`` is set: then each of them fails with that reason. CI sets it
+(``.ci/run``, after ``make chromium``), so the browser tests cannot silently vanish there.
+``REVSUB_CHROMIUM`` names another Chromium executable. ``playwright install`` is not used: it
+downloads browsers from a CDN, which revsub does not depend on.
 """
 
 import os
@@ -21,31 +22,42 @@ import time
 import pytest
 from view_client import ROOT, VASE, chromium, model_dir, running
 
-CHROMIUM = chromium()
-if CHROMIUM is None and os.environ.get("REVSUB_REQUIRE_BROWSER"):
-    raise RuntimeError("REVSUB_REQUIRE_BROWSER is set but /usr/bin/chromium is missing "
-                       "(apt-get install -y chromium, or make chromium)")
-if CHROMIUM is None:
-    pytest.skip("Debian's chromium is not installed (apt-get install -y chromium): the browser "
-                "tests of revsub view need it; a clean clone with only Python and the package "
-                "registries (CI) has no apt packages, so they are skipped there",
-                allow_module_level=True)
-try:
-    from playwright.sync_api import sync_playwright
-except ImportError as exc:
-    pytest.skip(f"playwright is not installed (the [test] extra brings it): {exc}",
-                allow_module_level=True)
-
+#: a launched browser is needed: its absence fails (CI) rather than skips
+REQUIRED = os.environ.get("REVSUB_REQUIRE_BROWSER", "") not in ("", "0")
 ARGS = ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
-BAD = VASE.replace("tension 4", "tension -3")
+
+
+def _missing(reason: str):
+    if REQUIRED:
+        pytest.fail(f"REVSUB_REQUIRE_BROWSER is set, but {reason}", pytrace=False)
+    pytest.skip(f"{reason}; set REVSUB_REQUIRE_BROWSER=1 to make this a failure")
 
 
 @pytest.fixture(scope="module")
 def browser():
+    exe = chromium()
+    if exe is None:
+        _missing("Debian's chromium is not installed (/usr/bin/chromium, or REVSUB_CHROMIUM): "
+                 "the browser tests of revsub view need it; `make chromium` installs it "
+                 "(apt-get install -y chromium)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as exc:
+        _missing(f"playwright is not installed (the [test] extra brings it): {exc}")
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        problem = None
+        try:
+            b = p.chromium.launch(executable_path=exe, args=ARGS, timeout=60_000)
+        except Exception as exc:  # whatever stops the browser is the reason
+            lines = str(exc).strip().splitlines() or [type(exc).__name__]
+            problem = f"Chromium ({exe}) did not start under Playwright: {lines[0]}"
+        if problem is not None:  # outside the except: the reason alone, not its traceback
+            _missing(problem)
         yield b
         b.close()
+
+
+BAD = VASE.replace("tension 4", "tension -3")
 
 
 class Page:
@@ -233,17 +245,31 @@ def test_a_slider_and_a_number_box_rebuild_the_model(browser, tmp_path, monkeypa
             page.close()
 
 
-def test_the_notebook_page_renders_with_nothing_but_itself(browser, tmp_path):
+def _vase_shown():
     import revsub
 
-    shown = revsub.show(VASE)
+    return revsub.show(VASE)._repr_html_()
+
+
+def _mug_shape():
+    from revsub.lang.source import Source
+    from revsub.model import load
+
+    return load(Source.from_file(str(ROOT / "examples" / "composed" / "mug.rsub"))).shapes["mug"]
+
+
+@pytest.mark.parametrize("inline", [_vase_shown, lambda: _mug_shape()._repr_html_()],
+                         ids=["revsub.show", "Shape._repr_html_"])
+def test_the_notebook_page_renders_with_nothing_but_itself(browser, inline):
+    outer = inline()
     page = browser.new_page(viewport={"width": 900, "height": 700})
     try:
         requests, problems = [], []
         page.on("request", lambda r: requests.append(r.url))
         page.on("console", lambda m: m.type == "error" and problems.append(m.text))
         page.on("pageerror", lambda e: problems.append(str(e)))
-        page.set_content(f"<h1>a notebook</h1>{shown._repr_html_()}")
+        page.context.set_offline(True)
+        page.set_content(f"<h1>a notebook</h1>{outer}")
         frame = page.frames[1]
         frame.wait_for_function("() => window.__revsub && window.__revsub.meshRevision >= 1",
                                 timeout=30_000)
@@ -253,6 +279,7 @@ def test_the_notebook_page_renders_with_nothing_but_itself(browser, tmp_path):
         assert not problems, problems
         assert frame.locator("#params-section").is_hidden()
     finally:
+        page.context.set_offline(False)
         page.close()
 
 

@@ -4,6 +4,7 @@
 import contextlib
 import http.client
 import json
+import os
 import queue
 import shutil
 import socket
@@ -128,8 +129,10 @@ class Events:
 
 
 def chromium() -> str | None:
-    """Debian's chromium, if installed."""
-    for path in ("/usr/bin/chromium", shutil.which("chromium") or ""):
+    """The Chromium to test with: ``REVSUB_CHROMIUM`` when set (None if that is no file),
+    else Debian's chromium if installed."""
+    given = os.environ.get("REVSUB_CHROMIUM")
+    for path in ([given] if given else ["/usr/bin/chromium", shutil.which("chromium") or ""]):
         if path and Path(path).is_file():
             return path
     return None
