@@ -345,6 +345,10 @@ def test_the_command_serves_prints_the_url_and_stops_on_ctrl_c(tmp_path):
         out, err = q.communicate(timeout=30)
         assert q.returncode == 2
         assert f"--port {port}: the port is in use" in err and "Traceback" not in err
+        suggested = int(re.search(r"try --port (\d+), or leave out --port", err).group(1))
+        assert suggested > port
+        with socket.socket() as s:  # free when suggested (and most likely still)
+            s.bind(("127.0.0.1", suggested))
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=10)
         assert p.returncode == 0, err

@@ -151,6 +151,43 @@ def test_an_error_shows_in_the_page_and_the_last_picture_stays(viewed):
     page.page.locator("#error").wait_for(state="hidden", timeout=10_000)
 
 
+def test_a_model_failing_at_start_shows_its_error_and_waits_for_the_fix(browser, tmp_path):
+    path = model_dir(tmp_path, BAD)
+    with running(path) as viewer:
+        page = browser.new_page(viewport={"width": 900, "height": 640})
+        try:
+            page.goto(viewer.url)
+            page.locator("#error").wait_for(state="visible", timeout=20_000)
+            assert page.locator("#error-text").text_content() == _cli_error(path)
+            assert page.locator("#status").text_content().startswith("error")
+            assert page.evaluate("() => window.__revsub.meshRevision") == 0
+            px = page.evaluate("() => window.__revsub.pixels()")
+            assert px["covered"] == 0, px  # nothing drawn yet
+            path.write_text(VASE, encoding="utf-8")
+            page.wait_for_function("() => window.__revsub.meshRevision > 0", timeout=20_000)
+            page.locator("#error").wait_for(state="hidden", timeout=10_000)
+            px = page.evaluate("() => window.__revsub.pixels()")
+            assert px["covered"] > 0.05 * px["width"] * px["height"], px
+        finally:
+            page.close()
+
+
+def test_a_deleted_file_is_said_and_the_last_picture_stays(viewed):
+    path, page = viewed
+    before = page.pixels()
+    rev = page.probe("meshRevision")
+    path.unlink()
+    page.page.locator("#error").wait_for(state="visible", timeout=10_000)
+    assert "vase.rsub: the file is missing (deleted or renamed)" in \
+        page.page.locator("#error-text").text_content()
+    assert "the file is missing" in page.page.locator("#status").text_content()
+    assert page.pixels() == before
+    path.write_text(VASE.replace("param r = 20", "param r = 26"), encoding="utf-8")
+    page.wait_mesh(rev)  # the server kept running and picked the file up again
+    page.page.locator("#error").wait_for(state="hidden", timeout=10_000)
+    assert page.pixels()["covered"] > 1.3 * before["covered"]
+
+
 def test_the_section_cut_and_the_cage_change_the_picture(viewed):
     _, page = viewed
     before = page.pixels()

@@ -445,8 +445,10 @@ class Viewer:
             self.httpd = server((bind, port), _handler(self))
         except OSError as exc:
             if exc.errno == errno.EADDRINUSE:
+                free = _free_port(family, bind, port)
+                hint = f"try --port {free}" if free else "pick another"
                 raise UsageError(f"--port {port}: the port is in use (another revsub view?); "
-                                 "pick another, or leave out --port for a free one") from None
+                                 f"{hint}, or leave out --port for a free one") from None
             if exc.errno == errno.EACCES:
                 raise UsageError(f"--port {port}: not allowed to listen on this port (ports "
                                  "below 1024 need privileges); pick one above 1024") from None
@@ -491,6 +493,19 @@ class Viewer:
             self.httpd.shutdown()
             self._thread.join(timeout=5)
         self.httpd.server_close()
+
+
+def _free_port(family, bind: str, near: int) -> int | None:
+    """A port above ``near`` that is free on ``bind`` now (for the message of a port in use),
+    or None."""
+    for candidate in range(near + 1, min(near + 50, 65536)):
+        with socket.socket(family, socket.SOCK_STREAM) as s:
+            try:
+                s.bind((bind, candidate))
+            except OSError:
+                continue
+            return candidate
+    return None
 
 
 def _is_loopback(address: str) -> bool:
