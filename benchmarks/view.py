@@ -10,6 +10,7 @@ the first picture, and the frame rate of an orbit. The browser runs headless wit
 (WebGL on the CPU), so its drawing times are those of a machine without a GPU.
 
     python benchmarks/view.py [--saves N] [--no-browser]
+    python benchmarks/view.py --orbit      # frames/s at about 100k, 200k and 1M triangles
 """
 
 from __future__ import annotations
@@ -96,6 +97,53 @@ def browser_side(levels: int, saves: int) -> dict | None:
     return {"loads": loads, "pictures": pictures, "fps": fps}
 
 
+#: (segments, levels) of examples/vase.rsub for about 100k, 200k and 1M triangles (segments
+#: are a multiple of 4 or 6 as the model's sharp points need)
+ORBIT_SIZES = ((24, 4), (12, 5), (14, 6))
+
+
+def orbit_fps(size: tuple[int, int], *, seconds: float = 3.0, repeats: int = 3) -> dict | None:
+    """Frames per second of an orbit of the vase at ``size`` (segments, levels) in headless
+    Chromium: the page's ``__revsub.orbit`` renders frame after frame, each turned by 2°,
+    waiting for each (one pixel read back), for about ``seconds``; best of ``repeats``, for
+    each way the page draws (``moving``: the frames of a moving view, a large shape's stand-in;
+    ``full``: the same with the full mesh; ``still``: the fine frame of a still view). None
+    without a browser."""
+    exe = chromium()
+    if exe is None:
+        return None
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        return None
+    segments, levels = size
+    text = VASE.replace("segments 12 levels 4", f"segments {segments} levels {levels}")
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
+        path = model_dir(Path(tmp), text)
+        b = p.chromium.launch(executable_path=exe, args=ARGS)
+        try:
+            with running(path) as v:
+                if v.session.state()["status"] != "ok":
+                    raise SystemExit(v.session.state()["message"])
+                page = b.new_page(viewport={"width": 900, "height": 640})
+                page.goto(v.url)
+                page.wait_for_function("() => window.__revsub && window.__revsub.meshRevision >= 1",
+                                       timeout=300_000)
+                out["triangles"] = v.session.state()["mesh"]["shapes"][0]["triangles"]
+                out["proxy"] = page.evaluate("() => window.__revsub.proxies[0]")
+                out["canvas"] = page.evaluate("() => { const c = document.querySelector('canvas');"
+                                              " return [c.clientWidth, c.clientHeight]; }")
+                for mode in ("moving", "full", "still"):
+                    one = page.evaluate(f"() => window.__revsub.orbit(2, '{mode}')")  # warm
+                    n = max(3, min(150, round(seconds * one)))
+                    out[mode] = (n, [page.evaluate(f"() => window.__revsub.orbit({n}, '{mode}')")
+                                     for _ in range(repeats)])
+        finally:
+            b.close()
+    return out
+
+
 def ms(values) -> str:
     return f"{1000 * statistics.median(values):6.0f} ({1000 * min(values):.0f})"
 
@@ -104,7 +152,27 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--saves", type=int, default=8)
     ap.add_argument("--no-browser", action="store_true")
+    ap.add_argument("--orbit", action="store_true",
+                    help="only the orbit's frames per second at about 100k, 200k and 1M triangles")
     args = ap.parse_args()
+    if args.orbit:
+        print("orbiting examples/vase.rsub in headless Chromium (SwiftShader: WebGL on the CPU), "
+              "900x640 window: frames per second, best of 3 (all three)")
+        for size in ORBIT_SIZES:
+            r = orbit_fps(size)
+            if r is None:
+                print("(no browser: /usr/bin/chromium or playwright missing)")
+                return
+            w, h = r["canvas"]
+            cells = []
+            for mode in ("moving", "full", "still"):
+                n, fps = r[mode]
+                cells.append(f"{mode} {max(fps):5.1f} ({', '.join(f'{f:.1f}' for f in fps)}; "
+                             f"{n} frames)")
+            stand_in = f"stand-in {r['proxy']:,}" if r["proxy"] else "no stand-in"
+            print(f"{r['triangles']:>10,} triangles ({stand_in}), {w}x{h} canvas: "
+                  + "  ".join(cells))
+        return
     print("revsub view, examples/vase.rsub: milliseconds from the save, median (best)")
     print(f"{'triangles':>10} {'MB':>5} {'build':>12} {'encode':>10} {'pushed':>12} "
           f"{'downloaded':>12} {'picture':>12} {'page load':>12} {'orbit fps':>9}")

@@ -188,6 +188,36 @@ def test_a_deleted_file_is_said_and_the_last_picture_stays(viewed):
     assert page.pixels()["covered"] > 1.3 * before["covered"]
 
 
+def test_a_large_shape_moves_as_a_coarse_stand_in_of_the_same_outline(browser, tmp_path):
+    """A shape of more than 150,000 triangles (here 220,416) is drawn while the view moves as
+    a stand-in of about 50,000 (vertex clustering in the page), at one sample a pixel; the
+    still frame draws the full mesh supersampled. The two cover the same part of the canvas."""
+    path = model_dir(tmp_path)
+    from revsub.build import Options
+
+    with running(path, options=Options(levels=5)) as viewer:
+        page = Page(browser, viewer)
+        try:
+            (stand_in,) = page.probe("proxies")
+            assert 50_000 / 3 < stand_in < 110_000, stand_in
+            still = page.pixels()
+            moving = page.probe("pixels(true)")
+            assert still["width"] == 2 * moving["width"]  # supersampled when still
+
+            def share(px):
+                return px["covered"] / (px["width"] * px["height"])
+
+            assert abs(share(moving) - share(still)) < 0.03 * share(still), (moving, still)
+            for a, b in zip(moving["box"], still["box"], strict=True):
+                assert abs(2 * a - b) <= 6, (moving, still)
+            assert page.probe("orbit(3)") > 0
+            page.page.wait_for_timeout(400)  # the still frame follows the moving ones
+            assert page.pixels()["width"] == still["width"]
+            assert not page.problems, page.problems
+        finally:
+            page.close()
+
+
 def test_the_section_cut_and_the_cage_change_the_picture(viewed):
     _, page = viewed
     before = page.pixels()

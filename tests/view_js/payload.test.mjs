@@ -3,7 +3,8 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import {
-  formatNumber, meshViews, paramControl, sameControls, snapToStep, tidy,
+  clusterCell, clusterMesh, formatNumber, meshArea, meshViews, paramControl, sameControls,
+  snapToStep, tidy,
 } from '../../revsub/view/static/payload.js';
 
 function block() {
@@ -94,4 +95,70 @@ test('controls are rebuilt only when names or ranges change', () => {
   assert.ok(!sameControls(a, [{ name: 'r', value: 1, min: 0, max: 3 }]));
   assert.ok(!sameControls(a, [{ name: 's', value: 1, min: 0, max: 2 }]));
   assert.ok(!sameControls(null, a));
+});
+
+// a sphere of radius 1 as a latitude-longitude grid: rows x cols quads, poles as fans
+function sphere(rows, cols) {
+  const pos = [0, 0, -1];
+  for (let i = 1; i < rows; i++) {
+    const th = Math.PI * (i / rows - 0.5);
+    for (let j = 0; j < cols; j++) {
+      const ph = (2 * Math.PI * j) / cols;
+      pos.push(Math.cos(th) * Math.cos(ph), Math.cos(th) * Math.sin(ph), Math.sin(th));
+    }
+  }
+  pos.push(0, 0, 1);
+  const top = pos.length / 3 - 1;
+  const at = (i, j) => 1 + (i - 1) * cols + (j % cols);
+  const idx = [];
+  for (let j = 0; j < cols; j++) idx.push(0, at(1, j + 1), at(1, j));
+  for (let i = 1; i < rows - 1; i++) {
+    for (let j = 0; j < cols; j++) idx.push(at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i + 1, j));
+  }
+  for (let j = 0; j < cols; j++) idx.push(top, at(rows - 1, j), at(rows - 1, j + 1));
+  const positions = new Float32Array(pos);
+  return { positions, normals: new Float32Array(pos), indices: new Uint32Array(idx) };
+}
+
+test('meshArea of a fine sphere is near 4 pi', () => {
+  const s = sphere(200, 400);
+  const a = meshArea(s.positions, s.indices);
+  assert.ok(Math.abs(a - 4 * Math.PI) < 1e-3 * 4 * Math.PI, String(a));
+});
+
+test('clusterMesh leaves about the target number of triangles, on the surface', () => {
+  const s = sphere(400, 800); // 638,400 triangles
+  const tris = s.indices.length / 3;
+  const target = 40000;
+  const cell = clusterCell(meshArea(s.positions, s.indices), target);
+  const c = clusterMesh(s.positions, s.normals, s.indices, cell, tris / 2);
+  assert.ok(c !== null);
+  const n = c.positions.length / 3, f = c.indices.length / 3;
+  assert.ok(f > target / 3 && f < 3 * target, `${f} triangles for ${target}`);
+  let max = 0;
+  for (const i of c.indices) max = Math.max(max, i);
+  assert.ok(max < n);
+  for (let i = 0; i < n; i++) {
+    const r = Math.hypot(c.positions[3 * i], c.positions[3 * i + 1], c.positions[3 * i + 2]);
+    // each coarse vertex is a mean of points of the sphere within one cube: near it, inside
+    assert.ok(r <= 1 + 1e-6 && r > 1 - cell * cell, `radius ${r}`);
+    const len = Math.hypot(c.normals[3 * i], c.normals[3 * i + 1], c.normals[3 * i + 2]);
+    assert.ok(Math.abs(len - 1) < 1e-5);
+    const dot = (c.normals[3 * i] * c.positions[3 * i] + c.normals[3 * i + 1] * c.positions[3 * i + 1]
+      + c.normals[3 * i + 2] * c.positions[3 * i + 2]) / r;
+    assert.ok(dot > 0.9, `normal off by ${Math.acos(dot)} rad`);
+  }
+  for (let t = 0; t < c.indices.length; t += 3) {
+    const [a, b, d] = c.indices.slice(t, t + 3);
+    assert.ok(a !== b && b !== d && a !== d); // no degenerate triangle
+  }
+  // the coarse surface still encloses about the sphere's area
+  const a = meshArea(c.positions, c.indices);
+  assert.ok(Math.abs(a - 4 * Math.PI) < 0.1 * 4 * Math.PI, String(a));
+});
+
+test('clusterMesh gives null where it would not make the mesh much coarser', () => {
+  const s = sphere(10, 20);
+  assert.equal(clusterMesh(s.positions, s.normals, s.indices, 1e-6, s.indices.length / 6), null);
+  assert.equal(clusterMesh(s.positions, s.normals, s.indices, 0), null);
 });

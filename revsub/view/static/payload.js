@@ -102,3 +102,81 @@ export function sameControls(a, b) {
       r.description === s.description && r.group === s.group;
   });
 }
+
+// A coarse stand-in of a large mesh, drawn while the view moves (the full mesh is drawn once it
+// is still): vertex clustering (Rossignac and Borrel). The bounding box is cut into cubes of
+// side `cell`; the vertices in one cube become one, at their mean position with their normals'
+// mean direction; a triangle that loses a corner that way is dropped. O(vertices + triangles),
+// one pass each, with no per-vertex objects. Returns { positions, normals, indices } (Float32,
+// Float32, Uint32 arrays) or null if it would not have fewer than `most` triangles.
+export function clusterMesh(positions, normals, indices, cell, most = Infinity) {
+  const n = positions.length / 3;
+  const lo = [Infinity, Infinity, Infinity];
+  for (let i = 0; i < n; i++) {
+    for (let k = 0; k < 3; k++) lo[k] = Math.min(lo[k], positions[3 * i + k]);
+  }
+  if (!(cell > 0) || n === 0) return null;
+  const ids = new Map(); // cube key -> cluster number
+  const of = new Uint32Array(n); // vertex -> cluster number
+  const sums = [];
+  for (let i = 0; i < n; i++) {
+    const x = positions[3 * i], y = positions[3 * i + 1], z = positions[3 * i + 2];
+    // cube coordinates stay below 2^20 each for the cell sizes used (extent / cell < 1e6)
+    const key = (Math.floor((x - lo[0]) / cell) * 1048576 + Math.floor((y - lo[1]) / cell))
+      * 1048576 + Math.floor((z - lo[2]) / cell);
+    let c = ids.get(key);
+    if (c === undefined) {
+      c = ids.size;
+      ids.set(key, c);
+      sums.push(0, 0, 0, 0, 0, 0, 0);
+    }
+    of[i] = c;
+    const s = 7 * c;
+    sums[s] += x; sums[s + 1] += y; sums[s + 2] += z;
+    if (normals) {
+      sums[s + 3] += normals[3 * i]; sums[s + 4] += normals[3 * i + 1]; sums[s + 5] += normals[3 * i + 2];
+    }
+    sums[s + 6] += 1;
+  }
+  const m = ids.size;
+  let kept = 0;
+  const out = new Uint32Array(indices.length);
+  for (let t = 0; t < indices.length; t += 3) {
+    const a = of[indices[t]], b = of[indices[t + 1]], c = of[indices[t + 2]];
+    if (a === b || b === c || a === c) continue;
+    out[kept++] = a; out[kept++] = b; out[kept++] = c;
+  }
+  if (kept / 3 >= Math.min(most, indices.length / 3)) return null;
+  const pos = new Float32Array(3 * m);
+  const nor = new Float32Array(3 * m);
+  for (let c = 0; c < m; c++) {
+    const s = 7 * c, w = sums[s + 6];
+    pos[3 * c] = sums[s] / w; pos[3 * c + 1] = sums[s + 1] / w; pos[3 * c + 2] = sums[s + 2] / w;
+    const len = Math.hypot(sums[s + 3], sums[s + 4], sums[s + 5]);
+    if (len > 0) {
+      nor[3 * c] = sums[s + 3] / len; nor[3 * c + 1] = sums[s + 4] / len; nor[3 * c + 2] = sums[s + 5] / len;
+    } else {
+      nor[3 * c + 2] = 1; // the two sides of a wall thinner than a cube: any direction
+    }
+  }
+  return { positions: pos, normals: nor, indices: out.slice(0, kept) };
+}
+
+// The area of a triangle mesh (positions (N, 3), indices (F, 3), flat arrays).
+export function meshArea(positions, indices) {
+  let area = 0;
+  for (let t = 0; t < indices.length; t += 3) {
+    const a = 3 * indices[t], b = 3 * indices[t + 1], c = 3 * indices[t + 2];
+    const ux = positions[b] - positions[a], uy = positions[b + 1] - positions[a + 1], uz = positions[b + 2] - positions[a + 2];
+    const vx = positions[c] - positions[a], vy = positions[c + 1] - positions[a + 1], vz = positions[c + 2] - positions[a + 2];
+    area += Math.hypot(uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx) / 2;
+  }
+  return area;
+}
+
+// The cube side for `clusterMesh` that leaves about `target` triangles of a surface of `area`:
+// about one coarse vertex per cube the surface crosses (area / side² of them), and twice as
+// many triangles as vertices.
+export function clusterCell(area, target) {
+  return area > 0 && target > 0 ? Math.sqrt((2 * area) / target) : 0;
+}

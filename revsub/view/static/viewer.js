@@ -3,7 +3,9 @@
 // Model text (names, messages) only ever reaches the page through textContent.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
-import { formatNumber, meshViews, paramControl, sameControls, snapToStep } from './payload.js';
+import {
+  clusterCell, clusterMesh, formatNumber, meshArea, meshViews, paramControl, sameControls, snapToStep,
+} from './payload.js';
 
 const $ = (id) => document.getElementById(id);
 const token = document.querySelector('meta[name="revsub-token"]')?.content ?? '';
@@ -20,8 +22,22 @@ const probe = (window.__revsub = {
 
 // -- three.js ------------------------------------------------------------------------------
 const container = $('view');
-const renderer = new THREE.WebGLRenderer({ antialias: true });
-renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+// Two kinds of frame (measured in headless Chromium's software renderer, docs/view.md): while the
+// view moves (orbit, pan, zoom, the section slider), one sample a pixel and Lambert shading; once
+// it has been still for SETTLE ms, one frame supersampled (SUPERSAMPLE² samples a pixel, which
+// smooths the edges as the multisampling that the context leaves out would) with the shading of
+// MeshStandardMaterial. Multisampling every frame cost 2.7 times the frame rate at 100k triangles.
+const SETTLE = 150;
+// A shape of more than PROXY_ABOVE triangles moves as a coarse stand-in of about PROXY_TRIANGLES
+// (`clusterMesh`): a software renderer draws some 30 frames/s of that, and the still frame
+// shows the full mesh.
+const PROXY_ABOVE = 150000;
+const PROXY_TRIANGLES = 50000;
+const SUPERSAMPLE = 2;
+const MAX_BUFFER = 4096; // pixels across the supersampled drawing buffer
+const renderer = new THREE.WebGLRenderer({ antialias: false, powerPreference: 'high-performance' });
+const displayRatio = Math.min(window.devicePixelRatio || 1, 2);
+renderer.setPixelRatio(displayRatio);
 renderer.localClippingEnabled = true;
 container.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
@@ -40,19 +56,51 @@ scene.add(camera);
 const world = new THREE.Group();
 scene.add(world);
 
+// Frames are drawn only when something changed (nothing runs while the view is idle), at most
+// one per animation frame. The kind of frame changes inside the frame's own callback: a change
+// of the pixel ratio clears the canvas, which is drawn again before the page is shown.
 let renderPending = false;
+let moving = false; // the kind of the frames drawn now
+let wantMoving = false; // the kind of the next one
+let settleTimer = 0;
 function requestRender() {
   if (renderPending) return;
   renderPending = true;
   requestAnimationFrame(() => {
     renderPending = false;
+    setMoving(wantMoving);
     renderer.render(scene, camera);
     probe.renders++;
   });
 }
-controls.addEventListener('change', requestRender);
+function stillRatio() {
+  const w = Math.max(1, container.clientWidth), h = Math.max(1, container.clientHeight);
+  return Math.max(displayRatio, Math.min(displayRatio * SUPERSAMPLE, MAX_BUFFER / Math.max(w, h)));
+}
+// the fast frames while the view moves, and the fine one once it has been still for SETTLE ms;
+// `proxies` false keeps the full meshes in the fast frames (for benchmarks)
+let proxies = true;
+function setMoving(on, withProxies = true) {
+  if (on === moving && withProxies === proxies) return;
+  moving = on;
+  proxies = withProxies;
+  renderer.setPixelRatio(on ? displayRatio : stillRatio());
+  world.traverse((o) => {
+    const u = o.userData;
+    if (u.fine) o.material = on ? u.fast : u.fine;
+    if (u.proxy) o.geometry = on && proxies ? u.proxy : u.geometry;
+  });
+}
+function requestMovingRender() {
+  wantMoving = true;
+  clearTimeout(settleTimer);
+  settleTimer = setTimeout(() => { wantMoving = false; requestRender(); }, SETTLE);
+  requestRender();
+}
+controls.addEventListener('change', requestMovingRender);
 new ResizeObserver(() => {
   const w = Math.max(1, container.clientWidth), h = Math.max(1, container.clientHeight);
+  renderer.setPixelRatio(moving ? displayRatio : stillRatio());
   renderer.setSize(w, h, false);
   camera.aspect = w / h;
   camera.updateProjectionMatrix();
@@ -63,7 +111,7 @@ new ResizeObserver(() => {
 const plane = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
 const clipping = [];
 let materials = [];
-function updateSection() {
+function updateSection(dragged = false) {
   const on = $('section').checked;
   clipping.length = 0;
   const box = shownBox();
@@ -82,16 +130,21 @@ function updateSection() {
   }
   for (const m of materials) m.needsUpdate = true;
   world.traverse((o) => { if (o.userData.onlyWhenCut) o.visible = on; });
-  requestRender();
+  if (dragged) requestMovingRender(); else requestRender();
 }
-for (const id of ['section', 'section-axis', 'section-flip', 'section-at']) {
-  $(id).addEventListener('input', updateSection);
+for (const id of ['section', 'section-axis', 'section-flip']) {
+  $(id).addEventListener('input', () => updateSection());
 }
+$('section-at').addEventListener('input', () => updateSection(true)); // dragged: moving frames
 
 // -- the shapes ----------------------------------------------------------------------------
 let shapes = []; // {name, group, cage}
 function disposeWorld() {
-  world.traverse((o) => { if (o.geometry) o.geometry.dispose(); });
+  world.traverse((o) => {
+    if (o.geometry) o.geometry.dispose();
+    if (o.userData.geometry) o.userData.geometry.dispose();
+    if (o.userData.proxy) o.userData.proxy.dispose();
+  });
   for (const m of materials) m.dispose();
   materials = [];
   world.clear();
@@ -110,6 +163,19 @@ function buildWorld(mesh, buffer) {
     geometry.setIndex(new THREE.BufferAttribute(v.indices, 1));
     if (!v.normals) geometry.computeVertexNormals();
     geometry.computeBoundingSphere();
+    let proxy = null;
+    if (s.triangles > PROXY_ABOVE) {
+      const normals = geometry.getAttribute('normal').array;
+      const coarse = clusterMesh(v.positions, normals, v.indices,
+        clusterCell(meshArea(v.positions, v.indices), PROXY_TRIANGLES), s.triangles / 2);
+      if (coarse) {
+        proxy = new THREE.BufferGeometry();
+        proxy.setAttribute('position', new THREE.BufferAttribute(coarse.positions, 3));
+        proxy.setAttribute('normal', new THREE.BufferAttribute(coarse.normals, 3));
+        proxy.setIndex(new THREE.BufferAttribute(coarse.indices, 1));
+        proxy.boundingSphere = geometry.boundingSphere.clone();
+      }
+    }
     const colour = PALETTE[i % PALETTE.length];
     const front = new THREE.MeshStandardMaterial({
       color: colour, roughness: 0.45, metalness: 0.05, side: THREE.FrontSide, clippingPlanes: clipping,
@@ -119,15 +185,24 @@ function buildWorld(mesh, buffer) {
     const back = s.kind === 'solid'
       ? new THREE.MeshBasicMaterial({ color: 0xc0504d, side: THREE.BackSide, clippingPlanes: clipping })
       : new THREE.MeshStandardMaterial({ color: 0xe0c8a4, roughness: 0.6, side: THREE.BackSide, clippingPlanes: clipping });
-    materials.push(front, back);
+    // the same colours, shaded without specular light, for the frames of a moving view
+    const fastFront = new THREE.MeshLambertMaterial({ color: colour, side: THREE.FrontSide, clippingPlanes: clipping });
+    const fastBack = s.kind === 'solid' ? back
+      : new THREE.MeshLambertMaterial({ color: 0xe0c8a4, side: THREE.BackSide, clippingPlanes: clipping });
+    materials.push(front, back, fastFront);
+    if (fastBack !== back) materials.push(fastBack);
     const group = new THREE.Group();
     group.position.set(s.center[0], s.center[1], s.center[2]); // float64 centre, float32 offsets
-    const backMesh = new THREE.Mesh(geometry, back);
+    const shown = moving && proxies && proxy ? proxy : geometry;
+    const frontMesh = new THREE.Mesh(shown, moving ? fastFront : front);
+    frontMesh.userData = { fine: front, fast: fastFront, geometry, proxy };
+    const backMesh = new THREE.Mesh(shown, moving ? fastBack : back);
+    Object.assign(backMesh.userData, { fine: back, fast: fastBack, geometry, proxy });
     // a closed solid's back faces are never seen unless it is cut: not drawn until then (it
     // halves the work of every frame)
     backMesh.userData.onlyWhenCut = s.kind === 'solid';
     backMesh.visible = s.kind !== 'solid' || $('section').checked;
-    group.add(new THREE.Mesh(geometry, front), backMesh);
+    group.add(frontMesh, backMesh);
     let cage = null;
     if (v.cage) {
       const g = new THREE.BufferGeometry();
@@ -142,8 +217,9 @@ function buildWorld(mesh, buffer) {
     }
     group.visible = !hidden.has(s.name);
     world.add(group);
-    shapes.push({ name: s.name, group, cage, info: s });
+    shapes.push({ name: s.name, group, cage, info: s, proxy: proxy ? proxy.index.count / 3 : 0 });
   });
+  probe.proxies = shapes.map((x) => x.proxy); // triangles of each stand-in (0: none)
   showShapeList(mesh);
   updateSection();
 }
@@ -432,8 +508,13 @@ if (embedded) {
 
 // Pixels of the current picture, for the tests: how many differ from the background, and
 // their bounding box (in drawing-buffer pixels, y up).
-probe.pixels = () => {
+// `moving`: of a frame drawn as while the view moves (then the still frame follows).
+probe.pixels = (moving = false) => {
+  clearTimeout(settleTimer); // the picture as it is once still, unless asked for a moving one
+  wantMoving = false;
+  setMoving(moving);
   renderer.render(scene, camera);
+  if (moving) requestMovingRender();
   const gl = renderer.getContext();
   const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
   const px = new Uint8Array(w * h * 4);
@@ -455,11 +536,16 @@ probe.pixels = () => {
   return { width: w, height: h, covered, red, box: [x0, y0, x1, y1] };
 };
 // Frames per second of an orbit (for benchmarks): `frames` renders, each turned by 2°, the GPU
-// (or SwiftShader) waited for at every frame by reading one pixel back.
-probe.orbit = (frames = 60) => {
+// (or SwiftShader) waited for at every frame by reading one pixel back; drawn as `mode` says:
+// 'moving' as the frames of a moving view are (a large shape's stand-in), 'full' the same with
+// the full meshes, 'still' as the fine frame of a still view.
+probe.orbit = (frames = 60, mode = 'moving') => {
   const gl = renderer.getContext();
   const px = new Uint8Array(4);
   const axis = new THREE.Vector3(0, 0, 1);
+  clearTimeout(settleTimer);
+  wantMoving = false;
+  setMoving(mode !== 'still', mode === 'moving');
   const t0 = performance.now();
   for (let i = 0; i < frames; i++) {
     camera.position.sub(controls.target).applyAxisAngle(axis, Math.PI / 90).add(controls.target);
@@ -467,6 +553,9 @@ probe.orbit = (frames = 60) => {
     renderer.render(scene, camera);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
   }
+  const fps = (1000 * frames) / (performance.now() - t0);
   controls.update();
-  return (1000 * frames) / (performance.now() - t0);
+  setMoving(true);
+  requestMovingRender(); // a moving frame, then the still one
+  return fps;
 };
