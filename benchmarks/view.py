@@ -10,7 +10,7 @@ the first picture, and the frame rate of an orbit. The browser runs headless wit
 (WebGL on the CPU), so its drawing times are those of a machine without a GPU.
 
     python benchmarks/view.py [--saves N] [--no-browser]
-    python benchmarks/view.py --orbit      # frames/s at about 100k, 200k and 1M triangles
+    python benchmarks/view.py --orbit      # frames/s of an orbit, 14k to 1M triangles
 """
 
 from __future__ import annotations
@@ -97,9 +97,9 @@ def browser_side(levels: int, saves: int) -> dict | None:
     return {"loads": loads, "pictures": pictures, "fps": fps}
 
 
-#: (segments, levels) of examples/vase.rsub for about 100k, 200k and 1M triangles (segments
-#: are a multiple of 4 or 6 as the model's sharp points need)
-ORBIT_SIZES = ((24, 4), (12, 5), (14, 6))
+#: (segments, levels) of examples/vase.rsub for about 14k, 55k, 100k, 200k and 1M triangles
+#: (the segments its sharp points allow)
+ORBIT_SIZES = ((12, 3), (12, 4), (24, 4), (12, 5), (14, 6))
 
 
 def orbit_fps(size: tuple[int, int], *, seconds: float = 3.0, repeats: int = 3) -> dict | None:
@@ -153,7 +153,7 @@ def main() -> None:
     ap.add_argument("--saves", type=int, default=8)
     ap.add_argument("--no-browser", action="store_true")
     ap.add_argument("--orbit", action="store_true",
-                    help="only the orbit's frames per second at about 100k, 200k and 1M triangles")
+                    help="only the orbit's frames per second, 14k to 1M triangles")
     args = ap.parse_args()
     if args.orbit:
         print("orbiting examples/vase.rsub in headless Chromium (SwiftShader: WebGL on the CPU), "

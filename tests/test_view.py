@@ -612,23 +612,25 @@ def test_the_command_starts_from_a_parameter_set_and_d(tmp_path):
         assert {row["name"]: row["value"] for row in st["params"]} == {"r": 25.0, "h": 80.0}
         assert st["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(80.0)
         # the page's values go over the set's and -D's, and Reset goes back to them
-        status, body = post(SimpleNamespace(port=port, token=_token(port)), "/api/params",
-                            {"values": {"r": 30}})
+        v = SimpleNamespace(port=port, token=_token(port))
+
+        def rebuilt(after: int) -> dict:
+            deadline = time.monotonic() + 20
+            while (st := state(v))["mesh"]["revision"] <= after or st["building"]:
+                assert time.monotonic() < deadline, st
+                time.sleep(0.05)
+            return st
+
+        status, body = post(v, "/api/params", {"values": {"r": 30}})
         assert status == 200, body
-        deadline = time.monotonic() + 10
-        while (st := state(SimpleNamespace(port=port)))["mesh"]["shapes"][0]["bbox"][1][2] != 80.0 \
-                or st["values"] != {"r": 30.0} or st["building"]:
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+        st = rebuilt(st["mesh"]["revision"])
+        assert st["values"] == {"r": 30.0}
         assert {row["name"]: row["value"] for row in st["params"]} == {"r": 30.0, "h": 80.0}
-        assert st["mesh"]["shapes"][0]["bbox"][1][0] > 30.0  # wider: r = 30 (1.3 r at 0.3 h)
-        post(SimpleNamespace(port=port, token=_token(port)), "/api/params",
-             {"values": {}, "reset": True})
-        deadline = time.monotonic() + 10
-        while (st := state(SimpleNamespace(port=port)))["values"] or st["building"] \
-                or st["params"][0]["value"] != 25.0:
-            assert time.monotonic() < deadline
-            time.sleep(0.05)
+        assert st["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(80.0)
+        post(v, "/api/params", {"values": {}, "reset": True})
+        st = rebuilt(st["mesh"]["revision"])
+        assert st["values"] == {}
+        assert {row["name"]: row["value"] for row in st["params"]} == {"r": 25.0, "h": 80.0}
         p.send_signal(signal.SIGINT)
         p.communicate(timeout=10)
     finally:

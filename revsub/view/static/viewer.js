@@ -453,7 +453,7 @@ async function apply(state) {
     t.built = performance.now();
     shownMesh = state.mesh.revision;
     if (!fitted) { fitted = true; fit(); }
-    requestRender();
+    requestMovingRender(); // a fast first picture of the new mesh, the fine one SETTLE ms later
     // the picture of this revision is on the canvas after the next frame
     await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
     probe.times.drawn ??= performance.now();
