@@ -563,6 +563,8 @@ def test_host_warns_that_the_network_can_see_the_model(tmp_path):
     v = SimpleNamespace(host="192.0.2.2", port=8000)
     assert "who can reach 192.0.2.2:8000 can see the model" in host_warning(v)
     assert "[fd00::2]:8000" in host_warning(SimpleNamespace(host="fd00::2", port=8000))
+    for loopback in ("127.0.0.1", "127.0.0.2", "::1", "[::1]", "localhost"):
+        assert host_warning(SimpleNamespace(host=loopback, port=8000)) is None, loopback
 
 
 def test_the_command_with_host_prints_the_warning_and_serves(tmp_path):

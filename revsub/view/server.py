@@ -689,9 +689,12 @@ def host_warning(viewer: Viewer) -> str | None:
     if viewer.host is None:
         return None
     bind = viewer.host.strip("[]")
-    with contextlib.suppress(ValueError):
-        if ipaddress.ip_address(bind).is_loopback:
-            return None
+    try:  # a name (localhost) by the addresses it stands for
+        addresses = {a[4][0] for a in socket.getaddrinfo(bind, None, type=socket.SOCK_STREAM)}
+    except (OSError, UnicodeError):
+        addresses = {bind}
+    if addresses and all(_is_loopback(a) for a in addresses):
+        return None
     where = (f"any address of this machine at port {viewer.port}"
              if bind in ("0.0.0.0", "::", "") else f"{_bracketed(bind)}:{viewer.port}")
     return (f"revsub view: warning: --host {printable(bind)}: anyone on the network who can "
