@@ -240,6 +240,42 @@ def test_importing_the_module_does_not_import_orjson():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+#: a process whose SIGTERM handler raises KeyboardInterrupt (as revsub's command line sets it)
+#: and that is sent SIGTERM while orjson's initialisation imports the module argv[1]
+INTERRUPTED_IMPORT = """
+import os, signal, sys
+import numpy as np
+
+def handler(signum, frame):
+    raise KeyboardInterrupt
+
+signal.signal(signal.SIGTERM, handler)
+
+class KillOnImport:
+    def find_spec(self, name, path=None, target=None):
+        if name == sys.argv[1]:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return None
+
+sys.meta_path.insert(0, KillOnImport())
+from revsub.export.text import obj_text_chunks
+try:
+    b"".join(obj_text_chunks(np.zeros((2, 3)), np.zeros((1, 3), np.int64), "x"))
+except KeyboardInterrupt:
+    sys.exit(3 if "orjson" in sys.modules else 4)
+sys.exit(5)
+"""
+
+
+@pytest.mark.parametrize("module", ["uuid", "json"])
+def test_an_interrupt_while_orjson_loads_unwinds_instead_of_crashing(module):
+    # orjson 3.13's module init crashes (SIGSEGV) when an import it makes raises; the signal
+    # is held back while it loads and raised just after (exit 3: interrupted, orjson loaded)
+    run = subprocess.run([sys.executable, "-c", INTERRUPTED_IMPORT, module],
+                         capture_output=True, text=True)
+    assert run.returncode == 3, (run.returncode, run.stderr[-2000:])
+
+
 finite_floats = st.floats(allow_nan=False, allow_infinity=False, allow_subnormal=True, width=64)
 
 

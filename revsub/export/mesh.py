@@ -74,27 +74,17 @@ def stl_writer(items: list[MeshItem], units: str = "mm"):
 
 
 def obj_writer(items: list[MeshItem], units: str = "mm"):
-    """Wavefront OBJ, lossless: coordinates in their shortest round-trip decimals (``repr``),
-    1-based faces. (`revsub.export.text` formats the same text 6× faster with orjson, but a
-    process interrupted while orjson runs was seen to crash, leaving its temporary file: it is
-    not used until that is understood.)"""
+    """Wavefront OBJ, lossless: coordinates in their shortest round-trip decimals
+    (`revsub.export.text`, formatted by orjson, which reads back bit for bit), 1-based faces."""
+    from .text import obj_text_chunks
+
     mesh, name = joined(items), _title(items)
 
     def fill(fh):
-        fh.write(f"# revsub {name}\no {name}\n".encode())
-        v, t = mesh.vertices, mesh.triangles
-        step = 1 << 16
-        for s in range(0, v.shape[0], step):
-            fh.write(_rows("v %r %r %r\n", v[s : s + step]))
-        for s in range(0, t.shape[0], step):
-            fh.write(_rows("f %d %d %d\n", t[s : s + step] + 1))
+        for chunk in obj_text_chunks(mesh.vertices, mesh.triangles, name):
+            fh.write(chunk)
 
     return fill
-
-
-def _rows(fmt: str, rows: np.ndarray) -> bytes:
-    # one % over the whole block: 3x faster for integers than a format per row
-    return ((fmt * rows.shape[0]) % tuple(rows.ravel().tolist())).encode()
 
 
 def ply_writer(items: list[MeshItem], units: str = "mm"):
@@ -123,12 +113,14 @@ def ply_writer(items: list[MeshItem], units: str = "mm"):
 
 def threemf_writer(items: list[MeshItem], units: str = "mm"):
     """3MF (a zip of XML parts) with the model's units, one named object per item (each a
-    build item); coordinates in their shortest round-trip decimals (``repr``, see
+    build item); coordinates in their shortest round-trip decimals (`revsub.export.text`, see
     `obj_writer`), so the file is lossless. A surface (not closed) is an object of type
     "surface" (3MF core 1.3). ZIP64 only when the model part may pass 2 GiB (the spec prefers
     plain ZIP)."""
     import zipfile
     from xml.sax.saxutils import quoteattr
+
+    from .text import threemf_triangle_chunks, threemf_vertex_chunks
 
     # an upper estimate of the model part's text (as revsub.build.estimate_bytes)
     text = sum(96 * it.mesh.vertices.shape[0] + 48 * it.mesh.triangles.shape[0] for it in items)
@@ -174,13 +166,11 @@ def threemf_writer(items: list[MeshItem], units: str = "mm"):
                     kind = "model" if it.solid else "surface"
                     m.write(f'<object id="{i}" type="{kind}" name={quoteattr(it.name)}>'
                             "<mesh><vertices>\n".encode())
-                    v, t = it.mesh.vertices, it.mesh.triangles
-                    step = 1 << 16
-                    for s in range(0, v.shape[0], step):
-                        m.write(_rows('<vertex x="%r" y="%r" z="%r"/>\n', v[s : s + step]))
+                    for chunk in threemf_vertex_chunks(it.mesh.vertices):
+                        m.write(chunk)
                     m.write(b"</vertices><triangles>\n")
-                    for s in range(0, t.shape[0], step):
-                        m.write(_rows('<triangle v1="%d" v2="%d" v3="%d"/>\n', t[s : s + step]))
+                    for chunk in threemf_triangle_chunks(it.mesh.triangles):
+                        m.write(chunk)
                     m.write(b"</triangles></mesh></object>")
                 build = "".join(f'<item objectid="{i}"/>' for i in range(1, len(items) + 1))
                 m.write(f"</resources><build>{build}</build></model>\n".encode())

@@ -13,6 +13,15 @@ appendix B) and read with every OBJ parser that reads C ``strtod`` numbers.
 Memory stays bounded: the functions yield chunks of ``rows`` rows (a few MB each). Non-finite
 coordinates are refused (ValueError, before anything is yielded), since orjson would write
 them as ``null``. Shapes and dtypes are checked when the function is called, too.
+
+Interrupts. orjson's module initialisation imports datetime, uuid, dataclasses and json, and
+crashes the process (SIGSEGV) when one of those imports raises — as a KeyboardInterrupt does
+when Ctrl-C, or a SIGTERM that revsub's command line turns into one, lands while they run
+(their Python code is where a signal handler gets its turn). The first serialisation of a
+numpy array looks up numpy's types the same way. So `_orjson` loads orjson and makes that first
+call with the Python signal handlers swapped for ones that only note the signal, and then
+hands every noted signal to its own handler: the interrupt arrives a moment later, at a point
+where it unwinds cleanly (tests/test_text_formats.py reproduces the crash without this).
 """
 
 from __future__ import annotations
@@ -28,6 +37,43 @@ CHUNK_ROWS = 1 << 14
 
 _VERTEX_3MF = b'<vertex x="%b" y="%b" z="%b"/>\n'
 _TRIANGLE_3MF = b'<triangle v1="%b" v2="%b" v3="%b"/>\n'
+
+
+_ORJSON = None
+
+
+def _orjson():
+    """The orjson module, loaded (and its numpy support warmed up) once, with signals held back
+    while that runs (see the module's docstring)."""
+    global _ORJSON
+    if _ORJSON is not None:
+        return _ORJSON
+    import signal
+    import threading
+
+    held: list[tuple[int, object]] = []
+    swapped = {}
+    try:
+        if threading.current_thread() is threading.main_thread():  # handlers run there only
+            for sig in signal.valid_signals():
+                try:
+                    handler = signal.getsignal(sig)
+                    if callable(handler):
+                        signal.signal(sig, lambda signum, frame: held.append((signum, frame)))
+                        swapped[sig] = handler
+                except (OSError, ValueError, RuntimeError):
+                    continue
+        import orjson
+
+        orjson.dumps(np.zeros((1, 3)), option=orjson.OPT_SERIALIZE_NUMPY)
+        orjson.dumps(np.zeros((1, 3), np.int64), option=orjson.OPT_SERIALIZE_NUMPY)
+        _ORJSON = orjson
+    finally:
+        for sig, handler in swapped.items():
+            signal.signal(sig, handler)
+        for signum, frame in held:  # now, where raising is safe
+            swapped[signum](signum, frame)
+    return _ORJSON
 
 
 def _vertices(vertices) -> np.ndarray:
@@ -62,7 +108,7 @@ def _rows(template: bytes, array: np.ndarray, dtype, rows: int, offset: int = 0
           ) -> Iterator[bytes]:
     """``template % row`` for every row of ``array`` (n, 3), ``rows`` rows at a time, the
     numbers formatted by orjson (floats shortest round-trip, integers plain)."""
-    import orjson
+    orjson = _orjson()
 
     for s in range(0, array.shape[0], rows):
         block = np.ascontiguousarray(array[s : s + rows], dtype=dtype)
@@ -77,7 +123,7 @@ def _obj_lines(key: bytes, array: np.ndarray, dtype, rows: int, offset: int = 0
     """``KEY a b c\\n`` for every row of ``array`` (n, 3), ``rows`` rows at a time: orjson's
     ``[[a,b,c],[d,e,f]]`` with ``],[`` made a line break and ``,`` a space (faster here than
     the split and ``%`` of `_rows`, as the separators need no telling apart)."""
-    import orjson
+    orjson = _orjson()
 
     start, newline = key + b" ", b"\n" + key + b" "
     for s in range(0, array.shape[0], rows):
