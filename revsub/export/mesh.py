@@ -51,9 +51,19 @@ def _unit_normals(v: np.ndarray, t: np.ndarray) -> np.ndarray:
     return n / np.where(length > 0, length, 1.0)
 
 
+#: one binary STL triangle: unit normal, three corners (float32), the zero attribute word
+STL_RECORD = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+
+
 def stl_writer(items: list[MeshItem], units: str = "mm"):
     """Binary STL: an 80-byte header, the count, then per triangle a unit normal and 3 vertices
-    as float32 (the format's only precision) and a zero attribute word. STL has no units."""
+    as float32 (the format's only precision) and a zero attribute word. STL has no units.
+
+    The records are made a block at a time (small enough to stay in the cache) and written as
+    they are made. A revolved mesh (`revsub.solid.revolved_layout`) has its corners read as
+    slices of its grid rather than gathered by index: the same bytes, faster."""
+    from ..solid import revolved_layout
+
     mesh, name = joined(items), _title(items)
 
     def fill(fh):
@@ -61,16 +71,61 @@ def stl_writer(items: list[MeshItem], units: str = "mm"):
         header = f"binary STL from revsub: {name}".encode("ascii", "replace")[:80]
         fh.write(header.ljust(80, b" "))
         fh.write(struct.pack("<I", t.shape[0]))
-        rec = np.zeros(t.shape[0], dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
-        step = 1 << 16  # blocks small enough to stay in the cache
+        rm = revolved_layout(mesh)
+        if rm is not None:
+            _stl_grid(v, t, rm, fh.write)
+            return
+        step = 1 << 14
+        rec = np.zeros(min(step, t.shape[0]), dtype=STL_RECORD)
         for s in range(0, t.shape[0], step):
             tt = t[s : s + step]
-            r = rec[s : s + step]
+            r = rec[: tt.shape[0]]
             r["n"] = _unit_normals(v, tt)
             r["v"] = v[tt]
-        fh.write(rec.tobytes())
+            fh.write(r)
 
     return fill
+
+
+def _stl_grid(v: np.ndarray, t: np.ndarray, rm, write) -> None:
+    """The STL records of a revolved mesh (`RevolvedMesh` rm, whose vertices v (N, 3) float64
+    and `triangulate` t (F, 3) int64 these are), in t's order: the pole fans by index, then
+    the body's two triangles per quad from slices of `RevolvedMesh.corner_grid`. The normals
+    are `_unit_normals`' arithmetic operation for operation, so the bytes are the same."""
+    G = rm.corner_grid
+    n_rows, R = G.shape[1] - 1, G.shape[2] - 1
+    P = t.shape[0] - 2 * n_rows * R
+    if P:
+        fans = np.zeros(P, dtype=STL_RECORD)
+        fans["n"] = _unit_normals(v, t[:P])
+        fans["v"] = v[t[:P]]
+        write(fans)
+    k = max(1, (1 << 11) // R)
+    rec = np.zeros(k * R, dtype=STL_RECORD)
+    buf = np.empty((4, 3, k, R + 3))[..., :R]  # padded off powers of two (cache sets)
+    length = np.empty((k, R + 3))[:, :R]
+    for corners in rm.quad_triangle_corners:
+        for i in range(0, n_rows, k):
+            kk = min(k, n_rows - i)
+            e1, e2, n, tmp = (x[:, :kk] for x in buf)
+            ln = length[:kk]
+            a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
+            np.subtract(b, a, out=e1)
+            np.subtract(d, a, out=e2)
+            for x, y, z in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # np.cross's order
+                np.multiply(e1[y], e2[z], out=n[x])
+                n[x] -= np.multiply(e1[z], e2[y], out=tmp[0])
+            np.einsum("i...,i...->...", n, n, out=ln)  # np.linalg.norm's sum, in its order
+            np.sqrt(ln, out=ln)
+            ln[ln == 0] = 1.0
+            r = rec[: kk * R].reshape(kk, R)
+            rn, rv = r["n"], r["v"]
+            for x in range(3):
+                np.divide(n[x], ln, out=tmp[x])
+                rn[..., x] = tmp[x]
+                for j, corner in enumerate((a, b, d)):
+                    rv[..., j, x] = corner[x]
+            write(rec[: kk * R])
 
 
 def obj_writer(items: list[MeshItem], units: str = "mm"):

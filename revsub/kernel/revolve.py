@@ -156,7 +156,62 @@ class RevolvedMesh:
             first[..., k] = corners[c]
         for k, c in enumerate((0, 2, 3)):
             second[..., k] = corners[c]
+        # read-only: `edge_counts` and the grid passes of revsub.solid and revsub.export vouch
+        # for these indices without reading them, so nobody may change them afterwards
+        out.flags.writeable = False
         return out
+
+    def edge_counts(self) -> tuple[int, int, int] | None:
+        """What an edge sort of `triangulate` would count, from the layout alone: (unpaired
+        directed edges, directed edges used more than once, distinct undirected edges), as
+        `revsub.solid.edge_report` defines them; None outside the layouts this is proven for.
+
+        Proof: with R ≥ 3 ring points the body is a grid of distinct vertex indices, R columns
+        (cyclic) by the body rows (cyclic for a closed profile with ≥ 3 rows); every grid quad
+        is split along one diagonal and every grid edge is shared by the two triangles on its
+        sides, which run along it in opposite directions (one winding for the whole grid); a
+        pole's fan closes the end ring the same way. An open profile's end without a pole
+        leaves its R ring edges unpaired. Edges: R per body row, two (along the profile and
+        the diagonal) per quad, R per pole. tests/test_revolve.py compares this with the sort
+        for every small layout.
+        """
+        R, nb = self.ring.shape[0], self.rows
+        if R < 3 or nb < 1 or (self.closed_profile and (nb < 3 or self.first_pole
+                                                        or self.last_pole)):
+            return None
+        n_rows = nb if self.closed_profile else nb - 1
+        poles = int(self.first_pole) + int(self.last_pole)
+        if not self.closed_profile and n_rows == 0 and poles < 2:
+            return None  # a single ring with at most one fan: no grid to reason about
+        unpaired = 0 if self.closed_profile else R * (2 - poles)
+        return unpaired, 0, R * nb + 2 * R * n_rows + R * poles
+
+    @cached_property
+    def corner_grid(self) -> np.ndarray:
+        """The body vertices as a grid with its wrap-arounds repeated: (3, n_rows + 1, R + 1)
+        float64, coordinate first; ``G[:, i, j]`` is corner 0 of body quad (i, j) (row i,
+        ring point j) and ``G[:, i + di, j + dj]`` its other corners (`quad_triangle_corners`).
+        n_rows = `rows` for a closed profile, else `rows` − 1. Passes over the triangles
+        read their corners as slices of it instead of gathering them by index."""
+        R, nb, lo = self.ring.shape[0], self.rows, int(self.first_pole)
+        body = self.vertices[lo : lo + nb * R].reshape(nb, R, 3)
+        n_rows = nb if self.closed_profile else nb - 1
+        G = np.empty((3, n_rows + 1, R + 1))
+        G[:, :nb, :R] = body.transpose(2, 0, 1)
+        G[:, :nb, R] = G[:, :nb, 0]
+        if self.closed_profile:
+            G[:, nb] = G[:, 0]
+        return G
+
+    @property
+    def quad_triangle_corners(self) -> tuple[tuple[tuple[int, int], ...], ...]:
+        """The (row, column) offsets in `corner_grid` of the corners of the two triangles of
+        every body quad, in `triangulate`'s corner order: the first triangles, then the
+        second ones. Triangle ``t`` of quad (i, j) is row ``P + t·Q + i·R + j`` of
+        `triangulate`, with P the pole-fan triangles and Q the quads."""
+        if self.outward_sign < 0:  # the quad's corners reversed: (3, 2, 1, 0)
+            return ((1, 0), (1, 1), (0, 1)), ((1, 0), (0, 1), (0, 0))
+        return ((0, 0), (0, 1), (1, 1)), ((0, 0), (1, 1), (1, 0))
 
 
 def circle_polygon(M: int):

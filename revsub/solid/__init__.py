@@ -9,15 +9,22 @@ bounding box, plus the defects that would make a slicer or CAD system refuse the
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..kernel.revolve import RevolvedMesh
 
 
 @dataclass(frozen=True)
 class TriMesh:
     vertices: np.ndarray  # (N, 3) float64
     triangles: np.ndarray  # (F, 3) int64, counter-clockwise from outside
+    #: the `RevolvedMesh` these are the vertices and `triangulate` of, when they are: the
+    #: checks and the STL writer then read its grid (`revolved_layout`) instead of the indices
+    layout: RevolvedMesh | None = field(default=None, compare=False, repr=False)
+    #: results of passes over the mesh, kept for the next check that needs them
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def from_revolved(cls, mesh) -> TriMesh:
@@ -26,8 +33,20 @@ class TriMesh:
         (`cap_triangles`)."""
         caps = getattr(mesh, "caps", ())
         if not caps:
-            return cls(mesh.vertices, mesh.triangulate())
+            layout = mesh if type(mesh) is RevolvedMesh else None
+            return cls(mesh.vertices, mesh.triangulate(), layout)
         return cls(mesh.vertices, np.concatenate([mesh.triangulate(), cap_triangles(mesh)]))
+
+
+def revolved_layout(mesh: TriMesh) -> RevolvedMesh | None:
+    """``mesh.layout`` when the mesh is provably its tensor grid: the same vertex array, the
+    very (read-only) triangle array `RevolvedMesh.triangulate` made, and a layout whose edges
+    `RevolvedMesh.edge_counts` knows; else None (the general passes run)."""
+    rm = mesh.layout
+    if (rm is None or mesh.vertices is not rm.vertices or mesh.triangles is not rm.triangulate()
+            or mesh.triangles.flags.writeable or rm.edge_counts() is None):
+        return None
+    return rm
 
 
 @dataclass(frozen=True)
@@ -55,9 +74,11 @@ def _blocks(t: np.ndarray):
         yield s, t[s : s + _BLOCK]
 
 
-def _area_volume(v: np.ndarray, t: np.ndarray) -> tuple[float, float, int]:
-    """(area, signed volume, zero-area triangles) in one blocked pass."""
-    c = 0.5 * (v.min(axis=0) + v.max(axis=0)) if v.size else np.zeros(3)
+def _area_volume(v: np.ndarray, t: np.ndarray, c=None) -> tuple[float, float, int]:
+    """(area, signed volume, zero-area triangles) in one blocked pass; volumes about the
+    point c (3,) (default: the bounding box's centre)."""
+    if c is None:
+        c = 0.5 * (v.min(axis=0) + v.max(axis=0)) if v.size else np.zeros(3)
     area = vol = 0.0
     zero = 0
     for _, tt in _blocks(t):
@@ -68,6 +89,94 @@ def _area_volume(v: np.ndarray, t: np.ndarray) -> tuple[float, float, int]:
         zero += int((ar == 0).sum())
         vol += float(np.einsum("ij,ij->i", a, np.cross(b, d)).sum())
     return area, vol / 6.0, zero
+
+
+def _cross(a, b, out, tmp):
+    """a × b of coordinate-first arrays (3, ...) into out, as np.cross computes it (the same
+    products and differences in the same order: the same bits)."""
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(a[j], b[k], out=out[i])
+        out[i] -= np.multiply(a[k], b[j], out=tmp)
+    return out
+
+
+def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
+    """One pass over the triangles of a revolved mesh (``revolved_layout(mesh) is rm``), their
+    corners read as slices of `RevolvedMesh.corner_grid` (the pole fans by index). Kept in
+    ``mesh.memo``. Returns a dict: area, volume (signed, about the bounding box's centre),
+    zero (triangles of zero area), lo, hi (the bounding box), finite, shortest (the shortest
+    edge), step (a float32 rounding step at the largest coordinate) and suspects: the
+    triangles (sorted indices) that float32 coordinates might make degenerate — the others
+    provably not (see `float32_collapse`)."""
+    if "grid" in mesh.memo:
+        return mesh.memo["grid"]
+    v, t = mesh.vertices, mesh.triangles
+    lo, hi = v.min(axis=0), v.max(axis=0)  # a NaN or an inf shows in these
+    out = {"lo": lo, "hi": hi, "finite": bool(np.isfinite(lo).all() and np.isfinite(hi).all())}
+    if not out["finite"]:
+        mesh.memo["grid"] = out
+        return out
+    c = 0.5 * (lo + hi)
+    step = max(float(np.abs(lo).max()), float(np.abs(hi).max())) * 2.0**-23
+    G = rm.corner_grid
+    n_rows, R = G.shape[1] - 1, G.shape[2] - 1
+    P = t.shape[0] - 2 * n_rows * R  # the pole fans come first
+    area = vol = 0.0
+    zero = 0
+    shortest2 = np.inf
+    suspects = []
+    if P:  # the fans, by index as in the general passes
+        fa, fv, fz = _area_volume(v, t[:P], c)
+        area, vol, zero = fa, 6.0 * fv, fz
+        e = v[t[:P]] - v[np.roll(t[:P], 1, axis=1)]
+        shortest2 = float(np.einsum("ijk,ijk->ij", e, e).min())
+        suspects.append(np.arange(P))  # few: checked exactly
+    k = max(1, (1 << 11) // R)
+    # scratch rows padded off powers of two (planes 2^n bytes apart share cache sets)
+    buf = np.empty((6, 3, k, R + 3))[..., :R]
+    sq = np.empty((5, k, R + 3))[..., :R]
+    cc = c[:, None, None]
+    root3 = 3.0**0.5
+    for i in range(0, n_rows, k):
+        kk = min(k, n_rows - i)
+        e1, e2, e3, n, ac, tmp = (x[:, :kk] for x in (buf[0], buf[1], buf[2], buf[3], buf[4],
+                                                       buf[5]))
+        nn, l1, l2, l3, bound = (x[:kk] for x in sq)
+        for tri, corners in enumerate(rm.quad_triangle_corners):
+            a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
+            np.subtract(b, a, out=e1)
+            np.subtract(d, a, out=e2)
+            np.subtract(d, b, out=e3)
+            _cross(e1, e2, n, tmp[0])
+            np.einsum("i...,i...->...", n, n, out=nn)
+            zero += int(np.count_nonzero(nn == 0))
+            area += 0.5 * float(np.sqrt(nn, out=bound).sum())
+            np.subtract(a, cc, out=ac)
+            vol += float(np.vdot(ac, n))
+            for e, ll in ((e1, l1), (e2, l2), (e3, l3)):
+                np.einsum("i...,i...->...", e, e, out=ll)
+                shortest2 = min(shortest2, float(ll.min()))
+            # float32 moves each coordinate by at most step / 2, so each edge by at most
+            # √3·step, and the cross product by at most √3·step·(|e1| + |e2|) + 3·step²
+            # (|e1| + |e2| ≤ √(2 (l1 + l2))); twice that plus float64's own rounding (far
+            # below 1e-12 |e1||e2|) bounds it safely: a triangle whose |n| is above the bound
+            # cannot become degenerate in float32
+            np.add(l1, l2, out=l1)
+            np.multiply(l1, 2.0, out=bound)
+            np.sqrt(bound, out=bound)
+            bound *= 2.0 * root3 * step
+            bound += 6.0 * step * step
+            bound += 5e-13 * l1
+            np.multiply(bound, bound, out=bound)
+            weak = np.flatnonzero(nn <= bound)
+            if weak.size:
+                row, col = np.divmod(weak, R)
+                suspects.append(P + tri * n_rows * R + (i + row) * R + col)
+    out.update(area=area, volume=vol / 6.0, zero=zero, shortest=float(np.sqrt(shortest2)),
+               step=step, suspects=np.sort(np.concatenate(suspects)) if suspects else
+               np.zeros(0, np.int64))
+    mesh.memo["grid"] = out
+    return out
 
 
 def edge_report(t: np.ndarray, n: int) -> tuple[int, int, int]:
@@ -104,16 +213,26 @@ def measure(mesh: TriMesh) -> MeshReport:
     """What `revsub check` reports of a triangle mesh, and the defects it looks for."""
     v, t = mesh.vertices, mesh.triangles
     n = v.shape[0]
-    unpaired, repeated, n_edges = edge_report(t, n)
+    rm = revolved_layout(mesh)
+    grid = _grid_pass(mesh, rm) if rm is not None else None
+    if grid is not None and grid["finite"]:
+        # a revolved mesh: its edges counted from its layout (proven there), its geometry
+        # from one pass over its grid
+        unpaired, repeated, n_edges = rm.edge_counts()
+        area, volume, zero = grid["area"], grid["volume"], grid["zero"]
+        finite = True
+        lo, hi = (tuple(float(x) for x in grid[k]) for k in ("lo", "hi"))
+    else:
+        unpaired, repeated, n_edges = edge_report(t, n)
+        area, volume, zero = _area_volume(v, t)
+        finite = bool(np.all(np.isfinite(v)))
+        lo = tuple(float(x) for x in v.min(axis=0)) if n else (0.0, 0.0, 0.0)
+        hi = tuple(float(x) for x in v.max(axis=0)) if n else (0.0, 0.0, 0.0)
     watertight = unpaired == 0 and repeated == 0
     genus = None
     if watertight:
         chi = n - n_edges + t.shape[0]
         genus = (2 - chi) // 2
-    area, volume, zero = _area_volume(v, t)
-    finite = bool(np.all(np.isfinite(v)))
-    lo = tuple(float(x) for x in v.min(axis=0)) if n else (0.0, 0.0, 0.0)
-    hi = tuple(float(x) for x in v.max(axis=0)) if n else (0.0, 0.0, 0.0)
     return MeshReport(
         vertices=n,
         triangles=int(t.shape[0]),
@@ -141,18 +260,31 @@ def float32_collapse(mesh: TriMesh) -> int:
     v, t = mesh.vertices, mesh.triangles
     if not t.shape[0]:
         return 0
-    step = float(np.abs(v).max()) * 2.0**-23  # a float32 ulp at the largest coordinate
-    v32 = v.astype(np.float32).astype(np.float64)
-    bad = 0
-    shortest = np.inf
-    for _, tt in _blocks(t):
+    rm = revolved_layout(mesh)
+    grid = _grid_pass(mesh, rm) if rm is not None else None
+    if grid is not None and grid["finite"]:
+        # a revolved mesh: only the triangles too small for the bound of `_grid_pass`
+        # are rounded and tested; every other one provably keeps its area in float32
+        step, shortest = grid["step"], grid["shortest"]
+        tt = t[grid["suspects"]]
+        v32 = v[np.unique(tt)].astype(np.float32).astype(np.float64)
+        tt = np.searchsorted(np.unique(tt), tt)
         a, b, c = v32[tt[:, 0]], v32[tt[:, 1]], v32[tt[:, 2]]
-        cr = np.cross(b - a, c - a)
-        bad += int((~np.any(cr != 0, axis=1)).sum())
-        e = v[tt] - v[np.roll(tt, 1, axis=1)]
-        shortest = min(shortest, float(np.sqrt(np.einsum("ijk,ijk->ij", e, e).min())))
+        bad = int((~np.any(np.cross(b - a, c - a) != 0, axis=1)).sum()) if tt.size else 0
+    else:
+        step = float(np.abs(v).max()) * 2.0**-23  # a float32 ulp at the largest coordinate
+        v32 = v.astype(np.float32).astype(np.float64)
+        bad = 0
+        shortest = np.inf
+        for _, tt in _blocks(t):
+            a, b, c = v32[tt[:, 0]], v32[tt[:, 1]], v32[tt[:, 2]]
+            cr = np.cross(b - a, c - a)
+            bad += int((~np.any(cr != 0, axis=1)).sum())
+            e = v[tt] - v[np.roll(tt, 1, axis=1)]
+            shortest = min(shortest, float(np.sqrt(np.einsum("ijk,ijk->ij", e, e).min())))
     if bad or shortest > 4.0 * step:
         return bad
+    v32 = v.astype(np.float32).astype(np.float64)
     # near the limit: count the vertices that round onto another one
     order = np.lexsort(v32.T[::-1])
     s = v32[order]
