@@ -211,3 +211,95 @@ def test_killed_exports_leave_the_old_file_or_the_new_one(tmp_path):
         assert not left, f"trial {trial}: temporary files left: {left}"
     # the kills did land during the writing, and some runs finished first
     assert outcomes["mid-write"] >= 10 and outcomes["old"] >= 5, outcomes
+
+
+def same_report(a, b):
+    """Two MeshReports agree: counts and flags exactly, area and volume to rounding."""
+    for f in ("vertices", "triangles", "watertight", "boundary_edges", "nonmanifold_edges",
+              "zero_area", "finite", "genus"):
+        assert getattr(a, f) == getattr(b, f), f
+    assert np.array_equal(a.bbox, b.bbox, equal_nan=True)
+    if not a.finite:  # no area to compare: NaN both
+        assert np.isnan(a.area) and np.isnan(b.area)
+        return
+    assert a.area == pytest.approx(b.area, rel=1e-12, abs=0)
+    if a.watertight:
+        assert a.volume == pytest.approx(b.volume, rel=1e-12, abs=1e-300)
+
+
+def fast_and_general(rm):
+    """The TriMesh of a revolved mesh (checked from its layout) and a copy of it that is not
+    (its triangles a fresh array): the general passes."""
+    from revsub.solid import revolved_layout
+
+    fast = TriMesh.from_revolved(rm)
+    assert revolved_layout(fast) is rm
+    general = TriMesh(fast.vertices, np.array(fast.triangles))
+    assert revolved_layout(general) is None
+    return fast, general
+
+
+def stl_bytes(mesh):
+    import io
+
+    from revsub.export.mesh import MeshItem, stl_writer
+
+    out = io.BytesIO()
+    stl_writer([MeshItem("x", mesh)])(out)
+    return out.getvalue()
+
+
+@pytest.mark.parametrize("stem, model, shape", ALL, ids=[f"{s}-{sh.name}" for s, _, sh in ALL])
+def test_layout_checks_and_stl_equal_the_general_ones(stem, model, shape):
+    from revsub.kernel.revolve import RevolvedMesh
+    from revsub.solid import float32_collapse
+
+    rm = shape.mesh()
+    if type(rm) is not RevolvedMesh:
+        assert TriMesh.from_revolved(rm).layout is None
+        return
+    fast, general = fast_and_general(rm)
+    same_report(measure(fast), measure(general))
+    assert float32_collapse(fast) == float32_collapse(general)
+    assert stl_bytes(fast) == stl_bytes(general)
+
+
+def test_layout_checks_find_degenerate_and_float32_breaking_triangles():
+    from test_revolve import layout_mesh
+
+    from revsub.solid import float32_collapse
+
+    R, nb = 24, 12
+    phi = 2 * np.pi * np.arange(R) / R
+    z = np.linspace(-1.0, 1.0, nb + 2)[1:-1]
+    rad = np.sqrt(1 - z * z)
+    sphere = np.concatenate([[[0, 0, -1.0]],
+                             np.stack([rad[:, None] * np.cos(phi), rad[:, None] * np.sin(phi),
+                                       np.broadcast_to(z[:, None], (nb, R))], axis=2)
+                             .reshape(-1, 3), [[0, 0, 1.0]]])
+    cases = {"sphere": sphere}
+    flat = sphere.copy()  # two rows the same: a band of zero-area triangles
+    flat[1 + 5 * R : 1 + 6 * R] = flat[1 + 4 * R : 1 + 5 * R]
+    cases["zero-area band"] = flat
+    far = sphere * 1e-3 + [3e4, 0, 0]  # float32 steps of 2e-3 at x = 3e4: triangles collapse
+    cases["far"] = far
+    near = sphere * 0.05 + [3e4, 0, 0]  # some rounding, no collapse: bound left undecided
+    cases["near the limit"] = near
+    nan = sphere.copy()
+    nan[7, 1] = np.nan
+    cases["non-finite"] = nan
+    found = {}
+    for name, v in cases.items():
+        for sign in (1.0, -1.0):
+            rm = layout_mesh(R, nb, False, True, True, sign, vertices=v)
+            fast, general = fast_and_general(rm)
+            a, b = measure(fast), measure(general)
+            same_report(a, b)
+            f32 = float32_collapse(fast)
+            assert f32 == float32_collapse(general), name
+            found[name] = (a.zero_area, f32, a.finite)
+    assert found["sphere"] == (0, 0, True)
+    assert found["zero-area band"][0] > 0
+    assert found["far"][1] > 0
+    assert found["near the limit"][:2] == (0, 0)
+    assert found["non-finite"][2] is False

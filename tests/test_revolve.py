@@ -326,3 +326,55 @@ def test_exact_shapes_through_the_general_kernel_at_level_5(name):
     assert dist(lp).max() <= 1e-12
     fast = revolve(p, t, 8, 5, **kw)
     assert dist(fast.vertices).max() <= 1e-12
+
+
+def layout_mesh(R, nb, closed, first, last, sign, vertices=None):
+    """A `RevolvedMesh` of R ring points and nb body rows (positions random unless given)."""
+    from revsub.kernel.revolve import RevolvedMesh
+
+    N = int(first) + nb * R + int(last)
+    v = RNG.normal(size=(N, 3)) if vertices is None else vertices
+    T = nb + int(first) + int(last)
+    phi = 2 * np.pi * np.arange(R) / max(R, 1)
+    ring = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    return RevolvedMesh(v, np.zeros((T, 2)), np.zeros((T, 2)), ring, closed, first, last, sign)
+
+
+def test_edge_counts_from_the_layout_match_an_edge_sort():
+    from revsub.solid import edge_report
+
+    proven = 0
+    for R in range(1, 7):
+        for nb in range(1, 6):
+            for closed in (True, False):
+                for first, last in ([(False, False)] if closed else
+                                    [(False, False), (True, False), (False, True), (True, True)]):
+                    for sign in (1.0, -1.0):
+                        m = layout_mesh(R, nb, closed, first, last, sign)
+                        counts = m.edge_counts()
+                        poles = int(first) + int(last)
+                        expect_none = R < 3 or (nb < 3 if closed else nb == 1 and poles < 2)
+                        assert (counts is None) == expect_none, (R, nb, closed, first, last)
+                        if counts is None:
+                            continue
+                        t = m.triangulate()
+                        assert not t.flags.writeable  # the checks vouch for it unread
+                        assert counts == edge_report(np.array(t), m.vertices.shape[0])
+                        if closed or poles == 2:
+                            edge_check(np.array(t))
+                        proven += 1
+    assert proven == 4 * (3 * 2 + 5 * 2 + 4 * 3 * 2)  # R = 3..6: closed, one pole, others
+
+
+def test_corner_grid_holds_the_corners_of_every_triangle():
+    for closed, first, last in ((True, False, False), (False, True, True), (False, False, True)):
+        for sign in (1.0, -1.0):
+            m = layout_mesh(5, 4, closed, first, last, sign)
+            G, t, v = m.corner_grid, m.triangulate(), m.vertices
+            n_rows, R = G.shape[1] - 1, G.shape[2] - 1
+            P = t.shape[0] - 2 * n_rows * R
+            for k, corners in enumerate(m.quad_triangle_corners):
+                rows = t[P + k * n_rows * R : P + (k + 1) * n_rows * R].reshape(n_rows, R, 3)
+                for j, (dr, dc) in enumerate(corners):
+                    got = G[:, dr : dr + n_rows, dc : dc + R].transpose(1, 2, 0)
+                    assert np.array_equal(got, v[rows[..., j]])
