@@ -303,3 +303,48 @@ def test_layout_checks_find_degenerate_and_float32_breaking_triangles():
     assert found["far"][1] > 0
     assert found["near the limit"][:2] == (0, 0)
     assert found["non-finite"][2] is False
+
+
+def test_writer_thread_keeps_order_and_hands_errors_back():
+    from revsub.export.mesh import _WriterThread
+
+    got = []
+    with _WriterThread(got.append) as put:
+        for i in range(100):
+            put(i)
+    assert got == list(range(100))
+
+    def full_disk(data):
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError, match="No space"), _WriterThread(full_disk) as put:
+        for i in range(100):
+            put(i)
+    # leaving the block by an exception: the thread is stopped and waited for
+    written = []
+    with pytest.raises(KeyboardInterrupt), _WriterThread(written.append) as put:
+        put(1)
+        raise KeyboardInterrupt
+    n = len(written)
+    time.sleep(0.05)
+    assert len(written) == n <= 1
+
+
+@pytest.mark.parametrize("isal", [True, False])
+def test_3mf_deflate_with_and_without_isal(tmp_path, monkeypatch, isal):
+    import zipfile
+
+    from revsub.export.mesh import MeshItem, threemf_writer
+    from revsub.export.text import threemf_vertex_chunks
+
+    if not isal:
+        monkeypatch.setitem(sys.modules, "isal", None)  # import isal raises ImportError
+    rm = load(Source.from_file(str(ROOT / "examples" / "vase.rsub"))).shapes["vase"].mesh()
+    mesh = TriMesh.from_revolved(rm)
+    path = tmp_path / "v.3mf"
+    with open(path, "wb") as fh:
+        threemf_writer([MeshItem("vase", mesh)])(fh)
+    with zipfile.ZipFile(path) as z:
+        assert z.testzip() is None
+        model = z.read("3D/3dmodel.model")
+    assert b"".join(threemf_vertex_chunks(mesh.vertices)) in model
