@@ -7,8 +7,12 @@ what a user waits for.
 - Start-up: ``revsub --help``, ``revsub check`` of the vase and a 100k-triangle STL build, each
   against ``python -c "import numpy"``.
 - A 1M-triangle watertight STL of the torus: seconds per stage, peak memory, and the whole
-  ``revsub build`` process against build123d's tessellation of its exact ``Torus`` at
-  tolerance 1e-4 in the same run.
+  ``revsub build`` process against its floor (a process that imports numpy and writes the same
+  bytes, fsync and rename as revsub's atomic write does) and against build123d's tessellation
+  of its exact ``Torus`` at tolerance 1e-4, in the same run.
+
+The package's modules are byte-compiled first (as an installed package's are), and the child
+processes run without PYTHONDONTWRITEBYTECODE, so that no figure includes compiling them.
 - The STEP file of the vase example.
 """
 
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -41,19 +46,38 @@ T = time.perf_counter
 t0 = T()
 from revsub.lang.source import Source
 from revsub.model import load
-from revsub.solid import TriMesh, check_result, to_manifold
+from revsub.solid import TriMesh, check_result, float32_collapse, to_manifold
 from revsub.export import write_result
 t1 = T(); model = load(Source.from_file(sys.argv[1])); shape = model.shapes["torus"]
 t2 = T(); rm = shape.mesh()
-t3 = T(); tri = TriMesh.from_revolved(rm)
+t3 = T(); tri = TriMesh.from_revolved(rm); tri.triangles
 t4 = T(); check_result(tri, solid=True, genus=1, size=shape.size)
-t5 = T(); to_manifold(tri, genus=1)
-t6 = T(); write_result(sys.argv[2], shape, rm, "stl")
-t7 = T()
+t5 = T(); float32_collapse(tri)
+t6 = T(); to_manifold(tri, genus=1)
+t7 = T(); write_result(sys.argv[2], shape, rm, "stl")
+t8 = T()
 print(json.dumps({"imports": t1 - t0, "parse + checks": t2 - t1, "kernel": t3 - t2,
-                  "mesh": t4 - t3, "revsub checks": t5 - t4, "manifold3d": t6 - t5,
-                  "write": t7 - t6, "triangles": int(tri.triangles.shape[0]),
+                  "mesh": t4 - t3, "revsub checks": t5 - t4, "float32 check": t6 - t5,
+                  "manifold3d": t7 - t6, "write": t8 - t7, "triangles": int(tri.triangles.shape[0]),
                   "peak MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+#: the floor of a whole `revsub build -o torus.stl`: start Python, import numpy, write the
+#: same bytes (one array) to a temporary file, fsync it, rename it over the target, fsync the
+#: folder — revsub's atomic write without anything revsub computes
+FLOOR = r"""
+import os, sys
+import numpy as np
+data = np.fromfile(sys.argv[1], dtype=np.uint8)
+tmp = sys.argv[2] + ".part"
+with open(tmp, "wb") as fh:
+    fh.write(data)
+    fh.flush()
+    os.fsync(fh.fileno())
+os.replace(tmp, sys.argv[2])
+fd = os.open(os.path.dirname(os.path.abspath(sys.argv[2])), os.O_RDONLY)
+os.fsync(fd)
+os.close(fd)
 """
 
 BUILD123D = r"""
@@ -68,11 +92,16 @@ print(json.dumps({"import": t1 - t0, "tessellate": t2 - t1, "triangles": len(tri
 """
 
 
+#: the child processes' environment: bytecode written and read, as for an installed package
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def wall(cmd, repeat):
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env=ENV)
         times.append(time.perf_counter() - t)
     return min(times), statistics.median(times)
 
@@ -80,7 +109,8 @@ def wall(cmd, repeat):
 def json_runs(code, args, repeat):
     runs = []
     for _ in range(repeat):
-        out = subprocess.run([PY, "-c", code, *args], check=True, capture_output=True, text=True)
+        out = subprocess.run([PY, "-c", code, *args], check=True, capture_output=True, text=True,
+                             env=ENV)
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     return runs
 
@@ -91,6 +121,8 @@ def main() -> None:
     ap.add_argument("--no-build123d", action="store_true", help="skip the build123d comparison")
     args = ap.parse_args()
     r = args.repeat
+    subprocess.run([PY, "-m", "compileall", "-q", str(ROOT / "revsub")], check=True,
+                   stdout=subprocess.DEVNULL, env=ENV)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         (tmp / "100k.rsub").write_text(HUNDRED_K)
@@ -127,10 +159,13 @@ def main() -> None:
         print(f"| {'peak memory':<16} | {peak:6.0f}M |          |")
         print()
         build = wall([*revsub, "build", str(tmp / "1m.rsub"), "-o", str(tmp / "1m.stl")], r)
+        floor = wall([PY, "-c", FLOOR, str(tmp / "1m.stl"), str(tmp / "floor.stl")], r)
         rate = tris / build[1]
         print(f"whole `revsub build -o torus.stl` process: best {build[0]:.3f} s, median "
               f"{build[1]:.3f} s = {rate / 1e6:.2f} M triangles/s (revsub's own checks; the "
               "Manifold is built by `check` and the tests)")
+        print(f"its floor (python, import numpy, write the same {(tmp / '1m.stl').stat().st_size:,}"
+              f" bytes atomically): best {floor[0]:.3f} s, median {floor[1]:.3f} s")
         if not args.no_build123d:
             b = json_runs(BUILD123D, [], 3)
             tess = statistics.median(x["tessellate"] for x in b)
