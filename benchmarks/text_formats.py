@@ -13,6 +13,11 @@ revolved; 1M and 5M triangles):
 
 Files go to a temporary folder on the disk of ``--dir`` (default: the system's), without the
 fsync of an atomic export.
+
+A second table times the writers `revsub build` runs (revsub.export.mesh: OBJ and 3MF through
+revsub.export.text, 3MF deflated by ISA-L when isal is installed, in a writer thread) on the
+same meshes, each read back: the OBJ's coordinates parsed with float() must give the same
+float64 bits, the 3MF must unzip to the same model text.
 """
 
 from __future__ import annotations
@@ -29,12 +34,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from revsub.export.mesh import MeshItem, obj_writer, threemf_writer
 from revsub.export.text import (
     obj_text_chunks,
     threemf_triangle_chunks,
     threemf_vertex_chunks,
 )
 from revsub.kernel import revolve
+from revsub.solid import TriMesh
 
 HEAD = (b'<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" '
         b'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
@@ -166,6 +173,7 @@ def main() -> None:
     print()
     print("| mesh | path | " + " | ".join(cols) + " |")
     print("|---|---|" + "---|" * len(cols))
+    writers = []
     with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
         for size in args.sizes.split(","):
             v, t = torus(*sizes[size])
@@ -186,8 +194,53 @@ def main() -> None:
                     wall, cpu, nbytes = best(run, args.repeat)
                     cells.append(f"{wall:.2f} s ({cpu:.2f}), {nbytes / 1e6:.0f} MB")
                 print(f"| {label} | {name} | " + " | ".join(cells) + " |", flush=True)
+            if name == "new":
+                writers.append((label, v, t))
+    print()
+    print("revsub's writers (revsub.export.mesh, as `revsub build` runs them), to a file, read "
+          "back bit for bit")
+    print()
+    print("| mesh | OBJ file | 3MF file |")
+    print("|---|---|---|")
+    with tempfile.TemporaryDirectory(dir=args.dir) as tmp:
+        for label, v, t in writers:
+            cells = []
+            for ext, writer in (("obj", obj_writer), ("3mf", threemf_writer)):
+                path = os.path.join(tmp, f"w.{ext}")
+                item = MeshItem("torus", TriMesh(v, t))
+
+                def run(path=path, writer=writer, item=item):
+                    with open(path, "wb") as fh:
+                        writer([item])(fh)
+                    return os.path.getsize(path)
+
+                wall, cpu, nbytes = best(run, args.repeat)
+                check_read_back(path, ext, v, t)
+                cells.append(f"{wall:.2f} s ({cpu:.2f}), {nbytes / 1e6:.0f} MB")
+            print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
     print()
     print(f"load average at the end {os.getloadavg()[0]:.2f} (other processes share the CPUs)")
+
+
+def check_read_back(path: str, ext: str, v: np.ndarray, t: np.ndarray) -> None:
+    """The written file holds v and t exactly, its numbers parsed by float() and int()
+    (raises AssertionError otherwise)."""
+    if ext == "3mf":
+        with zipfile.ZipFile(path) as z:
+            model = z.read("3D/3dmodel.model")
+        text = b"".join(new_3mf_chunks(v, t))
+        assert text in model, "3MF: the model part is not the formatted mesh"
+        vertices = text.split(b"</vertices>")[0].split(b"\n")[:-1]
+        numbers = [row.split(b'"')[1::2] for row in vertices]
+    else:
+        with open(path, "rb") as fh:
+            lines = fh.read().split(b"\n")
+        numbers = [ln.split()[1:] for ln in lines if ln.startswith(b"v ")]
+        faces = [ln.split()[1:] for ln in lines if ln.startswith(b"f ")]
+        back = np.array([[int(x) for x in f] for f in faces], dtype=np.int64)
+        assert np.array_equal(back - 1, t), "OBJ: faces differ"
+    back = np.array([[float(x) for x in row] for row in numbers], dtype=np.float64)
+    assert np.array_equal(back.view(np.uint64), v.view(np.uint64)), f"{ext}: coordinates differ"
 
 
 if __name__ == "__main__":
