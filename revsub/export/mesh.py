@@ -10,6 +10,7 @@ bit; STL and GLB store float32, the formats' only precision.
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +74,8 @@ def stl_writer(items: list[MeshItem], units: str = "mm"):
         fh.write(struct.pack("<I", t.shape[0]))
         rm = revolved_layout(mesh)
         if rm is not None:
-            _stl_grid(v, t, rm, fh.write)
+            for block in _stl_grid(mesh, rm):
+                fh.write(block)
             return
         step = 1 << 14
         rec = np.zeros(min(step, t.shape[0]), dtype=STL_RECORD)
@@ -87,11 +89,14 @@ def stl_writer(items: list[MeshItem], units: str = "mm"):
     return fill
 
 
-def _stl_grid(v: np.ndarray, t: np.ndarray, rm, write) -> None:
-    """The STL records of a revolved mesh (`RevolvedMesh` rm, whose vertices v (N, 3) float64
-    and `triangulate` t (F, 3) int64 these are), in t's order: the pole fans by index, then
-    the body's two triangles per quad from slices of `RevolvedMesh.corner_grid`. The normals
-    are `_unit_normals`' arithmetic operation for operation, so the bytes are the same."""
+def _stl_grid(mesh: TriMesh, rm) -> Iterator[np.ndarray]:
+    """The STL records of a revolved mesh (`RevolvedMesh` rm, whose vertices (N, 3) float64
+    and `triangulate` (F, 3) int64 the TriMesh holds), in its triangles' order, a block at a
+    time: the pole fans by index, then the body's two triangles per quad, corners from slices
+    of `RevolvedMesh.corner_grid`. The normals are those revsub's checks made on the way
+    (`revsub.solid` keeps them in ``mesh.memo``), else computed here: both are
+    `_unit_normals`' arithmetic operation for operation, so the bytes are the same."""
+    v, t = mesh.vertices, mesh.triangles
     G = rm.corner_grid
     n_rows, R = G.shape[1] - 1, G.shape[2] - 1
     P = t.shape[0] - 2 * n_rows * R
@@ -99,33 +104,38 @@ def _stl_grid(v: np.ndarray, t: np.ndarray, rm, write) -> None:
         fans = np.zeros(P, dtype=STL_RECORD)
         fans["n"] = _unit_normals(v, t[:P])
         fans["v"] = v[t[:P]]
-        write(fans)
+        yield fans
+    known = mesh.memo.get("grid", {}).get("normals32")
     k = max(1, (1 << 11) // R)
     rec = np.zeros(k * R, dtype=STL_RECORD)
     buf = np.empty((4, 3, k, R + 3))[..., :R]  # padded off powers of two (cache sets)
     length = np.empty((k, R + 3))[:, :R]
-    for corners in rm.quad_triangle_corners:
+    for tri, corners in enumerate(rm.quad_triangle_corners):
         for i in range(0, n_rows, k):
             kk = min(k, n_rows - i)
-            e1, e2, n, tmp = (x[:, :kk] for x in buf)
-            ln = length[:kk]
             a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
-            np.subtract(b, a, out=e1)
-            np.subtract(d, a, out=e2)
-            for x, y, z in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # np.cross's order
-                np.multiply(e1[y], e2[z], out=n[x])
-                n[x] -= np.multiply(e1[z], e2[y], out=tmp[0])
-            np.einsum("i...,i...->...", n, n, out=ln)  # np.linalg.norm's sum, in its order
-            np.sqrt(ln, out=ln)
-            ln[ln == 0] = 1.0
             r = rec[: kk * R].reshape(kk, R)
             rn, rv = r["n"], r["v"]
+            if known is not None:
+                first = tri * n_rows * R + i * R
+                rn[...] = known[first : first + kk * R].reshape(kk, R, 3)
+            else:
+                e1, e2, n, tmp = (x[:, :kk] for x in buf)
+                ln = length[:kk]
+                np.subtract(b, a, out=e1)
+                np.subtract(d, a, out=e2)
+                for x, y, z in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # np.cross's order
+                    np.multiply(e1[y], e2[z], out=n[x])
+                    n[x] -= np.multiply(e1[z], e2[y], out=tmp[0])
+                np.einsum("i...,i...->...", n, n, out=ln)  # np.linalg.norm's sum, its order
+                np.sqrt(ln, out=ln)
+                ln[ln == 0] = 1.0
+                for x in range(3):
+                    rn[..., x] = np.divide(n[x], ln, out=tmp[x])
             for x in range(3):
-                np.divide(n[x], ln, out=tmp[x])
-                rn[..., x] = tmp[x]
                 for j, corner in enumerate((a, b, d)):
                     rv[..., j, x] = corner[x]
-            write(rec[: kk * R])
+            yield rec[: kk * R]
 
 
 def obj_writer(items: list[MeshItem], units: str = "mm"):

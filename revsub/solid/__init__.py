@@ -107,7 +107,9 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
     zero (triangles of zero area), lo, hi (the bounding box), finite, shortest (the shortest
     edge), step (a float32 rounding step at the largest coordinate) and suspects: the
     triangles (sorted indices) that float32 coordinates might make degenerate — the others
-    provably not (see `float32_collapse`)."""
+    provably not (see `float32_collapse`); normals32: the body triangles' unit normals
+    (2·Q, 3) float32, as `revsub.export.mesh` writes them to STL (from row P of the
+    triangles on)."""
     if "grid" in mesh.memo:
         return mesh.memo["grid"]
     v, t = mesh.vertices, mesh.triangles
@@ -131,50 +133,62 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
         e = v[t[:P]] - v[np.roll(t[:P], 1, axis=1)]
         shortest2 = float(np.einsum("ijk,ijk->ij", e, e).min())
         suspects.append(np.arange(P))  # few: checked exactly
+    # every edge of the body's triangles is one of their first two edges, but for the ring
+    # edges of one end row (row n_rows for one winding, row 0 for the other): those here
+    for row in (0, n_rows):
+        ring = G[:, row, 1:] - G[:, row, :-1]
+        shortest2 = min(shortest2, float(np.einsum("ij,ij->j", ring, ring).min()))
+    # the unit normals as the STL writer computes them (`_unit_normals`), float32, kept for it
+    normals = np.empty((2, n_rows * R, 3), dtype=np.float32)
     k = max(1, (1 << 11) // R)
     # scratch rows padded off powers of two (planes 2^n bytes apart share cache sets)
-    buf = np.empty((6, 3, k, R + 3))[..., :R]
-    sq = np.empty((5, k, R + 3))[..., :R]
+    buf = np.empty((5, 3, k, R + 3))[..., :R]
+    sq = np.empty((3, k, R + 3))[..., :R]
     cc = c[:, None, None]
     root3 = 3.0**0.5
     for i in range(0, n_rows, k):
         kk = min(k, n_rows - i)
-        e1, e2, e3, n, ac, tmp = (x[:, :kk] for x in (buf[0], buf[1], buf[2], buf[3], buf[4],
-                                                       buf[5]))
-        nn, l1, l2, l3, bound = (x[:kk] for x in sq)
+        e1, e2, n, ac, tmp = (x[:, :kk] for x in buf)
+        nn, l1, bound = (x[:kk] for x in sq)
         for tri, corners in enumerate(rm.quad_triangle_corners):
             a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
             np.subtract(b, a, out=e1)
             np.subtract(d, a, out=e2)
-            np.subtract(d, b, out=e3)
             _cross(e1, e2, n, tmp[0])
             np.einsum("i...,i...->...", n, n, out=nn)
             zero += int(np.count_nonzero(nn == 0))
-            area += 0.5 * float(np.sqrt(nn, out=bound).sum())
+            np.sqrt(nn, out=bound)
+            area += 0.5 * float(bound.sum())
+            bound[bound == 0] = 1.0
+            nb = normals[tri, i * R : (i + kk) * R].reshape(kk, R, 3)
+            for x in range(3):
+                nb[..., x] = np.divide(n[x], bound, out=tmp[x])
             np.subtract(a, cc, out=ac)
             vol += float(np.vdot(ac, n))
-            for e, ll in ((e1, l1), (e2, l2), (e3, l3)):
-                np.einsum("i...,i...->...", e, e, out=ll)
-                shortest2 = min(shortest2, float(ll.min()))
+            np.einsum("i...,i...->...", e1, e1, out=l1)
+            shortest2 = min(shortest2, float(l1.min()))
+            np.einsum("i...,i...->...", e2, e2, out=bound)
+            shortest2 = min(shortest2, float(bound.min()))
             # float32 moves each coordinate by at most step / 2, so each edge by at most
             # √3·step, and the cross product by at most √3·step·(|e1| + |e2|) + 3·step²
             # (|e1| + |e2| ≤ √(2 (l1 + l2))); twice that plus float64's own rounding (far
             # below 1e-12 |e1||e2|) bounds it safely: a triangle whose |n| is above the bound
             # cannot become degenerate in float32
-            np.add(l1, l2, out=l1)
+            np.add(l1, bound, out=l1)
             np.multiply(l1, 2.0, out=bound)
             np.sqrt(bound, out=bound)
             bound *= 2.0 * root3 * step
             bound += 6.0 * step * step
-            bound += 5e-13 * l1
+            l1 *= 5e-13
+            bound += l1
             np.multiply(bound, bound, out=bound)
             weak = np.flatnonzero(nn <= bound)
             if weak.size:
                 row, col = np.divmod(weak, R)
                 suspects.append(P + tri * n_rows * R + (i + row) * R + col)
     out.update(area=area, volume=vol / 6.0, zero=zero, shortest=float(np.sqrt(shortest2)),
-               step=step, suspects=np.sort(np.concatenate(suspects)) if suspects else
-               np.zeros(0, np.int64))
+               step=step, normals32=normals.reshape(-1, 3),
+               suspects=np.sort(np.concatenate(suspects)) if suspects else np.zeros(0, np.int64))
     mesh.memo["grid"] = out
     return out
 
