@@ -37,8 +37,9 @@ from .quads import check_mesh, check_vertices
 from .tension import limit_weight, update_tension
 from .topology import QuadTopology, is_patch_quads, patch_nodes, patch_side
 
-#: bytes of patch grid per block of patches in `_patch_limits` (kept in cache)
-BLOCK_BYTES = 1 << 17
+#: bytes of patch grid per block of patches in `_patch_limits` (2^19: a few 65 × 65 grids of
+#: level 6 a block, measured 20% less CPU than one: fewer numpy calls, still in L2)
+BLOCK_BYTES = 1 << 19
 
 
 def _local_matrices(a: np.ndarray, b: np.ndarray) -> np.ndarray:
