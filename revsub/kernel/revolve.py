@@ -145,17 +145,18 @@ class RevolvedMesh:
         phi = np.arange(R, dtype=np.int64)
         nxt = (phi + 1) % R
         rows = np.arange(n_rows, dtype=np.int64)
-        r0 = lo + rows[:, None] * R
-        r1 = lo + ((rows + 1) % nb)[:, None] * R
-        corners = (r0 + phi, r0 + nxt, r1 + nxt, r1 + phi)  # quad corners 0..3, (rows, R) each
-        if self.outward_sign < 0:
-            corners = corners[::-1]
-        first = out[fans.shape[0] : fans.shape[0] + Q].reshape(n_rows, R, 3)
-        second = out[fans.shape[0] + Q :].reshape(n_rows, R, 3)
-        for k, c in enumerate((0, 1, 2)):
-            first[..., k] = corners[c]
-        for k, c in enumerate((0, 2, 3)):
-            second[..., k] = corners[c]
+        r0 = lo + rows * R
+        r1 = lo + ((rows + 1) % nb) * R
+        # quad corner c of body quad (i, j) is row part [c][i] + column part [c][j]
+        row_part, col_part = (r0, r0, r1, r1), (phi, nxt, nxt, phi)
+        corners = (0, 1, 2, 3) if self.outward_sign > 0 else (3, 2, 1, 0)
+        for k, tri in enumerate(((0, 1, 2), (0, 2, 3))):
+            cs = [corners[c] for c in tri]
+            # one contiguous broadcast sum per triangle kind (column writes would be strided)
+            np.add(np.stack([row_part[c] for c in cs], axis=1)[:, None, :],
+                   np.stack([col_part[c] for c in cs], axis=1)[None, :, :],
+                   out=out[fans.shape[0] + k * Q : fans.shape[0] + (k + 1) * Q]
+                   .reshape(n_rows, R, 3))
         # read-only: `edge_counts` and the grid passes of revsub.solid and revsub.export vouch
         # for these indices without reading them, so nobody may change them afterwards
         out.flags.writeable = False

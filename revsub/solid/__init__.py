@@ -100,6 +100,12 @@ def _cross(a, b, out, tmp):
     return out
 
 
+def _f32_bound(l12: float, step: float) -> float:
+    """`_grid_pass`'s bound on the change of a cross product by float32 rounding, for
+    l12 = l1 + l2 (its two edges' squared lengths), the same arithmetic as its array form."""
+    return (2.0 * 3.0**0.5 * step) * (l12 * 2.0) ** 0.5 + 6.0 * step * step + 5e-13 * l12
+
+
 def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
     """One pass over the triangles of a revolved mesh (``revolved_layout(mesh) is rm``), their
     corners read as slices of `RevolvedMesh.corner_grid` (the pole fans by index). Kept in
@@ -156,25 +162,30 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
             np.subtract(d, a, out=e2)
             _cross(e1, e2, n, tmp[0])
             np.einsum("i...,i...->...", n, n, out=nn)
-            zero += int(np.count_nonzero(nn == 0))
+            smallest = float(nn.min())
             np.sqrt(nn, out=bound)
             area += 0.5 * float(bound.sum())
-            bound[bound == 0] = 1.0
+            if smallest == 0:
+                zero += int(np.count_nonzero(nn == 0))
+                bound[bound == 0] = 1.0
             nb = normals[tri, i * R : (i + kk) * R].reshape(kk, R, 3)
             for x in range(3):
                 nb[..., x] = np.divide(n[x], bound, out=tmp[x])
             np.subtract(a, cc, out=ac)
             vol += float(np.vdot(ac, n))
             np.einsum("i...,i...->...", e1, e1, out=l1)
-            shortest2 = min(shortest2, float(l1.min()))
             np.einsum("i...,i...->...", e2, e2, out=bound)
-            shortest2 = min(shortest2, float(bound.min()))
+            shortest2 = min(shortest2, float(l1.min()), float(bound.min()))
             # float32 moves each coordinate by at most step / 2, so each edge by at most
             # √3·step, and the cross product by at most √3·step·(|e1| + |e2|) + 3·step²
             # (|e1| + |e2| ≤ √(2 (l1 + l2))); twice that plus float64's own rounding (far
             # below 1e-12 |e1||e2|) bounds it safely: a triangle whose |n| is above the bound
-            # cannot become degenerate in float32
+            # cannot become degenerate in float32. The bound grows with l1 + l2: tested for
+            # the block's largest first, each triangle only when that fails.
             np.add(l1, bound, out=l1)
+            longest = float(l1.max())
+            if smallest > _f32_bound(longest, step) ** 2:
+                continue
             np.multiply(l1, 2.0, out=bound)
             np.sqrt(bound, out=bound)
             bound *= 2.0 * root3 * step
