@@ -10,6 +10,7 @@ bit; STL and GLB store float32, the formats' only precision.
 from __future__ import annotations
 
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,9 +52,19 @@ def _unit_normals(v: np.ndarray, t: np.ndarray) -> np.ndarray:
     return n / np.where(length > 0, length, 1.0)
 
 
+#: one binary STL triangle: unit normal, three corners (float32), the zero attribute word
+STL_RECORD = np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
+
+
 def stl_writer(items: list[MeshItem], units: str = "mm"):
     """Binary STL: an 80-byte header, the count, then per triangle a unit normal and 3 vertices
-    as float32 (the format's only precision) and a zero attribute word. STL has no units."""
+    as float32 (the format's only precision) and a zero attribute word. STL has no units.
+
+    The records are made a block at a time (small enough to stay in the cache) and written as
+    they are made. A revolved mesh (`revsub.solid.revolved_layout`) has its corners read as
+    slices of its grid rather than gathered by index: the same bytes, faster."""
+    from ..solid import revolved_layout
+
     mesh, name = joined(items), _title(items)
 
     def fill(fh):
@@ -61,40 +72,84 @@ def stl_writer(items: list[MeshItem], units: str = "mm"):
         header = f"binary STL from revsub: {name}".encode("ascii", "replace")[:80]
         fh.write(header.ljust(80, b" "))
         fh.write(struct.pack("<I", t.shape[0]))
-        rec = np.zeros(t.shape[0], dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
-        step = 1 << 16  # blocks small enough to stay in the cache
+        rm = revolved_layout(mesh)
+        if rm is not None:
+            for block in _stl_grid(mesh, rm):
+                fh.write(block)
+            return
+        step = 1 << 14
+        rec = np.zeros(min(step, t.shape[0]), dtype=STL_RECORD)
         for s in range(0, t.shape[0], step):
             tt = t[s : s + step]
-            r = rec[s : s + step]
+            r = rec[: tt.shape[0]]
             r["n"] = _unit_normals(v, tt)
             r["v"] = v[tt]
-        fh.write(rec.tobytes())
+            fh.write(r)
 
     return fill
+
+
+def _stl_grid(mesh: TriMesh, rm) -> Iterator[np.ndarray]:
+    """The STL records of a revolved mesh (`RevolvedMesh` rm, whose vertices (N, 3) float64
+    and `triangulate` (F, 3) int64 the TriMesh holds), in its triangles' order, a block at a
+    time: the pole fans by index, then the body's two triangles per quad, corners from slices
+    of `RevolvedMesh.corner_grid`. The normals are those revsub's checks made on the way
+    (`revsub.solid` keeps them in ``mesh.memo``), else computed here: both are
+    `_unit_normals`' arithmetic operation for operation, so the bytes are the same."""
+    v, t = mesh.vertices, mesh.triangles
+    G = rm.corner_grid
+    n_rows, R = G.shape[1] - 1, G.shape[2] - 1
+    P = t.shape[0] - 2 * n_rows * R
+    if P:
+        fans = np.zeros(P, dtype=STL_RECORD)
+        fans["n"] = _unit_normals(v, t[:P])
+        fans["v"] = v[t[:P]]
+        yield fans
+    known = mesh.memo.get("grid", {}).get("normals32")
+    k = max(1, (1 << 11) // R)
+    rec = np.zeros(k * R, dtype=STL_RECORD)
+    buf = np.empty((4, 3, k, R + 3))[..., :R]  # padded off powers of two (cache sets)
+    length = np.empty((k, R + 3))[:, :R]
+    for tri, corners in enumerate(rm.quad_triangle_corners):
+        for i in range(0, n_rows, k):
+            kk = min(k, n_rows - i)
+            a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
+            r = rec[: kk * R].reshape(kk, R)
+            rn, rv = r["n"], r["v"]
+            if known is not None:
+                first = tri * n_rows * R + i * R
+                rn[...] = known[first : first + kk * R].reshape(kk, R, 3)
+            else:
+                e1, e2, n, tmp = (x[:, :kk] for x in buf)
+                ln = length[:kk]
+                np.subtract(b, a, out=e1)
+                np.subtract(d, a, out=e2)
+                for x, y, z in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):  # np.cross's order
+                    np.multiply(e1[y], e2[z], out=n[x])
+                    n[x] -= np.multiply(e1[z], e2[y], out=tmp[0])
+                np.einsum("i...,i...->...", n, n, out=ln)  # np.linalg.norm's sum, its order
+                np.sqrt(ln, out=ln)
+                ln[ln == 0] = 1.0
+                for x in range(3):
+                    rn[..., x] = np.divide(n[x], ln, out=tmp[x])
+            for x in range(3):
+                for j, corner in enumerate((a, b, d)):
+                    rv[..., j, x] = corner[x]
+            yield rec[: kk * R]
 
 
 def obj_writer(items: list[MeshItem], units: str = "mm"):
-    """Wavefront OBJ, lossless: coordinates in their shortest round-trip decimals (``repr``),
-    1-based faces. (`revsub.export.text` formats the same text 6× faster with orjson, but a
-    process interrupted while orjson runs was seen to crash, leaving its temporary file: it is
-    not used until that is understood.)"""
+    """Wavefront OBJ, lossless: coordinates in their shortest round-trip decimals
+    (`revsub.export.text`, formatted by orjson, which reads back bit for bit), 1-based faces."""
+    from .text import obj_text_chunks
+
     mesh, name = joined(items), _title(items)
 
     def fill(fh):
-        fh.write(f"# revsub {name}\no {name}\n".encode())
-        v, t = mesh.vertices, mesh.triangles
-        step = 1 << 16
-        for s in range(0, v.shape[0], step):
-            fh.write(_rows("v %r %r %r\n", v[s : s + step]))
-        for s in range(0, t.shape[0], step):
-            fh.write(_rows("f %d %d %d\n", t[s : s + step] + 1))
+        for chunk in obj_text_chunks(mesh.vertices, mesh.triangles, name):
+            fh.write(chunk)
 
     return fill
-
-
-def _rows(fmt: str, rows: np.ndarray) -> bytes:
-    # one % over the whole block: 3x faster for integers than a format per row
-    return ((fmt * rows.shape[0]) % tuple(rows.ravel().tolist())).encode()
 
 
 def ply_writer(items: list[MeshItem], units: str = "mm"):
@@ -123,12 +178,14 @@ def ply_writer(items: list[MeshItem], units: str = "mm"):
 
 def threemf_writer(items: list[MeshItem], units: str = "mm"):
     """3MF (a zip of XML parts) with the model's units, one named object per item (each a
-    build item); coordinates in their shortest round-trip decimals (``repr``, see
+    build item); coordinates in their shortest round-trip decimals (`revsub.export.text`, see
     `obj_writer`), so the file is lossless. A surface (not closed) is an object of type
     "surface" (3MF core 1.3). ZIP64 only when the model part may pass 2 GiB (the spec prefers
     plain ZIP)."""
     import zipfile
     from xml.sax.saxutils import quoteattr
+
+    from .text import threemf_triangle_chunks, threemf_vertex_chunks
 
     # an upper estimate of the model part's text (as revsub.build.estimate_bytes)
     text = sum(96 * it.mesh.vertices.shape[0] + 48 * it.mesh.triangles.shape[0] for it in items)
@@ -162,30 +219,96 @@ def threemf_writer(items: list[MeshItem], units: str = "mm"):
             z.writestr(entry("_rels/.rels"), rels)
             with z.open(entry("3D/3dmodel.model"), "w",
                         force_zip64=text > 2**31 - 2**24) as m:
-                m.write(
-                    (
-                        '<?xml version="1.0" encoding="UTF-8"?>\n'
-                        f'<model unit="{UNITS[units].name_3mf}" xml:lang="en-US" '
-                        'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
-                        '<metadata name="Application">revsub</metadata><resources>'
-                    ).encode()
-                )
-                for i, it in enumerate(items, start=1):
-                    kind = "model" if it.solid else "surface"
-                    m.write(f'<object id="{i}" type="{kind}" name={quoteattr(it.name)}>'
-                            "<mesh><vertices>\n".encode())
-                    v, t = it.mesh.vertices, it.mesh.triangles
-                    step = 1 << 16
-                    for s in range(0, v.shape[0], step):
-                        m.write(_rows('<vertex x="%r" y="%r" z="%r"/>\n', v[s : s + step]))
-                    m.write(b"</vertices><triangles>\n")
-                    for s in range(0, t.shape[0], step):
-                        m.write(_rows('<triangle v1="%d" v2="%d" v3="%d"/>\n', t[s : s + step]))
-                    m.write(b"</triangles></mesh></object>")
-                build = "".join(f'<item objectid="{i}"/>' for i in range(1, len(items) + 1))
-                m.write(f"</resources><build>{build}</build></model>\n".encode())
+                _fast_deflate(m)
+                with _WriterThread(m.write) as write:
+                    write(
+                        (
+                            '<?xml version="1.0" encoding="UTF-8"?>\n'
+                            f'<model unit="{UNITS[units].name_3mf}" xml:lang="en-US" '
+                            'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
+                            '<metadata name="Application">revsub</metadata><resources>'
+                        ).encode()
+                    )
+                    for i, it in enumerate(items, start=1):
+                        kind = "model" if it.solid else "surface"
+                        write(f'<object id="{i}" type="{kind}" name={quoteattr(it.name)}>'
+                              "<mesh><vertices>\n".encode())
+                        for chunk in threemf_vertex_chunks(it.mesh.vertices):
+                            write(chunk)
+                        write(b"</vertices><triangles>\n")
+                        for chunk in threemf_triangle_chunks(it.mesh.triangles):
+                            write(chunk)
+                        write(b"</triangles></mesh></object>")
+                    build = "".join(f'<item objectid="{i}"/>' for i in range(1, len(items) + 1))
+                    write(f"</resources><build>{build}</build></model>\n".encode())
 
     return fill
+
+
+class _WriterThread:
+    """``with _WriterThread(write) as put: put(data)…``: ``write(data)`` runs in a thread of its
+    own, in order, while the caller makes the next data. zipfile's CRC and the compressors
+    release the GIL on big buffers, so a 3MF's deflating overlaps with the formatting of its
+    text (which holds it). At most `DEPTH` chunks wait. An error of ``write`` (a full disk) is
+    raised in the caller at its next ``put`` or at the end; leaving the block by an exception
+    (an interrupt) stops the thread after the write in progress and waits for it, so nothing
+    writes to the file once the block is left."""
+
+    DEPTH = 4
+
+    def __init__(self, write):
+        import queue
+        import threading
+
+        self._write = write
+        self._queue = queue.Queue(self.DEPTH)
+        self._error: BaseException | None = None
+        self._stop = False
+        self._thread = threading.Thread(target=self._run, name="revsub-writer", daemon=True)
+
+    def _run(self) -> None:
+        while True:
+            data = self._queue.get()
+            if data is None:
+                return
+            if self._stop or self._error is not None:
+                continue  # drain until the end marker
+            try:
+                self._write(data)
+            except BaseException as exc:  # handed to the caller
+                self._error = exc
+
+    def __enter__(self):
+        self._thread.start()
+        return self._put
+
+    def _put(self, data) -> None:
+        if self._error is not None:
+            raise self._error
+        self._queue.put(data)
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if kind is not None:
+            self._stop = True
+        self._queue.put(None)
+        self._thread.join()
+        if kind is None and self._error is not None:
+            raise self._error
+
+
+def _fast_deflate(entry) -> None:
+    """Give a zip entry being written (zipfile's writer, before its first byte) ISA-L's
+    DEFLATE at level 1 in place of zlib's, when the isal package is there: 3× less CPU for a
+    slightly smaller stream, still standard DEFLATE that every unzip reads (at 5M triangles
+    the model part is ~470 MB of text: zlib took 2.5 s of CPU for it, ISA-L 0.8 s). Without
+    isal, or on a zipfile whose writer no longer has its compressor where this expects it,
+    zlib's stays."""
+    try:
+        from isal import isal_zlib
+    except ImportError:
+        return
+    if getattr(entry, "_compressor", None) is not None and entry._file_size == 0:
+        entry._compressor = isal_zlib.compressobj(1, isal_zlib.DEFLATED, -15)
 
 
 def glb_writer(items: list[MeshItem], units: str = "mm"):
