@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 
 import numpy as np
 
@@ -403,19 +404,21 @@ def occ_failure(exc: Exception, what: str) -> BrepError:
                      "try other levels or tensions there, or export a mesh format")
 
 
-def occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
-    """`_occ_shape`, with OCC's own exceptions turned into a BrepError (exit status 2)."""
+def occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE, timings: dict | None = None):
+    """`_occ_shape`, with OCC's own exceptions turned into a BrepError (exit status 2).
+    timings: a dict that gets the seconds of the stages "fit" (the profile's edges, measured),
+    "build" (wire, face, revolve) and "check" (BRepCheck_Analyzer), for benchmarks."""
     try:
         from OCP.Standard import Standard_Failure
-    except ImportError:
-        return _occ_shape(shape, volume_tolerance=volume_tolerance)  # raises MissingDependency
+    except ImportError:  # raises MissingDependency
+        return _occ_shape(shape, volume_tolerance=volume_tolerance, timings=timings)
     try:
-        return _occ_shape(shape, volume_tolerance=volume_tolerance)
+        return _occ_shape(shape, volume_tolerance=volume_tolerance, timings=timings)
     except Standard_Failure as exc:
         raise occ_failure(exc, f"building the B-rep of '{shape.name}'") from exc
 
 
-def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
+def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE, timings: dict | None = None):
     """The smooth B-rep of a `revsub.model.Shape`: (TopoDS_Shape, info).
 
     A solid (TopoDS_Solid) for axis and closed profiles, a shell for open ones. info: "method"
@@ -441,6 +444,14 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
 
+    clock = [time.perf_counter()]
+
+    def lap(stage: str) -> None:
+        now = time.perf_counter()
+        if timings is not None:
+            timings[stage] = now - clock[0]
+        clock[0] = now
+
     if shape.profile.pieces is not None:
         curve, pieces, deviation, volume_error, method = _chain_edges(
             shape, volume_tolerance if shape.profile.kind != "open" else None)
@@ -455,6 +466,7 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
             tolerance = volume_tolerance if curve.kind != "open" else None
             pieces, volume_error = _pieces(curve, method, FIT_TOLERANCE * curve.size, tolerance)
         deviation = _measure(curve, pieces, method, circle)
+    lap("fit")
     wire = _wire(curve, pieces)
     angle = getattr(shape, "angle", None)  # a partial revolve (revsub.model.PartialShape)
     turn = math.radians(angle) if angle is not None else 2.0 * math.pi
@@ -473,8 +485,10 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
             result = _first_solid(_revolve(face.Reversed(), turn))
         else:
             result = solid
+    lap("build")
     if not BRepCheck_Analyzer(result).IsValid():
         raise BrepError(f"the B-rep of '{shape.name}' is not valid")
+    lap("check")
     faces = 0
     ex = TopExp_Explorer(result, TopAbs_FACE)
     while ex.More():
