@@ -83,37 +83,43 @@ def _pnt(p):
     return gp_Pnt(float(p[0]), 0.0, float(p[1]))
 
 
-def _bspline_curve(sp: Spline, scale: float = 1.0, shift: float = 0.0):
+def _bspline_curve(sp: Spline, scale: float = 1.0, shift: float = 0.0, span=None):
     """The Geom_BSplineCurve of ``sp`` (clamped to the range; periodic stays periodic), of parameter
-    scale × u + shift."""
+    scale × u + shift; span (a, b), two of its breaks: only the curve from a to b, from the
+    poles it needs (`Spline.local`: an edge costs its own knots, not the whole run's)."""
     from OCP.Geom import Geom_BSplineCurve
     from OCP.TColgp import TColgp_Array1OfPnt
     from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 
-    poles = TColgp_Array1OfPnt(1, sp.P.shape[0])
-    for i, p in enumerate(sp.P):
+    t, P, periodic = sp.t, sp.P, sp.periodic
+    if span is not None:
+        (t, P), periodic = sp.local(*span), False
+    poles = TColgp_Array1OfPnt(1, P.shape[0])
+    for i, p in enumerate(P):
         poles.SetValue(i + 1, _pnt(p))
-    knots, mults = np.unique(sp.t, return_counts=True)
+    knots, mults = np.unique(t, return_counts=True)
     kk = TColStd_Array1OfReal(1, knots.shape[0])
     mm = TColStd_Array1OfInteger(1, knots.shape[0])
     for i, (k, m) in enumerate(zip(knots, mults, strict=True)):
         kk.SetValue(i + 1, float(scale * k + shift))
         mm.SetValue(i + 1, int(m))
-    c = Geom_BSplineCurve(poles, kk, mm, 3, sp.periodic)
-    if not sp.periodic and (mults[0] < 4 or mults[-1] < 4):
-        c.Segment(float(scale * sp.t[3] + shift), float(scale * sp.t[-4] + shift))
+    c = Geom_BSplineCurve(poles, kk, mm, 3, periodic)
+    if not periodic and (mults[0] < 4 or mults[-1] < 4):
+        c.Segment(float(scale * t[3] + shift), float(scale * t[-4] + shift))
     return c
 
 
-def _evaluate(c, params) -> np.ndarray:
-    from OCP.gp import gp_Pnt
-
-    out = np.empty((len(params), 2))
-    p = gp_Pnt()
-    for i, u in enumerate(params):
-        c.D0(float(u), p)
-        out[i] = (p.X(), p.Z())
-    return out
+def _occ_spline(c) -> Spline:
+    """A non-periodic Geom_BSplineCurve of degree 3 read back as a `Spline` of its own
+    parameter (its poles' x and z): to measure the curve OCC has, with numpy."""
+    n = c.NbPoles()
+    P = np.empty((n, 2))
+    for i in range(1, n + 1):
+        q = c.Pole(i)
+        P[i - 1] = (q.X(), q.Z())
+    seq = c.KnotSequence()
+    t = np.array([seq.Value(i) for i in range(seq.Lower(), seq.Upper() + 1)])
+    return Spline(t, P)
 
 
 def _snap_ends(c, first, last, *, level_first: bool = False, level_last: bool = False) -> None:
@@ -142,6 +148,9 @@ class _Piece:
         self.scale, self.shift = scale, shift  # the OCC parameter of the curve's parameter u
 
     def deviation(self, samples, params) -> float:
+        """The largest distance (model units) of samples (m, 2) at the curve's parameters
+        (m,) from this edge: from a straight edge, or from the edge's point at the same
+        parameter (the B-spline OCC holds, read back: `_occ_spline`)."""
         if self.kind == "line":
             d = self.last - self.first
             unit = d / np.linalg.norm(d)
@@ -149,7 +158,12 @@ class _Piece:
             along = np.clip(rel @ unit, 0.0, float(np.linalg.norm(d)))
             return float(np.linalg.norm(rel - along[:, None] * unit, axis=1).max())
         occ_params = self.scale * np.asarray(params) + self.shift
-        return float(np.linalg.norm(_evaluate(self.occ, occ_params) - samples, axis=1).max())
+        occ = self.occ
+        if occ.IsPeriodic():
+            occ = occ.Copy()
+            occ.SetNotPeriodic()
+        points = _occ_spline(occ).de_boor(occ_params)
+        return float(np.linalg.norm(points - samples, axis=1).max())
 
 
 def _line(first, last):
@@ -197,12 +211,11 @@ def _pieces(curve: Curve, method: str, tol: float, volume_tolerance):
         scale = float(np.hypot(*np.diff(s, axis=0).T).sum()) / (run.b - run.a)
         shift = -scale * run.a
         for k, (a, b) in enumerate(itertools.pairwise(cut)):
-            c = _bspline_curve(sp, scale, shift)
             if sp.periodic and whole:
+                c = _bspline_curve(sp, scale, shift)
                 pieces.append(_Piece(method, c, ends[0], ends[0], run.j, a, b, scale, shift))
                 continue
-            if not whole:
-                c.Segment(float(scale * a + shift), float(scale * b + shift))
+            c = _bspline_curve(sp, scale, shift, span=(a, b))
             pole_first = k == 0 and curve.pole_start(run.a)
             pole_last = k == len(cut) - 2 and curve.pole_end(run.b)
             _snap_ends(c, ends[k], ends[k + 1], level_first=pole_first, level_last=pole_last)
@@ -261,8 +274,17 @@ def _chain_edges(shape, volume_tolerance):
     from ..kernel.chain import chain_samples
 
     prof = shape.profile
-    closed = prof.kind == "closed"
-    s, _, _ = chain_samples(prof.pieces, CHECK_LEVEL, closed=closed)
+    # every piece's level-CHECK_LEVEL samples, once: an arc's to measure it, a free piece's
+    # (its `PieceCurve`'s own) to measure its edges; joined, they are the chain's samples (a
+    # join twice: nothing to the size, a segment of length 0 to the volume)
+    parts = []
+    for pc in prof.pieces:
+        if pc.arc is not None:
+            parts.append((None, chain_samples([pc], CHECK_LEVEL, closed=False)[0]))
+        else:
+            curve = PieceCurve(pc, size=math.nan, zc=math.nan, volume=math.nan)
+            parts.append((curve, curve.level(CHECK_LEVEL)[0]))
+    s = np.concatenate([p for _, p in parts])
     xmax = float(np.abs(s[:, 0]).max())
     dz = float(s[:, 1].max() - s[:, 1].min())
     size = math.sqrt(8.0 * xmax * xmax + dz * dz)
@@ -273,14 +295,14 @@ def _chain_edges(shape, volume_tolerance):
     free = [pc for pc in prof.pieces if pc.arc is None]
     share = None if volume_tolerance is None else volume_tolerance / max(len(free), 1)
     edges, worst, volume_error = [], 0.0, 0.0
-    for j, pc in enumerate(prof.pieces):
-        if pc.arc is not None:
+    for j, (pc, (curve, samples)) in enumerate(zip(prof.pieces, parts, strict=True)):
+        if curve is None:
             edges.append(_arc_edge(pc, j))
-            arc, _, _ = chain_samples([pc], CHECK_LEVEL, closed=False)
             cx, cz, r = pc.arc[:3]
-            worst = max(worst, float(np.abs(np.hypot(arc[:, 0] - cx, arc[:, 1] - cz) - r).max()))
+            worst = max(worst, float(np.abs(np.hypot(samples[:, 0] - cx, samples[:, 1] - cz)
+                                            - r).max()))
             continue
-        curve = PieceCurve(pc, size=size, zc=zc, volume=volume)
+        curve.set_scales(size=size, zc=zc, volume=volume)
         method = "bspline" if np.all(np.asarray(pc.tensions) == 1.0) else "fit"
         pieces, err = _pieces(curve, method, FIT_TOLERANCE * size, share)
         worst = max(worst, _measure(curve, pieces, method))
@@ -383,6 +405,18 @@ def _volume(s) -> float:
     return props.Mass()
 
 
+def _rough_volume(s) -> float:
+    """OCC's default volume (one Gauss rule per face: a few ms where Gauss–Kronrod to 1e-9
+    takes a tenth of a second), for its sign only: a face revolved against its normal gives
+    minus the volume, off by per cents at most."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(s, props)
+    return props.Mass()
+
+
 def occ_volume(s) -> float:
     """The volume of a B-rep (Gauss–Kronrod integration to 1e-9)."""
     return _volume(s)
@@ -481,7 +515,7 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE, timings: dict | None
         solid = _first_solid(result)
         if solid is None:
             raise BrepError("revolving the profile did not give a solid")
-        if _volume(solid) < 0:  # the face's normal ran against the revolution
+        if _rough_volume(solid) < 0:  # the face's normal ran against the revolution
             result = _first_solid(_revolve(face.Reversed(), turn))
         else:
             result = solid

@@ -64,6 +64,7 @@ class Curve:
         self.period = poly.shape[0]  # closed profiles: the parameter period
         self._cache: dict[int, tuple] = {}
         self._spans: dict[int, list] = {}
+        self._windows: dict[tuple, tuple] = {}
         s, _, corners = self.level(CHECK_LEVEL)
         #: a closed curve without corners: one piece, one period of a periodic curve
         self.periodic = self.kind == "closed" and not corners
@@ -117,14 +118,21 @@ class Curve:
 
     def samples(self, j: int, K: int, a: float, b: float):
         """The level-K limit points of piece j with parameters in [a, b] (the periodic piece:
-        any [a, b] within two periods from its start)."""
-        s, u = self.spans(K)[j]
-        if self.periodic:
-            s = np.vstack([s, s[1:]])
-            u = np.concatenate([u, u[1:] + (u[-1] - u[0])])
+        any [a, b] within two periods from its start): views (m, 2) and (m,) of the piece's
+        arrays, found by bisection of its increasing parameters (not a mask over all of them:
+        a profile's runs and edges each take their own stretch, so the cost stays linear)."""
+        key = (j, K)
+        if key not in self._windows:
+            s, u = self.spans(K)[j]
+            if self.periodic:
+                s = np.vstack([s, s[1:]])
+                u = np.concatenate([u, u[1:] + (u[-1] - u[0])])
+            self._windows[key] = (s, u)
+        s, u = self._windows[key]
         q = 0.25 * 0.5**K
-        sel = (u >= a - q) & (u <= b + q)
-        return s[sel], u[sel]
+        lo = int(np.searchsorted(u, a - q, side="left"))
+        hi = int(np.searchsorted(u, b + q, side="right"))
+        return s[lo:hi], u[lo:hi]
 
     def stencil(self, u0: float, u1: float) -> np.ndarray:
         """The control points that the limit curve on [u0, u1] depends on (vertices u0 − 1 …
@@ -182,7 +190,7 @@ class PieceCurve(Curve):
         self.period = poly.shape[0]
         self.window = (float(start), float(stop - 1))
         self.mirror = piece.mirror
-        self._cache, self._spans = {}, {}
+        self._cache, self._spans, self._windows = {}, {}, {}
         self.periodic = False
         self.size, self.zc, self._volume = size, zc, volume
 
@@ -205,6 +213,10 @@ class PieceCurve(Curve):
             inner = [c - first for c in corners if sel[0] < c < sel[-1]]
             self._cache[K] = (s[sel], par[sel], inner)
         return self._cache[K]
+
+    def set_scales(self, *, size: float, zc: float, volume: float) -> None:
+        """The whole profile's size, zc and volume (known once every piece is sampled)."""
+        self.size, self.zc, self._volume = size, zc, volume
 
     def pole_start(self, u: float) -> bool:
         return self.mirror == "first" and u == self.window[0]
@@ -283,7 +295,7 @@ def find_runs(curve: Curve) -> list[Run]:
             runs.append(Run(j, a, b, flag))
         for run in runs:
             ss, _ = curve.samples(j, K, run.a, run.b)
-            run.first, run.last = ss[0], ss[-1]
+            run.first, run.last = ss[0].copy(), ss[-1].copy()
         for k, run in enumerate(runs):
             if run.straight:
                 continue
@@ -311,35 +323,36 @@ def unit(d):
 
 
 def _local_basis(t: np.ndarray, deg: int, u: np.ndarray):
-    """The nonzero B-spline basis functions of knot vector t and degree deg at u: (first index
-    (m,), values (m, deg + 1)), for u in [t[deg], t[-deg - 1]] (Cox–de Boor, The NURBS Book
-    A2.2)."""
+    """The nonzero B-spline basis functions of knot vector t and degree deg at u (m,): (first
+    index (m,), values (deg + 1, m)), for u in [t[deg], t[-deg - 1]] (Cox–de Boor, The NURBS
+    Book A2.2, on whole arrays of parameters: one row of values per basis function)."""
     u = np.asarray(u, dtype=np.float64)
     n = len(t) - deg - 1
     span = np.clip(np.searchsorted(t, u, side="right") - 1, deg, n - 1)
-    N = np.zeros((u.shape[0], deg + 1))
-    N[:, 0] = 1.0
-    left = np.zeros((u.shape[0], deg + 1))
-    right = np.zeros((u.shape[0], deg + 1))
+    left = [None] + [u - t[span + 1 - j] for j in range(1, deg + 1)]
+    right = [None] + [t[span + j] - u for j in range(1, deg + 1)]
+    N = [np.ones_like(u)]
     for j in range(1, deg + 1):
-        left[:, j] = u - t[span + 1 - j]
-        right[:, j] = t[span + j] - u
-        saved = np.zeros(u.shape[0])
+        saved = 0.0
+        row = []
         for r in range(j):
-            temp = N[:, r] / (right[:, r + 1] + left[:, j - r])
-            N[:, r] = saved + right[:, r + 1] * temp
-            saved = left[:, j - r] * temp
-        N[:, j] = saved
-    return span - deg, N
+            temp = N[r] / (right[r + 1] + left[j - r])
+            row.append(saved + right[r + 1] * temp)
+            saved = left[j - r] * temp
+        row.append(saved)
+        N = row
+    return span - deg, np.stack(N) if u.shape[0] else np.zeros((deg + 1, 0))
 
 
 class Spline:
     """A cubic B-spline of the (x, z) plane: knot vector t (clamped, or unclamped for the
     uniform B-spline of a polygon), control points P; periodic: t is one period of breakpoints
-    and P its len(t) − 1 control points."""
+    and P its len(t) − 1 control points. Evaluated through its polynomial pieces (`pieces`):
+    one bisection and one Horner scheme per point."""
 
     def __init__(self, t, P, periodic=False):
         self.t, self.P, self.periodic = np.asarray(t, float), np.asarray(P, float), periodic
+        self._pp = None
 
     def _flat(self):
         """Knot vector and control points without periodicity."""
@@ -350,7 +363,8 @@ class Spline:
         t = np.concatenate([b[k - 3 : k] - T, b, b[1:4] + T])
         return t, self.P[np.arange(k + 3) % k]
 
-    def __call__(self, u, der: int = 0) -> np.ndarray:
+    def de_boor(self, u, der: int = 0) -> np.ndarray:
+        """The points (m, 2) (der > 0: derivatives) at u (m,), by the B-spline basis."""
         t, P = self._flat()
         deg = 3
         for _ in range(der):
@@ -358,7 +372,40 @@ class Spline:
             t = t[1:-1]
             deg -= 1
         first, N = _local_basis(t, deg, np.asarray(u, float))
-        return np.einsum("mr,mrk->mk", N, P[first[:, None] + np.arange(deg + 1)])
+        out = np.empty((first.shape[0], 2))
+        for k in range(2):  # one coordinate at a time: gathers of a contiguous column
+            c = np.ascontiguousarray(P[:, k])
+            acc = N[0] * c.take(first)
+            for r in range(1, deg + 1):
+                acc += N[r] * c.take(first + r)
+            out[:, k] = acc
+        return out
+
+    def pieces(self):
+        """The polynomial pieces: breaks (n + 1,) and coefficients (4, 2, n): on
+        [breaks[i], breaks[i + 1]] the curve is Σ_d coefficients[d, :, i] (u − breaks[i])^d
+        (its Taylor coefficients at the left end, by the B-spline basis)."""
+        if self._pp is None:
+            br = self.breaks
+            left = br[:-1]
+            C = np.stack([self.de_boor(left, d).T / math.factorial(d) for d in range(4)])
+            self._pp = (br, np.ascontiguousarray(C))
+        return self._pp
+
+    def __call__(self, u, der: int = 0) -> np.ndarray:
+        """The points (m, 2) at u (m,) (der 1, 2, 3: derivatives) in the curve's range."""
+        br, C = self.pieces()
+        u = np.asarray(u, dtype=np.float64)
+        i = np.clip(np.searchsorted(br, u, side="right") - 1, 0, br.shape[0] - 2)
+        h = u - br.take(i)
+        scale = [math.perm(d, der) for d in range(4)]  # d!/(d − der)!: the derivative's factors
+        out = np.empty((u.shape[0], 2))
+        for k in range(2):
+            acc = scale[3] * C[3, k].take(i)
+            for d in range(2, der - 1, -1):
+                acc = acc * h + scale[d] * C[d, k].take(i)
+            out[:, k] = acc
+        return out
 
     @property
     def breaks(self) -> np.ndarray:
@@ -367,71 +414,210 @@ class Spline:
         lo, hi = t[3], t[-4]
         return np.unique(t[(t >= lo) & (t <= hi)])
 
+    def local(self, a: float, b: float):
+        """The knot vector and control points (unclamped; periodic ones flattened) of the curve
+        on [a, b], two of its breaks: what an edge from a to b needs (its poles, not all)."""
+        t, P = self._flat()
+        i = max(int(np.searchsorted(t, a, side="right")) - 1, 3)
+        j = min(int(np.searchsorted(t, b, side="left")), t.shape[0] - 4)
+        return t[i - 3 : j + 4], P[i - 3 : j]
+
 
 def _clamped(breaks) -> np.ndarray:
     b = np.asarray(breaks, float)
     return np.concatenate([[b[0]] * 3, b, [b[-1]] * 3])
 
 
-def _normal(t, u, s, k=None):
-    """The normal equations of fitting samples s at u with the cubic B-splines of knot vector t:
-    Gram matrix and right-hand side (columns folded modulo k: a periodic spline)."""
+#: unknowns per block of `_band_solve`'s block-tridiagonal elimination
+_BLOCK = 32
+
+
+def _band_dense(bands: np.ndarray) -> np.ndarray:
+    """The symmetric (m, m) matrix of the upper bands (p + 1, m): bands[d, i] = A[i, i + d]."""
+    p, m = bands.shape[0] - 1, bands.shape[1]
+    A = np.diag(bands[0])
+    for d in range(1, min(p, m - 1) + 1):
+        off = np.diag(bands[d, : m - d], d)
+        A += off + off.T
+    return A
+
+
+def _band_solve(bands: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """X (m, r) with A X = B, for the symmetric positive definite banded A of upper bands
+    (p + 1, m) (bands[d, i] = A[i, i + d]; entries past the end ignored), p ≤ _BLOCK, and B
+    (m, r): block-tridiagonal elimination in blocks of _BLOCK unknowns, one LAPACK solve per
+    block, so the cost is linear in m (numpy has no banded solver, and scipy is no dependency)."""
+    p, m = bands.shape[0] - 1, bands.shape[1]
+    b = _BLOCK
+    if m <= 2 * b:
+        return np.linalg.solve(_band_dense(bands), B)
+    nb = -(-m // b)
+    M = nb * b
+    bd = np.zeros((p + 1, M))
+    bd[:, :m] = bands
+    for d in range(1, p + 1):
+        bd[d, m - d :] = 0.0  # nothing couples to the padding
+    bd[0, m:] = 1.0  # the padding: identity rows
+    R = np.zeros((M, B.shape[1]))
+    R[:m] = B
+    R = R.reshape(nb, b, -1)
+    i = np.arange(M)
+    D = np.zeros((nb, b, b))  # the diagonal blocks
+    C = np.zeros((nb, b, b))  # C[k]: block k's rows, block k + 1's columns
+    D[i // b, i % b, i % b] = bd[0]
+    for d in range(1, p + 1):
+        r, c, v = i[: M - d], i[d:], bd[d, : M - d]
+        same = r // b == c // b
+        rs, cs = r[same], c[same]
+        D[rs // b, rs % b, cs % b] = v[same]
+        D[rs // b, cs % b, rs % b] = v[same]
+        rx, cx = r[~same], c[~same]
+        C[rx // b, rx % b, cx % b] = v[~same]
+    WA = np.empty((nb, b, b))  # S_k⁻¹ C_k, with S_k the Schur complements
+    Wy = np.empty_like(R)  # S_k⁻¹ y_k
+    S, y = D[0], R[0]
+    for k in range(nb):
+        if k:
+            L = C[k - 1].T
+            S = D[k] - L @ WA[k - 1]
+            y = R[k] - L @ Wy[k - 1]
+        if k + 1 < nb:
+            W = np.linalg.solve(S, np.hstack([C[k], y]))
+            WA[k], Wy[k] = W[:, :b], W[:, b:]
+        else:
+            Wy[k] = np.linalg.solve(S, y)
+    X = np.empty_like(R)
+    X[-1] = Wy[-1]
+    for k in range(nb - 2, -1, -1):
+        X[k] = Wy[k] - WA[k] @ X[k + 1]
+    return X.reshape(M, -1)[:m]
+
+
+def _band_matvec(bands: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for the symmetric banded A of upper bands (p + 1, m) and x (m,) or (m, r)."""
+    m = bands.shape[1]
+    xx = x if x.ndim == 2 else x[:, None]
+    y = bands[0][:, None] * xx
+    for d in range(1, min(bands.shape[0], m)):
+        v = bands[d, : m - d][:, None]
+        y[: m - d] += v * xx[d:]
+        y[d:] += v * xx[: m - d]
+    return y if x.ndim == 2 else y[:, 0]
+
+
+def _normal(t, u, s):
+    """The normal equations of fitting samples s (m, 2) at parameters u (m,) with the cubic
+    B-splines of the clamped knot vector t: the Gram matrix as upper bands (4, n) (it is
+    banded: each sample touches 4 consecutive basis functions) and the right-hand side (n, 2)."""
     first, N = _local_basis(t, 3, u)
-    n = len(t) - 4 if k is None else k
-    idx = first[:, None] + np.arange(4)
-    if k is not None:
-        idx %= k
-    G, rhs = np.zeros((n, n)), np.zeros((n, 2))
+    n = len(t) - 4
+    bands, rhs = np.zeros((4, n)), np.zeros((n, 2))
     for r in range(4):
-        np.add.at(rhs, idx[:, r], N[:, r, None] * s)
-        for c in range(4):
-            np.add.at(G, (idx[:, r], idx[:, c]), N[:, r] * N[:, c])
-    return G, rhs
+        row = first + r
+        for k in range(2):
+            rhs[:, k] += np.bincount(row, N[r] * s[:, k], minlength=n)
+        for c in range(r, 4):
+            bands[c - r] += np.bincount(row, N[r] * N[c], minlength=n)
+    return bands, rhs
+
+
+def _lsq_periodic(breaks, s, u) -> Spline:
+    """The least-squares periodic cubic B-spline of one period of breakpoints through the
+    samples s at u. Its Gram matrix is banded but for the wrap-around: the last three control
+    points (a border) couple to the first ones, so the other k − 3 are solved banded and the
+    border by their Schur complement."""
+    k = len(breaks) - 1
+    flat = Spline(breaks, np.zeros((k, 2)), periodic=True)._flat()[0]
+    first, N = _local_basis(flat, 3, u)
+    idx = (first[:, None] + np.arange(4)) % k
+    rhs = np.zeros((k, 2))
+    for r in range(4):
+        for c in range(2):
+            rhs[:, c] += np.bincount(idx[:, r], N[r] * s[:, c], minlength=k)
+    if k < 8:  # too short for a border of three: dense
+        G = np.zeros((k, k))
+        for r in range(4):
+            for c in range(4):
+                np.add.at(G, (idx[:, r], idx[:, c]), N[r] * N[c])
+        return Spline(breaks, np.linalg.solve(G, rhs), periodic=True)
+    m = k - 3  # the banded part: control points 0 … k − 4; the border: k − 3 … k − 1
+    bands, AIJ, AJJ = np.zeros((4, m)), np.zeros((m, 3)), np.zeros((3, 3))
+    for r in range(4):
+        for c in range(r, 4):
+            i, j, v = idx[:, r], idx[:, c], N[r] * N[c]
+            inner = (i < m) & (j < m)  # never wrapped: j = i + c − r
+            bands[c - r] += np.bincount(i[inner], v[inner], minlength=m)
+            cross = (i < m) != (j < m)
+            a, bb = np.where(i[cross] < m, i[cross], j[cross]), np.maximum(i[cross], j[cross])
+            np.add.at(AIJ, (a, bb - m), v[cross])
+            both = (i >= m) & (j >= m)
+            np.add.at(AJJ, (i[both] - m, j[both] - m), v[both])
+            if c != r:
+                np.add.at(AJJ, (j[both] - m, i[both] - m), v[both])
+    X = _band_solve(bands, np.hstack([rhs[:m], AIJ]))
+    Xr, XA = X[:, :2], X[:, 2:]
+    yJ = np.linalg.solve(AJJ - AIJ.T @ XA, rhs[m:] - AIJ.T @ Xr)
+    return Spline(breaks, np.vstack([Xr - XA @ yJ, yJ]), periodic=True)
 
 
 def _lsq(breaks, s, u, run: Run) -> Spline:
     """The least-squares cubic B-spline with the given breakpoints through the samples s at
     parameters u: periodic, or through s[0] and s[-1] with the run's end tangents (by the
-    normal equations: B-splines on dense samples are well conditioned)."""
+    normal equations: B-splines on dense samples are well conditioned).
+
+    The end tangents tie x and z together by one unknown length each (P₁ = s[0] + α d0,
+    P_{n−2} = s[−1] − β d1): the other control points are solved banded, for x and z apart
+    with the one Gram matrix, and α, β by their Schur complement; linear in the knots."""
     if run.periodic:
-        k = len(breaks) - 1
-        sp = Spline(breaks, np.zeros((k, 2)), periodic=True)
-        G, rhs = _normal(sp._flat()[0], u, s, k)
-        sp.P = np.linalg.solve(G, rhs)
-        return sp
+        return _lsq_periodic(breaks, s, u)
     t = _clamped(breaks)
-    G, rhs = _normal(t, u, s)
-    n = G.shape[0]
-    # the control points (x then z, 2n) are c + S y for the unknowns y
-    c = np.zeros(2 * n)
-    cols = []
+    bands, rhs = _normal(t, u, s)
+    n = bands.shape[1]
     p0, p1 = s[0], s[-1]
-    c[[0, n]], c[[n - 1, 2 * n - 1]] = p0, p1
-    free = list(range(1, n - 1))
+    c = np.zeros((n, 2))  # the fixed part of the control points
+    c[0], c[-1] = p0, p1
+    lo, hi = 1, n - 1  # the free control points: lo … hi − 1
+    dirs = []  # (index, direction) of each tangent unknown
     if run.d0 is not None:
-        free.remove(1)
-        c[[1, n + 1]] = p0
-        col = np.zeros(2 * n)
-        col[[1, n + 1]] = run.d0
-        cols.append(col)
+        c[1] = p0
+        dirs.append((1, np.asarray(run.d0, float)))
+        lo = 2
     if run.d1 is not None:
-        free.remove(n - 2)
-        c[[n - 2, 2 * n - 2]] = p1
-        col = np.zeros(2 * n)
-        col[[n - 2, 2 * n - 2]] = -run.d1
-        cols.append(col)
-    for i in free:
-        for j in (i, n + i):
-            col = np.zeros(2 * n)
-            col[j] = 1.0
-            cols.append(col)
-    P = c.reshape(2, n).T.copy()
-    if cols:
-        S = np.column_stack(cols)
-        HS = np.vstack([G @ S[:n], G @ S[n:]])
-        b = np.concatenate([rhs[:, 0] - G @ c[:n], rhs[:, 1] - G @ c[n:]])
-        y = np.linalg.solve(S.T @ HS, S.T @ b)
-        P = (c + S @ y).reshape(2, n).T
+        c[n - 2] = p1
+        dirs.append((n - 2, -np.asarray(run.d1, float)))
+        hi = n - 2
+    q = len(dirs)
+    resid = rhs - _band_matvec(bands, c)  # (n, 2)
+    # U[:, coordinate, unknown]: the Gram matrix times the unknown's unit move of the points
+    U = np.zeros((n, 2, q))
+    for e, (i, d) in enumerate(dirs):
+        unit_move = np.zeros(n)
+        unit_move[i] = 1.0
+        U[:, :, e] = _band_matvec(bands, unit_move)[:, None] * d[None, :]
+    P = c.copy()
+    if hi > lo:
+        sub = bands[:, lo:hi].copy()
+        for d in range(1, 4):  # no coupling past the free range
+            sub[d, max(hi - lo - d, 0) :] = 0.0
+        X = _band_solve(sub, np.hstack([resid[lo:hi], U[lo:hi].reshape(hi - lo, 2 * q)]))
+        Xr, XU = X[:, :2], X[:, 2:].reshape(hi - lo, 2, q)
+    else:
+        Xr, XU = np.zeros((0, 2)), np.zeros((0, 2, q))
+    if q:
+        # the unknowns' own block: Σ over x, z of (their moves)ᵀ G (their moves), less the
+        # coupling to the free points
+        Dm = np.array([[dj[0] * U[i, 0, f] + dj[1] * U[i, 1, f] for f in range(q)]
+                       for i, dj in dirs])
+        sm = np.array([dj @ resid[i] for i, dj in dirs])
+        Uf = U[lo:hi]
+        Schur = Dm - np.einsum("mce,mcf->ef", Uf, XU)
+        theta = np.linalg.solve(Schur, sm - np.einsum("mce,mc->e", Uf, Xr))
+        free = Xr - np.einsum("mce,e->mc", XU, theta)
+        for e, (i, d) in enumerate(dirs):
+            P[i] += theta[e] * d
+    else:
+        free = Xr
+    P[lo:hi] = free
     return Spline(t, P)
 
 
@@ -452,6 +638,13 @@ def fit_run(curve: Curve, run: Run, tol: float) -> Spline:
 
 def _fit_run_at(curve: Curve, run: Run, tol: float, fit_level: int, check_level: int,
                 finest_knots: int) -> Spline:
+    """The fit of `fit_run` from level-fit_level limit points, measured at level check_level:
+    every knot span whose deviation is more than tol halved, and the least squares solved
+    again (each solve linear in the knots), down to knots 2^-finest_knots apart.
+
+    (Splitting a bad span at once into as many spans as a cubic's error, falling as the fourth
+    power of the spacing, predicts takes fewer solves but gives about 20% more knots, and the
+    solves are not what costs.)"""
     s, u = curve.samples(run.j, fit_level, run.a, run.b)
     sc, uc = curve.samples(run.j, check_level, run.a, run.b)
     breaks = np.array([run.a, *range(math.floor(run.a) + 1, math.ceil(run.b)), run.b], float)
@@ -510,71 +703,119 @@ def _rule(sp: Spline, lo: np.ndarray, hi: np.ndarray, rule, zc: float) -> np.nda
 
 class EdgeErrors:
     """The error of OCC's one Gauss rule on the candidate edges of a curved run: the edges from
-    knot i to knot k of the run's B-spline, in volume units, for any reference point of OCC's
-    within ``scale`` of the axis point at height zc. Edges are lengthened (k − i doubled, up to
-    MAX_EDGE_SPANS) only while their error is within ``budget``."""
+    knot i to knot i + d of the run's B-spline (``E[i, d]``, d ≤ MAX_EDGE_SPANS: a band, not
+    every pair of knots), in volume units, for any reference point of OCC's within ``scale``
+    of the axis point at height zc. Edges are lengthened (d doubled, up to MAX_EDGE_SPANS)
+    only while their error is within ``budget``."""
 
     def __init__(self, sp: Spline, a: float, b: float, zc: float, scale: float, budget: float):
         br = sp.breaks
         self.breaks = br = br[(br >= a - 1e-12) & (br <= b + 1e-12)]
         n = self.n = br.shape[0] - 1
+        W = self.width = max(1, min(n, MAX_EDGE_SPANS))
         exact = _rule(sp, br[:-1], br[1:], _G_SPAN, zc)
         cum = np.hstack([np.zeros((3, 1)), np.cumsum(exact, axis=1)])
         w = np.array([1.0, 1.0, scale]) * (2.0 * math.pi / 3.0)
-        self.E = np.full((n + 1, n + 1), np.inf)
-        self.E[np.arange(n), np.arange(1, n + 1)] = 0.0  # one cubic span: exact
+        self.E = np.full((n + 1, W + 1), np.inf)
+        self.E[:n, 1] = 0.0  # one cubic span: exact
         rows, lo = np.arange(n), 1
-        while rows.size and lo < min(n, MAX_EDGE_SPANS):
-            hi = min(2 * lo, n, MAX_EDGE_SPANS)
+        while rows.size and lo < W:
+            hi = min(2 * lo, W)
             d = np.arange(lo + 1, hi + 1)
             i = np.repeat(rows, d.size)
-            k = i + np.tile(d, rows.size)
-            keep = k <= n
-            i, k = i[keep], k[keep]
+            dd = np.tile(d, rows.size)
+            keep = i + dd <= n
+            i, dd = i[keep], dd[keep]
             if i.size == 0:
                 break
+            k = i + dd
             err = np.abs(_rule(sp, br[i], br[k], _G_OCC, zc) - (cum[:, k] - cum[:, i]))
-            self.E[i, k] = w @ err
-            longest = np.minimum(rows + hi, n)
-            rows = rows[(longest - rows == hi) & (self.E[rows, longest] <= budget)]
+            self.E[i, dd] = w @ err
+            rows = rows[(rows + hi <= n) & (self.E[rows, hi] <= budget)]
             lo = hi
+        self._into = self._reach = None
 
-    def best(self, mu: float):
-        """The edges minimising their number + mu × their error: (cut indices, error)."""
-        n = self.n
-        cost = np.full(n + 1, np.inf)
+    def best(self, mu: np.ndarray):
+        """For each price mu (M,): the edges minimising their number + mu × their error:
+        ([cut indices] per price, edges (M,), errors (M,)). One dynamic programme for all
+        prices, over the knots, each looking back at most MAX_EDGE_SPANS knots."""
+        mu = np.asarray(mu, dtype=np.float64)
+        n, W, M = self.n, self.width, mu.shape[0]
+        if self._into is None:
+            # into[k, W − d]: the error of the edge from knot k − d to knot k (inf: none), so
+            # that into[k, W − D:] lists the edges from knots k − D … k − 1 in that order
+            into = np.full((n + 1, W + 1), np.inf)
+            for d in range(1, W + 1):
+                into[d:, W - d] = self.E[: n + 1 - d, d]
+            finite = np.isfinite(into)
+            self._reach = np.where(finite.any(axis=1), W - np.argmax(finite, axis=1), 0)
+            self._into = into
+        into, reach = self._into, self._reach
+        cost = np.full((n + 1, M), np.inf)
         cost[0] = 0.0
-        arg = np.zeros(n + 1, dtype=np.int64)
+        arg = np.zeros((n + 1, M), dtype=np.int64)
+        cols = np.arange(M)
+        mu_row = mu[None, :]
         for k in range(1, n + 1):
-            c = cost[:k] + 1.0 + mu * self.E[:k, k]
-            arg[k] = int(np.argmin(c))
-            cost[k] = c[arg[k]]
-        cuts, k = [n], n
-        while k > 0:
-            k = int(arg[k])
-            cuts.append(k)
-        cuts = cuts[::-1]
-        return cuts, float(sum(self.E[i, k] for i, k in itertools.pairwise(cuts)))
+            D = int(reach[k])
+            # the candidates from knot k − D up to k − 1 (the longest edge first, as ties go)
+            c = cost[k - D : k] + into[k, W - D : W, None] * mu_row
+            j = c.argmin(axis=0)
+            arg[k] = j + (k - D)
+            cost[k] = c[j, cols] + 1.0
+        cuts, errors = [], np.zeros(M)
+        for m in range(M):
+            path, k = [n], n
+            while k > 0:
+                i = int(arg[k, m])
+                errors[m] += self.E[i, k - i]
+                path.append(i)
+                k = i
+            cuts.append(path[::-1])
+        return cuts, np.array([len(c) - 1 for c in cuts]), errors
 
 
 def volume_cuts(tables: list[EdgeErrors], budget: float):
     """The fewest edges (the same trade-off of edges against error in every run) whose total
-    error is within budget: ([cut parameters of each run], total error)."""
-    best = None
-    lo, hi = -6.0, 14.0  # log10 of the price of an error of `budget`
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        picks = [t.best(10.0**mid / budget) for t in tables]
-        err = sum(e for _, e in picks)
-        edges = sum(len(c) - 1 for c, _ in picks)
-        if err <= budget:
-            if best is None or (edges, err) < (best[0], best[1]):
-                best = (edges, err, picks)
-            hi = mid
-        else:
-            lo = mid
-    if best is None:  # (not reached: every knot span alone is integrated exactly)
-        picks = [t.best(1e300) for t in tables]
-        best = (0, sum(e for _, e in picks), picks)
-    cuts = [t.breaks[np.asarray(c)] for t, (c, _) in zip(tables, best[2], strict=True)]
-    return cuts, best[1]
+    error is within budget: ([cut parameters of each run], total error).
+
+    The trade-off is a price mu of error (each run's edges minimise their number + mu × their
+    error, `EdgeErrors.best`); the answer is the choice just above the price where the error
+    comes within budget. A coarse grid of prices brackets it between an infeasible and a
+    feasible choice; then the price where their two costs are equal is tried: a choice cheaper
+    there lies between them and narrows the bracket, and when there is none the feasible one
+    is the answer (a few dynamic programmes, not a bisection of 60)."""
+
+    def choose(mu):
+        picks = [t.best(mu) for t in tables]
+        edges = sum(e for _, e, _ in picks)
+        err = sum(e for _, _, e in picks)
+        return [(float(mu[m]), int(edges[m]), float(err[m]), [cuts[m] for cuts, _, _ in picks])
+                for m in range(len(mu))]
+
+    def bracket(found, lo, hi):
+        """The dearest infeasible and the cheapest feasible choice (feasible ties: the fewest
+        edges, then the least error)."""
+        for f in found:
+            if f[2] > budget:
+                lo = f if lo is None or f[0] > lo[0] else lo
+            elif hi is None or (f[1], f[2]) < (hi[1], hi[2]):
+                hi = f
+        return lo, hi
+
+    lo, hi = bracket(choose(10.0 ** np.linspace(-6.0, 14.0, 16) / budget), None, None)
+    if hi is None:  # (not reached: every knot span alone is integrated exactly)
+        hi = choose(np.array([1e300]))[0]
+    for _ in range(64):
+        if lo is None or hi[1] <= lo[1] or lo[2] <= hi[2]:
+            break
+        cross = (hi[1] - lo[1]) / (lo[2] - hi[2])  # where the two choices cost the same
+        a, b = math.log(min(lo[0], cross)), math.log(max(hi[0], cross))
+        mus = np.concatenate([[cross], np.exp(np.linspace(a, b, 17)[1:-1])])
+        found = choose(mus)
+        line = lo[1] + cross * lo[2]
+        if found[0][1] + cross * found[0][2] >= line - 1e-12 * line:
+            break  # nothing between them costs less there: hi is the answer
+        lo, hi = bracket(found, lo, hi)
+    _, _, err, cuts = hi
+    return [t.breaks[np.asarray(c)] for t, c in zip(tables, cuts, strict=True)], err
