@@ -10,7 +10,9 @@ Columns: control points of the profile; seconds (best of N, wall clock, OCP impo
 model loaded beforehand) of the fit (the numpy half: runs, B-spline fits, the volume cuts, the
 deviation measured against the exact level-9 limit points, and the OCC curves of the edges),
 of the OCC build (wire, face, revolve), of OCC's check (BRepCheck_Analyzer) and of the STEP
-write (`write_occ_step`, the translator and the file); faces; the measured deviation relative
+write (`write_occ_step`, the translator and the file); the B-rep's whole seconds (fit + OCC +
+check) and its CPU seconds (of this process: what other processes on a busy machine do not
+inflate); faces; the measured deviation relative
 to the size; the bound on OCC's default volume integration error (relative). Then the seconds
 of a build123d `RevsubPart` per variant (a new param value each time: nothing cached), if
 build123d is installed. Not a test: nothing here asserts.
@@ -59,14 +61,16 @@ def row(label, shape, units, repeat, folder):
     runs = []
     for _ in range(repeat):
         timings = {}
+        cpu = time.process_time()
         occ, info = occ_shape(shape, timings=timings)
+        timings["cpu"] = time.process_time() - cpu
         runs.append(timings)
-    fit, build, check = (min(t[k] for t in runs) for k in ("fit", "build", "check"))
+    fit, build, check, cpu = (min(t[k] for t in runs) for k in ("fit", "build", "check", "cpu"))
     path = str(Path(folder) / "b.step")
     write, _ = best(lambda: write_occ_step(path, occ, units=units, name=shape.name), repeat)
     points = shape.profile.points.shape[0]
     print(f"{label:<14} {points:>7,} {fit:>8.3f} {build:>8.3f} {check:>8.3f} {write:>8.3f} "
-          f"{fit + build + check:>8.3f} {info['faces']:>6} "
+          f"{fit + build + check:>8.3f} {cpu:>8.3f} {info['faces']:>6} "
           f"{info['max_deviation'] / info['size']:>9.2e} {info['volume_error']:>9.2e}",
           flush=True)
 
@@ -98,8 +102,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     t0 = time.perf_counter()
-    import OCP.BRepBuilderAPI  # noqa: F401
-    import OCP.STEPControl  # noqa: F401
+    import OCP.BRepBuilderAPI  # (its import cost is not in the rows)
+    import OCP.STEPControl  # noqa: F401 (its import cost is not in the rows)
 
     from revsub.export.step import check_occ
     from revsub.lang.source import Source
@@ -109,7 +113,7 @@ def main(argv=None) -> int:
     print(f"import OCP: {time.perf_counter() - t0:.2f} s (not in the rows); best of "
           f"{args.repeat}, wall clock; python {sys.version.split()[0]}")
     print(f"{'model':<14} {'points':>7} {'fit s':>8} {'OCC s':>8} {'check s':>8} {'STEP s':>8} "
-          f"{'B-rep s':>8} {'faces':>6} {'dev/size':>9} {'vol err':>9}")
+          f"{'B-rep s':>8} {'CPU s':>8} {'faces':>6} {'dev/size':>9} {'vol err':>9}")
     with tempfile.TemporaryDirectory() as folder:
         for name in EXAMPLES:
             model = load(Source.from_file(str(ROOT / "examples" / f"{name}.rsub")))

@@ -52,6 +52,7 @@ OCP is imported inside the functions: importing this module costs nothing.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import time
@@ -77,10 +78,16 @@ from .brep_fit import (
 __all__ = ["FIT_TOLERANCE", "VOLUME_TOLERANCE", "BrepError", "occ_shape"]
 
 
-def _pnt(p):
+@functools.cache
+def _gp_pnt():
     from OCP.gp import gp_Pnt
 
-    return gp_Pnt(float(p[0]), 0.0, float(p[1]))
+    return gp_Pnt
+
+
+def _pnt(p):
+    """The gp_Pnt of (x, z) in the plane y = 0 (gp_Pnt imported once: this runs per pole)."""
+    return _gp_pnt()(float(p[0]), 0.0, float(p[1]))
 
 
 def _bspline_curve(sp: Spline, scale: float = 1.0, shift: float = 0.0, span=None):
@@ -94,15 +101,17 @@ def _bspline_curve(sp: Spline, scale: float = 1.0, shift: float = 0.0, span=None
     t, P, periodic = sp.t, sp.P, sp.periodic
     if span is not None:
         (t, P), periodic = sp.local(*span), False
+    gp_Pnt = _gp_pnt()
     poles = TColgp_Array1OfPnt(1, P.shape[0])
-    for i, p in enumerate(P):
-        poles.SetValue(i + 1, _pnt(p))
+    for i, (x, z) in enumerate(P.tolist(), 1):
+        poles.SetValue(i, gp_Pnt(x, 0.0, z))
     knots, mults = np.unique(t, return_counts=True)
     kk = TColStd_Array1OfReal(1, knots.shape[0])
     mm = TColStd_Array1OfInteger(1, knots.shape[0])
-    for i, (k, m) in enumerate(zip(knots, mults, strict=True)):
-        kk.SetValue(i + 1, float(scale * k + shift))
-        mm.SetValue(i + 1, int(m))
+    for i, (k, m) in enumerate(zip((scale * knots + shift).tolist(), mults.tolist(),
+                                   strict=True), 1):
+        kk.SetValue(i, k)
+        mm.SetValue(i, m)
     c = Geom_BSplineCurve(poles, kk, mm, 3, periodic)
     if not periodic and (mults[0] < 4 or mults[-1] < 4):
         c.Segment(float(scale * t[3] + shift), float(scale * t[-4] + shift))

@@ -74,16 +74,17 @@ class Curve:
         self.zc = 0.5 * float(s[:, 1].max() + s[:, 1].min())
 
     def level(self, K: int):
+        """The level-K limit samples (T, 2), their parameters (T,) and corner indices, as
+        `limit_profile` gives them; from a finer level already sampled when there is one."""
         if K not in self._cache:
-            self._cache[K] = limit_profile(
-                self.points,
-                self.tensions,
-                kind=self.kind,
-                poles=self.poles,
-                ends=self.ends,
-                levels=K,
-            )
+            finer = [L for L in self._cache if L > K]
+            self._cache[K] = (coarser(self._cache[min(finer)], K) if finer else
+                              self._sample(K))
         return self._cache[K]
+
+    def _sample(self, K: int):
+        return limit_profile(self.points, self.tensions, kind=self.kind, poles=self.poles,
+                             ends=self.ends, levels=K)
 
     def spans(self, K: int):
         """The smooth pieces at level K: [(samples (m + 1, 2), params (m + 1,))], in order.
@@ -194,25 +195,23 @@ class PieceCurve(Curve):
         self.periodic = False
         self.size, self.zc, self._volume = size, zc, volume
 
-    def level(self, K: int):
-        if K not in self._cache:
-            # `limit_profile`'s steps on the piece's polygon (which a mirror takes to x < 0)
-            layout = sample_layout(self.poly, False, self.rule, K, True, "open", "pi")
-            pK, tK = subdivide_curve(self.poly, self.tensions, K, closed=False, ends=self.rule)
-            lp, _ = limit_curve(pK, tK, closed=False, ends=self.rule)
-            T = layout.samples
-            keep = layout.keep
-            s = lp[:T][keep]
-            par = (np.arange(T) * 0.5**K)[keep]
-            index = np.cumsum(keep) - 1
-            corners = sorted({int(index[c]) for c in layout.corners if keep[c]})
-            lo, hi = self.window
-            q = 0.25 * 0.5**K
-            sel = np.flatnonzero((par >= lo - q) & (par <= hi + q))
-            first = int(sel[0])
-            inner = [c - first for c in corners if sel[0] < c < sel[-1]]
-            self._cache[K] = (s[sel], par[sel], inner)
-        return self._cache[K]
+    def _sample(self, K: int):
+        # `limit_profile`'s steps on the piece's polygon (which a mirror takes to x < 0)
+        layout = sample_layout(self.poly, False, self.rule, K, True, "open", "pi")
+        pK, tK = subdivide_curve(self.poly, self.tensions, K, closed=False, ends=self.rule)
+        lp, _ = limit_curve(pK, tK, closed=False, ends=self.rule)
+        T = layout.samples
+        keep = layout.keep
+        s = lp[:T][keep]
+        par = (np.arange(T) * 0.5**K)[keep]
+        index = np.cumsum(keep) - 1
+        corners = sorted({int(index[c]) for c in layout.corners if keep[c]})
+        lo, hi = self.window
+        q = 0.25 * 0.5**K
+        sel = np.flatnonzero((par >= lo - q) & (par <= hi + q))
+        first = int(sel[0])
+        inner = [c - first for c in corners if sel[0] < c < sel[-1]]
+        return s[sel], par[sel], inner
 
     def set_scales(self, *, size: float, zc: float, volume: float) -> None:
         """The whole profile's size, zc and volume (known once every piece is sampled)."""
@@ -226,6 +225,19 @@ class PieceCurve(Curve):
 
     def volume(self) -> float:
         return self._volume
+
+
+def coarser(sampled, K: int):
+    """The level-K samples of a curve from its samples at a finer level (samples (T, 2),
+    params (T,), corners): those at parameters on the 2^-K grid. A vertex keeps its limit point
+    when the polygon is refined, so they are the level-K limit points (to rounding), and the
+    welds and corners fall on that grid as well (tests/test_brep_fit.py holds them to a direct
+    sampling); sampling once at the finest level saves a subdivision per level."""
+    s, par, corners = sampled
+    grid = par * 2.0**K
+    on = np.abs(grid - np.round(grid)) < 1e-6
+    index = np.cumsum(on) - 1
+    return s[on], par[on], sorted({int(index[c]) for c in corners if on[c]})
 
 
 def _straight(curve: Curve, samples, params, size) -> bool:
@@ -645,8 +657,8 @@ def _fit_run_at(curve: Curve, run: Run, tol: float, fit_level: int, check_level:
     (Splitting a bad span at once into as many spans as a cubic's error, falling as the fourth
     power of the spacing, predicts takes fewer solves but gives about 20% more knots, and the
     solves are not what costs.)"""
+    sc, uc = curve.samples(run.j, check_level, run.a, run.b)  # the finer first: see `coarser`
     s, u = curve.samples(run.j, fit_level, run.a, run.b)
-    sc, uc = curve.samples(run.j, check_level, run.a, run.b)
     breaks = np.array([run.a, *range(math.floor(run.a) + 1, math.ceil(run.b)), run.b], float)
     finest = 0.5**finest_knots * (1.0 + 1e-9)
     while True:
@@ -737,8 +749,9 @@ class EdgeErrors:
 
     def best(self, mu: np.ndarray):
         """For each price mu (M,): the edges minimising their number + mu × their error:
-        ([cut indices] per price, edges (M,), errors (M,)). One dynamic programme for all
-        prices, over the knots, each looking back at most MAX_EDGE_SPANS knots."""
+        (choices: each knot's previous cut per price (n + 1, M), for `path`; edges (M,);
+        errors (M,)). One dynamic programme for all prices, over the knots, each looking back
+        at most MAX_EDGE_SPANS knots."""
         mu = np.asarray(mu, dtype=np.float64)
         n, W, M = self.n, self.width, mu.shape[0]
         if self._into is None:
@@ -763,16 +776,26 @@ class EdgeErrors:
             j = c.argmin(axis=0)
             arg[k] = j + (k - D)
             cost[k] = c[j, cols] + 1.0
-        cuts, errors = [], np.zeros(M)
-        for m in range(M):
-            path, k = [n], n
-            while k > 0:
-                i = int(arg[k, m])
-                errors[m] += self.E[i, k - i]
-                path.append(i)
-                k = i
-            cuts.append(path[::-1])
-        return cuts, np.array([len(c) - 1 for c in cuts]), errors
+        # every price's edges and error at once, walking back from the last knot
+        k = np.full(M, n)
+        edges, errors = np.zeros(M, dtype=np.int64), np.zeros(M)
+        while np.any(k > 0):
+            go = k > 0
+            i = arg[k, cols]
+            errors[go] += self.E[i[go], (k - i)[go]]
+            edges += go
+            k = np.where(go, i, 0)
+        return arg, edges, errors
+
+    @staticmethod
+    def path(arg: np.ndarray, m: int) -> list[int]:
+        """The cut indices of price m of `best`'s choices (arg)."""
+        k = arg.shape[0] - 1
+        out = [k]
+        while k > 0:
+            k = int(arg[k, m])
+            out.append(k)
+        return out[::-1]
 
 
 def volume_cuts(tables: list[EdgeErrors], budget: float):
@@ -790,8 +813,8 @@ def volume_cuts(tables: list[EdgeErrors], budget: float):
         picks = [t.best(mu) for t in tables]
         edges = sum(e for _, e, _ in picks)
         err = sum(e for _, _, e in picks)
-        return [(float(mu[m]), int(edges[m]), float(err[m]), [cuts[m] for cuts, _, _ in picks])
-                for m in range(len(mu))]
+        args = [a for a, _, _ in picks]
+        return [(float(mu[m]), int(edges[m]), float(err[m]), (args, m)) for m in range(len(mu))]
 
     def bracket(found, lo, hi):
         """The dearest infeasible and the cheapest feasible choice (feasible ties: the fewest
@@ -817,5 +840,7 @@ def volume_cuts(tables: list[EdgeErrors], budget: float):
         if found[0][1] + cross * found[0][2] >= line - 1e-12 * line:
             break  # nothing between them costs less there: hi is the answer
         lo, hi = bracket(found, lo, hi)
-    _, _, err, cuts = hi
-    return [t.breaks[np.asarray(c)] for t, c in zip(tables, cuts, strict=True)], err
+    _, _, err, (args, m) = hi
+    cuts = [t.breaks[np.asarray(EdgeErrors.path(a, m))]
+            for t, a in zip(tables, args, strict=True)]
+    return cuts, err
