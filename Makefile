@@ -47,6 +47,7 @@ bench: $(STAMP) $(THREE)
 	$(PY) benchmarks/view.py
 	$(PY) benchmarks/booleans.py
 	$(PY) benchmarks/svg_import.py
+	$(PY) benchmarks/brep_speed.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check .

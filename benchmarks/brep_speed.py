@@ -121,7 +121,8 @@ def main(argv=None) -> int:
             row(name, shape, model.units, args.repeat, folder)
         for n in (int(p) for p in args.points.split(",") if p):
             for tension in ("mixed", "1"):
-                model = load(Source(f"wavy{n}.rsub", wavy(n, tension)))
+                # (the mesh budget does not bind a B-rep: no mesh is made)
+                model = load(Source(f"wavy{n}.rsub", wavy(n, tension)), max_triangles=10**12)
                 row(f"wavy t={tension}", model.shapes["wall"], model.units,
                     args.repeat if n <= 1000 else 1, folder)
     if not args.no_part:

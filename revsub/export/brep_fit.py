@@ -419,6 +419,18 @@ class Spline:
             out[:, k] = acc
         return out
 
+    def jet(self, u):
+        """The points and first derivatives at u (m,): ((x, z), (x', z')), each (2, m), from
+        one bisection and one gather of the pieces (what the volume rule evaluates)."""
+        br, C = self.pieces()
+        u = np.asarray(u, dtype=np.float64)
+        i = np.clip(np.searchsorted(br, u, side="right") - 1, 0, br.shape[0] - 2)
+        h = u - br.take(i)
+        c = C.take(i, axis=2)  # (4, 2, m)
+        value = ((c[3] * h + c[2]) * h + c[1]) * h + c[0]
+        slope = (3.0 * c[3] * h + 2.0 * c[2]) * h + c[1]
+        return value, slope
+
     @property
     def breaks(self) -> np.ndarray:
         """The distinct knots over the curve's range."""
@@ -691,6 +703,8 @@ def exact_run(curve: Curve, run: Run) -> Spline:
 # OCC's default volume integration, and the edges that keep it accurate
 # ---------------------------------------------------------------------------------------------
 
+#: candidate edges whose Gauss rules are evaluated together (about 1M nodes, tens of MB)
+_CHUNK = 1 << 16
 _G_OCC = np.polynomial.legendre.leggauss(OCC_GAUSS_POINTS)
 _G_SPAN = np.polynomial.legendre.leggauss(6)  # exact on a cubic span (degree 8)
 
@@ -699,8 +713,7 @@ def _integrands(sp: Spline, v: np.ndarray, zc: float) -> np.ndarray:
     """x² z', (z − zc) x x', x x' at v (3, len(v)): the parts of what a face of revolution
     contributes to OCC's divergence integral of the volume (times 2π/3, about a reference point
     on the axis at height zc, and its shift along the axis)."""
-    p, d = sp(v), sp(v, 1)
-    x, z, dx, dz = p[:, 0], p[:, 1], d[:, 0], d[:, 1]
+    (x, z), (dx, dz) = sp.jet(v)
     return np.stack([x * x * dz, (z - zc) * x * dx, x * dx])
 
 
@@ -740,9 +753,11 @@ class EdgeErrors:
             i, dd = i[keep], dd[keep]
             if i.size == 0:
                 break
-            k = i + dd
-            err = np.abs(_rule(sp, br[i], br[k], _G_OCC, zc) - (cum[:, k] - cum[:, i]))
-            self.E[i, dd] = w @ err
+            for c in range(0, i.size, _CHUNK):  # bounded memory: 18 nodes per edge
+                ic, dc = i[c : c + _CHUNK], dd[c : c + _CHUNK]
+                kc = ic + dc
+                err = np.abs(_rule(sp, br[ic], br[kc], _G_OCC, zc) - (cum[:, kc] - cum[:, ic]))
+                self.E[ic, dc] = w @ err
             rows = rows[(rows + hi <= n) & (self.E[rows, hi] <= budget)]
             lo = hi
         self._into = self._reach = None
@@ -779,7 +794,7 @@ class EdgeErrors:
         # every price's edges and error at once, walking back from the last knot
         k = np.full(M, n)
         edges, errors = np.zeros(M, dtype=np.int64), np.zeros(M)
-        while np.any(k > 0):
+        while k.max() > 0:
             go = k > 0
             i = arg[k, cols]
             errors[go] += self.E[i[go], (k - i)[go]]
