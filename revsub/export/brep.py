@@ -43,6 +43,13 @@ segment where the curve bends; booleans keep the faces, and cut pieces of them).
 fillet whose band crosses one of those tangent seams can fail in OCC.
 ``occ_shape(shape, volume_tolerance=None)`` makes one edge of every run instead.
 
+Every step costs time linear in the profile's points (benchmarks/brep_speed.py: 10 to 10,000):
+the least squares are banded (each refinement one block-tridiagonal solve), every run and edge
+takes its own stretch of the samples by bisection, coarser levels are taken from the finest
+one sampled, the volume rule's candidate edges are a band of at most ``MAX_EDGE_SPANS`` knots,
+each edge's OCC curve is made from its own poles, and the deviation is measured on the
+B-splines read back from OCC with numpy (`revsub.export.brep_fit`).
+
 Axis profiles give a face bounded by the profile and the axis segment between the poles (their x
 snapped to 0), revolved into a solid; closed profiles a face bounded by the closed profile,
 revolved into a solid of genus 1; open profiles (surfaces) the revolved wire, a shell.

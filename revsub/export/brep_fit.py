@@ -783,14 +783,19 @@ class EdgeErrors:
         cost[0] = 0.0
         arg = np.zeros((n + 1, M), dtype=np.int64)
         cols = np.arange(M)
-        mu_row = mu[None, :]
-        for k in range(1, n + 1):
-            D = int(reach[k])
-            # the candidates from knot k − D up to k − 1 (the longest edge first, as ties go)
-            c = cost[k - D : k] + into[k, W - D : W, None] * mu_row
-            j = c.argmin(axis=0)
-            arg[k] = j + (k - D)
-            cost[k] = c[j, cols] + 1.0
+        reach_list = reach.tolist()
+        for k0 in range(1, n + 1, 256):
+            k1 = min(k0 + 256, n + 1)
+            # the candidates' prices, 256 knots at a time: 1 + mu × error (B, W + 1, M)
+            price = into[k0:k1, :, None] * mu + 1.0
+            for k in range(k0, k1):
+                D = reach_list[k]
+                # the candidates from knot k − D up to k − 1 (the longest edge first, as
+                # ties go)
+                c = cost[k - D : k] + price[k - k0, W - D : W]
+                arg[k] = c.argmin(axis=0)
+                c.min(axis=0, out=cost[k])
+            arg[k0:k1] += (np.arange(k0, k1) - reach[k0:k1])[:, None]
         # every price's edges and error at once, walking back from the last knot
         k = np.full(M, n)
         edges, errors = np.zeros(M, dtype=np.int64), np.zeros(M)
