@@ -43,6 +43,13 @@ segment where the curve bends; booleans keep the faces, and cut pieces of them).
 fillet whose band crosses one of those tangent seams can fail in OCC.
 ``occ_shape(shape, volume_tolerance=None)`` makes one edge of every run instead.
 
+Every step costs time linear in the profile's points (benchmarks/brep_speed.py: 10 to 10,000):
+the least squares are banded (each refinement one block-tridiagonal solve), every run and edge
+takes its own stretch of the samples by bisection, coarser levels are taken from the finest
+one sampled, the volume rule's candidate edges are a band of at most ``MAX_EDGE_SPANS`` knots,
+each edge's OCC curve is made from its own poles, and the deviation is measured on the
+B-splines read back from OCC with numpy (`revsub.export.brep_fit`).
+
 Axis profiles give a face bounded by the profile and the axis segment between the poles (their x
 snapped to 0), revolved into a solid; closed profiles a face bounded by the closed profile,
 revolved into a solid of genus 1; open profiles (surfaces) the revolved wire, a shell.
@@ -52,8 +59,10 @@ OCP is imported inside the functions: importing this module costs nothing.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
+import time
 
 import numpy as np
 
@@ -76,43 +85,57 @@ from .brep_fit import (
 __all__ = ["FIT_TOLERANCE", "VOLUME_TOLERANCE", "BrepError", "occ_shape"]
 
 
-def _pnt(p):
+@functools.cache
+def _gp_pnt():
     from OCP.gp import gp_Pnt
 
-    return gp_Pnt(float(p[0]), 0.0, float(p[1]))
+    return gp_Pnt
 
 
-def _bspline_curve(sp: Spline, scale: float = 1.0, shift: float = 0.0):
+def _pnt(p):
+    """The gp_Pnt of (x, z) in the plane y = 0 (gp_Pnt imported once: this runs per pole)."""
+    return _gp_pnt()(float(p[0]), 0.0, float(p[1]))
+
+
+def _bspline_curve(sp: Spline, scale: float = 1.0, shift: float = 0.0, span=None):
     """The Geom_BSplineCurve of ``sp`` (clamped to the range; periodic stays periodic), of parameter
-    scale × u + shift."""
+    scale × u + shift; span (a, b), two of its breaks: only the curve from a to b, from the
+    poles it needs (`Spline.local`: an edge costs its own knots, not the whole run's)."""
     from OCP.Geom import Geom_BSplineCurve
     from OCP.TColgp import TColgp_Array1OfPnt
     from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
 
-    poles = TColgp_Array1OfPnt(1, sp.P.shape[0])
-    for i, p in enumerate(sp.P):
-        poles.SetValue(i + 1, _pnt(p))
-    knots, mults = np.unique(sp.t, return_counts=True)
+    t, P, periodic = sp.t, sp.P, sp.periodic
+    if span is not None:
+        (t, P), periodic = sp.local(*span), False
+    gp_Pnt = _gp_pnt()
+    poles = TColgp_Array1OfPnt(1, P.shape[0])
+    for i, (x, z) in enumerate(P.tolist(), 1):
+        poles.SetValue(i, gp_Pnt(x, 0.0, z))
+    knots, mults = np.unique(t, return_counts=True)
     kk = TColStd_Array1OfReal(1, knots.shape[0])
     mm = TColStd_Array1OfInteger(1, knots.shape[0])
-    for i, (k, m) in enumerate(zip(knots, mults, strict=True)):
-        kk.SetValue(i + 1, float(scale * k + shift))
-        mm.SetValue(i + 1, int(m))
-    c = Geom_BSplineCurve(poles, kk, mm, 3, sp.periodic)
-    if not sp.periodic and (mults[0] < 4 or mults[-1] < 4):
-        c.Segment(float(scale * sp.t[3] + shift), float(scale * sp.t[-4] + shift))
+    for i, (k, m) in enumerate(zip((scale * knots + shift).tolist(), mults.tolist(),
+                                   strict=True), 1):
+        kk.SetValue(i, k)
+        mm.SetValue(i, m)
+    c = Geom_BSplineCurve(poles, kk, mm, 3, periodic)
+    if not periodic and (mults[0] < 4 or mults[-1] < 4):
+        c.Segment(float(scale * t[3] + shift), float(scale * t[-4] + shift))
     return c
 
 
-def _evaluate(c, params) -> np.ndarray:
-    from OCP.gp import gp_Pnt
-
-    out = np.empty((len(params), 2))
-    p = gp_Pnt()
-    for i, u in enumerate(params):
-        c.D0(float(u), p)
-        out[i] = (p.X(), p.Z())
-    return out
+def _occ_spline(c) -> Spline:
+    """A non-periodic Geom_BSplineCurve of degree 3 read back as a `Spline` of its own
+    parameter (its poles' x and z): to measure the curve OCC has, with numpy."""
+    n = c.NbPoles()
+    P = np.empty((n, 2))
+    for i in range(1, n + 1):
+        q = c.Pole(i)
+        P[i - 1] = (q.X(), q.Z())
+    seq = c.KnotSequence()
+    t = np.array([seq.Value(i) for i in range(seq.Lower(), seq.Upper() + 1)])
+    return Spline(t, P)
 
 
 def _snap_ends(c, first, last, *, level_first: bool = False, level_last: bool = False) -> None:
@@ -141,6 +164,9 @@ class _Piece:
         self.scale, self.shift = scale, shift  # the OCC parameter of the curve's parameter u
 
     def deviation(self, samples, params) -> float:
+        """The largest distance (model units) of samples (m, 2) at the curve's parameters
+        (m,) from this edge: from a straight edge, or from the edge's point at the same
+        parameter (the B-spline OCC holds, read back: `_occ_spline`)."""
         if self.kind == "line":
             d = self.last - self.first
             unit = d / np.linalg.norm(d)
@@ -148,7 +174,12 @@ class _Piece:
             along = np.clip(rel @ unit, 0.0, float(np.linalg.norm(d)))
             return float(np.linalg.norm(rel - along[:, None] * unit, axis=1).max())
         occ_params = self.scale * np.asarray(params) + self.shift
-        return float(np.linalg.norm(_evaluate(self.occ, occ_params) - samples, axis=1).max())
+        occ = self.occ
+        if occ.IsPeriodic():
+            occ = occ.Copy()
+            occ.SetNotPeriodic()
+        points = _occ_spline(occ).de_boor(occ_params)
+        return float(np.linalg.norm(points - samples, axis=1).max())
 
 
 def _line(first, last):
@@ -196,12 +227,11 @@ def _pieces(curve: Curve, method: str, tol: float, volume_tolerance):
         scale = float(np.hypot(*np.diff(s, axis=0).T).sum()) / (run.b - run.a)
         shift = -scale * run.a
         for k, (a, b) in enumerate(itertools.pairwise(cut)):
-            c = _bspline_curve(sp, scale, shift)
             if sp.periodic and whole:
+                c = _bspline_curve(sp, scale, shift)
                 pieces.append(_Piece(method, c, ends[0], ends[0], run.j, a, b, scale, shift))
                 continue
-            if not whole:
-                c.Segment(float(scale * a + shift), float(scale * b + shift))
+            c = _bspline_curve(sp, scale, shift, span=(a, b))
             pole_first = k == 0 and curve.pole_start(run.a)
             pole_last = k == len(cut) - 2 and curve.pole_end(run.b)
             _snap_ends(c, ends[k], ends[k + 1], level_first=pole_first, level_last=pole_last)
@@ -260,8 +290,17 @@ def _chain_edges(shape, volume_tolerance):
     from ..kernel.chain import chain_samples
 
     prof = shape.profile
-    closed = prof.kind == "closed"
-    s, _, _ = chain_samples(prof.pieces, CHECK_LEVEL, closed=closed)
+    # every piece's level-CHECK_LEVEL samples, once: an arc's to measure it, a free piece's
+    # (its `PieceCurve`'s own) to measure its edges; joined, they are the chain's samples (a
+    # join twice: nothing to the size, a segment of length 0 to the volume)
+    parts = []
+    for pc in prof.pieces:
+        if pc.arc is not None:
+            parts.append((None, chain_samples([pc], CHECK_LEVEL, closed=False)[0]))
+        else:
+            curve = PieceCurve(pc, size=math.nan, zc=math.nan, volume=math.nan)
+            parts.append((curve, curve.level(CHECK_LEVEL)[0]))
+    s = np.concatenate([p for _, p in parts])
     xmax = float(np.abs(s[:, 0]).max())
     dz = float(s[:, 1].max() - s[:, 1].min())
     size = math.sqrt(8.0 * xmax * xmax + dz * dz)
@@ -272,14 +311,14 @@ def _chain_edges(shape, volume_tolerance):
     free = [pc for pc in prof.pieces if pc.arc is None]
     share = None if volume_tolerance is None else volume_tolerance / max(len(free), 1)
     edges, worst, volume_error = [], 0.0, 0.0
-    for j, pc in enumerate(prof.pieces):
-        if pc.arc is not None:
+    for j, (pc, (curve, samples)) in enumerate(zip(prof.pieces, parts, strict=True)):
+        if curve is None:
             edges.append(_arc_edge(pc, j))
-            arc, _, _ = chain_samples([pc], CHECK_LEVEL, closed=False)
             cx, cz, r = pc.arc[:3]
-            worst = max(worst, float(np.abs(np.hypot(arc[:, 0] - cx, arc[:, 1] - cz) - r).max()))
+            worst = max(worst, float(np.abs(np.hypot(samples[:, 0] - cx, samples[:, 1] - cz)
+                                            - r).max()))
             continue
-        curve = PieceCurve(pc, size=size, zc=zc, volume=volume)
+        curve.set_scales(size=size, zc=zc, volume=volume)
         method = "bspline" if np.all(np.asarray(pc.tensions) == 1.0) else "fit"
         pieces, err = _pieces(curve, method, FIT_TOLERANCE * size, share)
         worst = max(worst, _measure(curve, pieces, method))
@@ -382,6 +421,18 @@ def _volume(s) -> float:
     return props.Mass()
 
 
+def _rough_volume(s) -> float:
+    """OCC's default volume (one Gauss rule per face: a few ms where Gauss–Kronrod to 1e-9
+    takes a tenth of a second), for its sign only: a face revolved against its normal gives
+    minus the volume, off by per cents at most."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(s, props)
+    return props.Mass()
+
+
 def occ_volume(s) -> float:
     """The volume of a B-rep (Gauss–Kronrod integration to 1e-9)."""
     return _volume(s)
@@ -403,19 +454,21 @@ def occ_failure(exc: Exception, what: str) -> BrepError:
                      "try other levels or tensions there, or export a mesh format")
 
 
-def occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
-    """`_occ_shape`, with OCC's own exceptions turned into a BrepError (exit status 2)."""
+def occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE, timings: dict | None = None):
+    """`_occ_shape`, with OCC's own exceptions turned into a BrepError (exit status 2).
+    timings: a dict that gets the seconds of the stages "fit" (the profile's edges, measured),
+    "build" (wire, face, revolve) and "check" (BRepCheck_Analyzer), for benchmarks."""
     try:
         from OCP.Standard import Standard_Failure
-    except ImportError:
-        return _occ_shape(shape, volume_tolerance=volume_tolerance)  # raises MissingDependency
+    except ImportError:  # raises MissingDependency
+        return _occ_shape(shape, volume_tolerance=volume_tolerance, timings=timings)
     try:
-        return _occ_shape(shape, volume_tolerance=volume_tolerance)
+        return _occ_shape(shape, volume_tolerance=volume_tolerance, timings=timings)
     except Standard_Failure as exc:
         raise occ_failure(exc, f"building the B-rep of '{shape.name}'") from exc
 
 
-def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
+def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE, timings: dict | None = None):
     """The smooth B-rep of a `revsub.model.Shape`: (TopoDS_Shape, info).
 
     A solid (TopoDS_Solid) for axis and closed profiles, a shell for open ones. info: "method"
@@ -441,6 +494,14 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
 
+    clock = [time.perf_counter()]
+
+    def lap(stage: str) -> None:
+        now = time.perf_counter()
+        if timings is not None:
+            timings[stage] = now - clock[0]
+        clock[0] = now
+
     if shape.profile.pieces is not None:
         curve, pieces, deviation, volume_error, method = _chain_edges(
             shape, volume_tolerance if shape.profile.kind != "open" else None)
@@ -455,6 +516,7 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
             tolerance = volume_tolerance if curve.kind != "open" else None
             pieces, volume_error = _pieces(curve, method, FIT_TOLERANCE * curve.size, tolerance)
         deviation = _measure(curve, pieces, method, circle)
+    lap("fit")
     wire = _wire(curve, pieces)
     angle = getattr(shape, "angle", None)  # a partial revolve (revsub.model.PartialShape)
     turn = math.radians(angle) if angle is not None else 2.0 * math.pi
@@ -469,12 +531,14 @@ def _occ_shape(shape, *, volume_tolerance=VOLUME_TOLERANCE):
         solid = _first_solid(result)
         if solid is None:
             raise BrepError("revolving the profile did not give a solid")
-        if _volume(solid) < 0:  # the face's normal ran against the revolution
+        if _rough_volume(solid) < 0:  # the face's normal ran against the revolution
             result = _first_solid(_revolve(face.Reversed(), turn))
         else:
             result = solid
+    lap("build")
     if not BRepCheck_Analyzer(result).IsValid():
         raise BrepError(f"the B-rep of '{shape.name}' is not valid")
+    lap("check")
     faces = 0
     ex = TopExp_Explorer(result, TopAbs_FACE)
     while ex.More():
