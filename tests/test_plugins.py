@@ -148,7 +148,17 @@ def test_subtracted_from_a_cylinder_filleted_and_exported_to_step(tmp_path):
     path = tmp_path / "cup.step"
     assert bd.export_step(cup.part, path)
     back = valid_step(path)
-    assert volume(back) == pytest.approx(after, rel=1e-9)
+    # OCC's fillet states its own edge tolerance (1.5e-5 here, against 1e-7 for revsub's faces),
+    # and the STEP reader's healing re-fits the fillet face's boundary within it: the volume read
+    # back may move by that tolerance over the fillet face (rim length x quarter circle), and a
+    # rounding-level change of the vase's fit moved it by 0.2-2.4e-9 relative. revsub's own
+    # B-rep round-trips to 1e-12 (test_step).
+    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
+    from OCP.TopAbs import TopAbs_EDGE
+
+    stated = ShapeAnalysis_ShapeTolerance().Tolerance(cup.part.wrapped, 1, TopAbs_EDGE)
+    assert stated < 1e-4
+    assert abs(volume(back) - after) <= stated * rim.length * 1.5 * PI / 2
 
 
 def test_modes_and_locations_in_a_builder():
