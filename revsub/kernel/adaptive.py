@@ -115,20 +115,43 @@ def _chord_errors(s: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return out
 
 
-def _greedy(s: np.ndarray, budget, keep: set, closed: bool) -> np.ndarray | None:
+def _chord_error(s: np.ndarray, a: int, b: int) -> float:
+    """`_chord_errors` of the one chord s[a] → s[b] (a < b), on slices: the greedy search asks
+    for thousands of single chords, where the fancy indexing of the vectorised form costs ten
+    times the arithmetic. The same operations in the same order, so the same bits."""
+    if b - a < 2:
+        return 0.0
+    a_pt = s[a]
+    d = s[b] - a_pt
+    length = np.hypot(d[0], d[1])
+    p = s[a + 1 : b] - a_pt
+    along = (p[:, 0] * d[0] + p[:, 1] * d[1]) / max(length * length, 1e-300)
+    np.minimum(np.maximum(along, 0.0, out=along), 1.0, out=along)  # np.clip, without its wrapper
+    return float(np.hypot(p[:, 0] - along * d[0], p[:, 1] - along * d[1]).max())
+
+
+def _greedy(s: np.ndarray, budget, keep: set, closed: bool,
+            errors: dict | None = None) -> np.ndarray | None:
     """The fewest chords through the exact points s (T, 2) (closed: with the chord back to the
-    first), each within ``budget(s, lo, hi)`` of every exact point it passes: from each kept
-    sample the farthest sample still within budget (doubling, then bisection), never passing a
-    sample of ``keep`` (corners). None when two neighbouring exact points are already too far
-    apart (a finer level is needed)."""
+    first), each within ``budget(s, lo, hi)`` (lo, hi: the chord's ends, ints) of every exact
+    point it passes: from each kept sample the farthest sample still within budget (doubling,
+    then bisection), never passing a sample of ``keep`` (corners). None when two neighbouring
+    exact points are already too far apart (a finer level is needed). ``errors``: the chord
+    errors already measured on these points, by (lo, hi), filled in here (they do not depend
+    on the budget)."""
     T = s.shape[0]
     ext = np.vstack([s, s[:1]]) if closed else s
     end = T if closed else T - 1  # index of the last sample (the closing copy when closed)
     stops = [*sorted(i for i in keep if 0 < i < end), end]
 
+    if errors is None:
+        errors = {}
+
     def ok(a: int, b: int) -> bool:
-        lo, hi = np.array([a]), np.array([b])
-        return bool(_chord_errors(ext, lo, hi)[0] <= budget(ext, lo, hi)[0])
+        e = errors.get((a, b))
+        if e is None:
+            e = errors[(a, b)] = _chord_error(ext, a, b)
+        return bool(e <= budget(ext, a, b))
 
     out, a, si = [0], 0, 0
     while a < end:
@@ -210,6 +233,7 @@ def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
                              f"{MAX_PROFILE_POINTS:,} exact profile points: use a larger one")
         s, t, corners, closed, first_pole, last_pole = fine(level + 1)
         best = None
+        errors: dict = {}  # shared by the splits of E tried: the chords start alike
         rmax = float(s[:, 0].max())
         for f in FRACTIONS:
             R = _ring_count(rmax, f * tolerance, segments)
@@ -221,7 +245,7 @@ def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
                 r = np.maximum(s[lo, 0], s[hi, 0])  # the wider end of the chord's band
                 return SAFETY * (tolerance - r * sag)
 
-            idx = _greedy(s, budget, corners, closed)
+            idx = _greedy(s, budget, corners, closed, errors)
             if idx is None:
                 continue
             cand = Sampling(s[idx], t[idx], closed, first_pole, last_pole, R)
