@@ -267,7 +267,6 @@ class Run:
             from .export.brep import VOLUME_TOLERANCE, occ_composite, occ_shape
 
             shape = self.model.shapes[name]
-            self._no_shell_brep(shape)
             self.model.check_limit(name)
             if isinstance(shape, Composite):  # the same expression on the smooth B-reps
                 self._breps[key] = occ_composite(
@@ -287,39 +286,29 @@ class Run:
         """A wall's B-rep: a hollow solid is its whole revolve less its offset
         (`occ_hollow`); an open profile's wall with flat rims its sheet thickened
         (`occ_thick`), on the side the mesh's wall is (OpenCASCADE's face normals follow the
-        profile's order: the offset is −T read from the profile's first point), checked
-        against the exact wall's volume."""
-        from .export.brep import occ_hollow, occ_shape, occ_thick, occ_volume
+        profile's order: the offset is −T read from the profile's first point); with round
+        rims the sheet, its offset and a torus face at each free end sewn into a solid
+        (`occ_round_wall`); an open wall checked against the exact wall's volume."""
+        from .export.brep import occ_hollow, occ_round_wall, occ_shape, occ_thick, occ_volume
 
         occ, info = occ_shape(shape.whole, volume_tolerance=tolerance)
         info = {**info, "method": f"{info['method']}+offset"}
         if shape.profile.kind != "open":
             return occ_hollow(occ, shape.shell, shape.name), info
-        pts = shape.profile.points
-        reversed_ = pts[-1, 0] == 0.0 and pts[0, 0] != 0.0  # read from its end on the axis
         exact = shape.limit_measures[0]
-        for offset in ((shape.shell, -shape.shell) if reversed_ else
-                       (-shape.shell, shape.shell)):
-            wall = occ_thick(occ, offset, shape.name)
+        if shape.rim == "round":
+            walls = iter((occ_round_wall(occ, shape.shell, shape.rims, info["size"],
+                                         shape.name),))
+        else:
+            pts = shape.profile.points
+            reversed_ = pts[-1, 0] == 0.0 and pts[0, 0] != 0.0  # read from its end on the axis
+            walls = (occ_thick(occ, offset, shape.name) for offset in
+                     ((shape.shell, -shape.shell) if reversed_ else (-shape.shell, shape.shell)))
+        for wall in walls:
             if abs(occ_volume(wall) - exact) <= 1e-6 * exact:
                 return wall, info
         raise InternalError(f"solid {shape.name}: the B-rep of its wall does not have the "
                             "wall's volume")
-
-    def _no_shell_brep(self, shape) -> None:
-        """The smooth B-rep of a wall with round rims is not made yet; refused at the
-        thickness. (Hollow solids: `revsub.export.brep.occ_hollow`; flat rims: `occ_thick`.)"""
-        from .model import ShellShape
-
-        parts = shape.revolved.values() if isinstance(shape, Composite) else (shape,)
-        for s in parts:
-            if isinstance(s, ShellShape) and s.profile.kind == "open" and s.rim == "round":
-                src = self.model.description.source
-                raise RsubError([Diagnostic(
-                    f"STEP of a wall with round rims (shell ... rim round) is not available "
-                    f"yet ('{s.name}'; flat rims and hollow solids are): use rim flat, or "
-                    "export a mesh format (.stl, .obj, .ply, .3mf, .glb) for it", src,
-                    s.spec.spans.get("shell", s.spec.span))])
 
     # -- writing --------------------------------------------------------------------------
 

@@ -1130,20 +1130,22 @@ def _chain_profile(spec: ProfileSpec, d: Diagnostics):
                       f"x must not be negative (got {_fmt(nd.x)}): x is the distance from the "
                       "axis, so a profile stays on one side of it", nd.src.causes)
                 ok = False
-            elif nd.x <= near and not (at_end and kind == "axis"):
+            elif nd.x <= near and not at_end:  # an open profile may end on the axis too
                 d.add(nd.src.coords_span if isinstance(nd.src, PointSpec) else nd.src.span,
                       "a closed profile must not touch the axis (x = 0)" if spec.closed else
                       "a profile touches the axis (x = 0) only at its ends", nd.src.causes)
                 ok = False
         else:
             lo = nd.min_x()
-            ends_on_axis = [e[0] <= near for e in (nd.start, nd.end)]
+            # the ends of the profile that this arc makes (an open profile's too: a bowl)
+            ends_on_axis = [e[0] <= near for j, e in ((0, nd.start), (len(nodes) - 1, nd.end))
+                            if j == i]
             if lo < -near:
                 d.add(nd.src.span, f"this arc crosses the axis (it reaches x = {_fmt(lo)}): x is "
                       "the distance from the axis, so a profile stays on one side of it",
                       nd.src.causes)
                 ok = False
-            elif lo <= near and not (at_end and kind == "axis" and any(ends_on_axis)):
+            elif lo <= near and not (at_end and any(ends_on_axis)):
                 d.add(nd.src.span, "this arc touches the axis (x = 0), which a profile may "
                       "only do at its ends", nd.src.causes)
                 ok = False
@@ -1694,6 +1696,17 @@ class ShellShape(Shape):
         """(T,) bool: the profile samples that are sharp corners (the limit passes through a
         run of three or more equal control points there), the ends of an open profile not."""
         return _corner_mask(self._base[0], self.profile)
+
+    @cached_property
+    def rims(self) -> list:
+        """An open profile's round rims (`revsub.kernel.shell.rim_ends`): (surface end, offset
+        end, bulge), each (2,) float64 in (x, z), for each end off the axis; [] otherwise."""
+        if self.profile.kind != "open" or self.rim != "round":
+            return []
+        from .kernel.shell import rim_ends
+
+        samples, normals, _ = self._base
+        return rim_ends(samples, normals, self.shell)
 
     @cached_property
     def _items(self):

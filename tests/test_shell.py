@@ -151,13 +151,92 @@ def test_too_thick_for_the_curvature_is_named(tmp_path):
     assert "on the offset side is 10" in err
 
 
-def test_step_of_a_wall_with_round_rims_is_refused_at_the_thickness(tmp_path):
+def half_torus(T: float, x: float) -> float:
+    """Pappus: a half disc of diameter |T| whose centroid is at distance x from the axis (its
+    bulge along the axis' direction), revolved."""
+    return math.pi * T * T / 8 * 2 * math.pi * x
+
+
+ROUND = """
+profile cup { (0, 0) sharp (10, 0) sharp (10, 12) sharp }
+profile pipe { (10, 0) (10, 12) }
+profile cone { (8, 0) (12, 10) }
+profile bowl { arc center (0, 0) radius 10 from 270 to 360 }
+solid mugr = revolve cup shell 1 rim round tolerance 0.001
+solid piper = revolve pipe shell 1 rim round tolerance 0.001
+solid outer = revolve pipe shell -1.5 rim round tolerance 0.001
+solid shader = revolve cone shell 0.5 rim round tolerance 0.001
+solid bowlr = revolve bowl shell 1.5 rim round tolerance 0.001
+"""
+
+#: closed forms of the walls with round rims (each rim a half disc of diameter T, centred on
+#: the wall's end, bulging along the profile beyond it)
+ROUND_EXACT = {
+    # the flat-bottomed cup and its one rim on top, centred at x = R − T/2
+    "mugr": math.pi * (10**2 * 12 - 9**2 * 11) + half_torus(1, 9.5),
+    # a pipe: the wall R − T .. R, two rims
+    "piper": math.pi * 12 * (10**2 - 9**2) + 2 * half_torus(1, 9.5),
+    # a negative T: the wall outside, R .. R + 1.5
+    "outer": math.pi * 12 * (11.5**2 - 10**2) + 2 * half_torus(1.5, 10.75),
+    # the hemispherical bowl: (2/3)π(R³ − (R − T)³) and its rim at the equator
+    "bowlr": 2 / 3 * math.pi * (10**3 - 8.5**3) + half_torus(1.5, 9.25),
+}
+
+
+def test_round_rims_against_their_closed_forms():
+    run = Run(load(Source("m.rsub", ROUND)), manifold=True)
+    for name, exact in ROUND_EXACT.items():
+        assert run.model.shapes[name].limit_measures[0] == pytest.approx(exact, rel=1e-9), name
+        r = run.result(name)
+        assert abs(r.report.volume - exact) <= r.report.area * 0.001 * 1.01, name
+    assert run.model.shapes["shader"].limit_measures[0] == pytest.approx(
+        wall_volume(0.5, True), rel=1e-9)
+
+
+def test_step_of_walls_with_round_rims(tmp_path):
+    """The B-rep of a round rim is the sheet, its offset and an exact torus face per free end,
+    sewn: volumes to 1e-7 of the closed forms, valid (BRepCheck), and the same read back from
+    the STEP file."""
+    from cad_extra import need
+
+    need("OCP")
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_SurfaceType
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    from revsub.export.brep import _volume
+    from revsub.export.step import read_step, step_stats
+
     p = tmp_path / "m.rsub"
-    p.write_text(MODELS + 'export mugr "mug.step"\n')
+    p.write_text(ROUND + "".join(f'export {n} "{n}.step"\n' for n in [*ROUND_EXACT, "shader"]))
+    run = Run(load(Source.from_file(str(p))))
+    exact = {**ROUND_EXACT, "shader": wall_volume(0.5, True)}
+    rims = {"mugr": 1, "piper": 2, "outer": 2, "shader": 2, "bowlr": 1}
+    for name, volume in exact.items():
+        occ, info = run.brep(name)
+        assert _volume(occ) == pytest.approx(volume, rel=1e-7), name
+        tori = []
+        ex = TopExp_Explorer(occ, TopAbs_FACE)
+        while ex.More():
+            surface = BRepAdaptor_Surface(TopoDS.Face_s(ex.Current()))
+            if surface.GetType() == GeomAbs_SurfaceType.GeomAbs_Torus:
+                tori.append(surface.Torus())
+            ex.Next()
+        assert len(tori) == rims[name], name
+        T = abs(run.model.shapes[name].shell)
+        for torus in tori:  # the rim: a tube of diameter T about the z axis
+            assert torus.MinorRadius() == pytest.approx(T / 2, rel=1e-9)
+            assert torus.Axis().Direction().IsParallel(
+                __import__("OCP.gp", fromlist=["gp_Dir"]).gp_Dir(0, 0, 1), 1e-12)
+        assert info["method"].endswith("+offset")
     status, _, err = run_cli("build", str(p))
-    assert status == 2 and "STEP of a wall with round rims" in err
-    assert "m.rsub:9:32:" in err
-    assert not (tmp_path / "mug.step").exists()
+    assert status == 0, err
+    for name, volume in exact.items():
+        stats = step_stats(read_step(str(tmp_path / f"{name}.step")))
+        assert stats["valid"] and stats["solids"] == 1, name
+        assert stats["volume"] == pytest.approx(volume, rel=1e-7), name
 
 
 def test_step_of_open_walls_with_flat_rims():
@@ -231,3 +310,36 @@ solid bowl = hollow - above
     assert inner.sum() > 100
     assert np.abs(d[inner] - 8.5).max() <= 1e-12 * 10
     assert r.report.watertight and r.report.genus == 0 and bodies(r.mesh) == 1
+
+
+def test_a_hemispherical_bowl_from_an_arc_and_a_shell():
+    # contract 7.2 on 7.1: the exact quarter arc from the pole to the equator, walled inward:
+    # volume (2/3) π (R³ − (R − T)³), every inner vertex on the sphere of radius R − T, and
+    # the STEP B-rep's volume to 1e-7
+    R, T = 10.0, 1.5
+    text = f"""
+profile bowl {{ arc center (0, 0) radius {R} from 270 to 360 }}
+solid b = revolve bowl shell {T} tolerance 0.001
+"""
+    run = Run(load(Source("m.rsub", text)), manifold=True)
+    exact = 2 / 3 * math.pi * (R**3 - (R - T) ** 3)
+    assert run.model.shapes["b"].limit_measures[0] == pytest.approx(exact, rel=1e-9)
+    r = run.result("b")
+    assert abs(r.report.volume - exact) <= r.report.area * 0.001
+    assert r.report.watertight and r.report.genus == 0 and bodies(r.mesh) == 1
+    v = r.mesh.vertices
+    d = np.linalg.norm(v, axis=1)
+    rim = np.abs(v[:, 2]) <= 1e-12 * R  # the flat rim's ring: both radii
+    inner = (d < R - T / 2) & ~rim
+    outer = (d >= R - T / 2) & ~rim
+    assert inner.sum() > 100 and outer.sum() > 100
+    assert np.abs(d[inner] - (R - T)).max() <= 1e-12 * R
+    assert np.abs(d[outer] - R).max() <= 1e-12 * R
+    assert np.all(v[:, 2] <= 1e-12 * R)  # nothing above the equator
+    from cad_extra import need
+
+    need("OCP")
+    from revsub.export.brep import _volume
+
+    occ, _ = run.brep("b")
+    assert _volume(occ) == pytest.approx(exact, rel=1e-7)

@@ -665,3 +665,128 @@ def occ_thick(sheet, offset: float, name: str):
     if not BRepCheck_Analyzer(result).IsValid():
         raise BrepError(f"the B-rep of the wall of '{name}' is not valid")
     return result
+
+
+def _free_points(s) -> np.ndarray:
+    """(k, 2) float64: (x, z) of the vertices on the free boundary of ``s`` (the circles about
+    z where a revolved sheet ends; each circle's one vertex sits at angle 0, y = 0)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+    from OCP.TopAbs import TopAbs_VERTEX
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    wires = ShapeAnalysis_FreeBounds(s, 1e-7, False, False).GetClosedWires()
+    out = []
+    ex = TopExp_Explorer(wires, TopAbs_VERTEX)
+    while ex.More():
+        p = BRep_Tool.Pnt_s(TopoDS.Vertex_s(ex.Current()))
+        out.append((p.X(), p.Z()))
+        ex.Next()
+    return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+
+
+def _nearest(points: np.ndarray, p) -> tuple[np.ndarray, float]:
+    """The row of ``points`` (k, 2) nearest ``p`` (2,), and its distance."""
+    d = np.hypot(points[:, 0] - p[0], points[:, 1] - p[1])
+    i = int(np.argmin(d))
+    return points[i], float(d[i])
+
+
+def _rim_face(a, b, bulge):
+    """The torus face of a round rim: the half circle with diameter a → b (points (2,) of the
+    (x, z) plane), on the side of ``bulge`` (2,), an exact trimmed Geom_Circle revolved about
+    z (OCC makes it a Geom_ToroidalSurface)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeRevol
+    from OCP.Geom import Geom_Circle, Geom_TrimmedCurve
+    from OCP.gp import gp_Ax1, gp_Ax2, gp_Dir, gp_Pnt
+
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    c = 0.5 * (a + b)
+    rad = 0.5 * float(np.hypot(*(b - a)))
+    u = (a - c) / rad
+    v = np.array([-u[1], u[0]])  # the diameter turned a quarter: exactly perpendicular to it
+    if float(v @ bulge) < 0:
+        v = -v
+    # in 3-D (x, y, z) with y = 0: the circle's normal u × v is ±y, so it starts at a (angle
+    # 0), passes c + rad·v (angle π/2) and ends at b (angle π)
+    n = np.cross([u[0], 0.0, u[1]], [v[0], 0.0, v[1]])
+    circle = Geom_Circle(gp_Ax2(gp_Pnt(float(c[0]), 0.0, float(c[1])), gp_Dir(*map(float, n)),
+                                gp_Dir(float(u[0]), 0.0, float(u[1]))), rad)
+    edge = BRepBuilderAPI_MakeEdge(Geom_TrimmedCurve(circle, 0.0, math.pi)).Edge()
+    mk = BRepPrimAPI_MakeRevol(edge, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 2.0 * math.pi)
+    return mk.Shape()
+
+
+def occ_round_wall(sheet, thickness: float, rims, size: float, name: str):
+    """The B-rep of an open profile's wall with round rims (``shell T rim round``, contract
+    7.2): the revolved sheet ``sheet``, OpenCASCADE's offset of it (`BRepOffsetAPI_
+    MakeOffsetShape` by join with arcs: exact offset surfaces) on the side the mesh's wall is,
+    and at each free end a torus face (`_rim_face`: the exact half circle of diameter T from
+    the sheet's boundary circle to the offset's, revolved), sewn (BRepBuilderAPI_Sewing) into
+    one closed shell and made a solid, outward. ``rims``: `revsub.model.ShellShape.rims`
+    ((surface end, offset end, bulge) (2,) each); size: the model's size (for the tolerance of
+    matching the ends). Validated by BRepCheck_Analyzer."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepGProp import BRepGProp
+    from OCP.BRepOffset import BRepOffset_Skin
+    from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffsetShape
+    from OCP.GeomAbs import GeomAbs_Arc
+    from OCP.GProp import GProp_GProps
+    from OCP.Standard import Standard_Failure
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_SHELL
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    near = 1e-6 * size  # the B-rep's ends are the exact ends to its fit (1e-9 of the size)
+
+    def faces(s):
+        ex = TopExp_Explorer(s, TopAbs_FACE)
+        while ex.More():
+            yield ex.Current()
+            ex.Next()
+
+    try:
+        sheet_ends = _free_points(sheet)
+        offset = None
+        for t in (float(thickness), -float(thickness)):  # OCC's normals: either side
+            mk = BRepOffsetAPI_MakeOffsetShape()
+            mk.PerformByJoin(sheet, t, 1e-7, BRepOffset_Skin, False, False, GeomAbs_Arc)
+            if not mk.IsDone():
+                continue
+            ends = _free_points(mk.Shape())
+            if ends.shape[0] and all(_nearest(ends, b)[1] <= near for _, b, _ in rims):
+                offset = mk.Shape()
+                break
+        if offset is None:
+            raise BrepError(f"OpenCASCADE could not offset the B-rep of '{name}' for its wall; "
+                            "export a mesh format")
+        sew = BRepBuilderAPI_Sewing(1e-7 * size)
+        for f in (*faces(sheet), *faces(offset)):
+            sew.Add(f)
+        for a, b, bulge in rims:
+            a_occ, da = _nearest(sheet_ends, a)
+            b_occ, db = _nearest(ends, b)
+            if da > near or db > near:
+                raise BrepError(f"the B-rep of '{name}' does not end where its wall's rim is; "
+                                "export a mesh format")
+            for f in faces(_rim_face(a_occ, b_occ, np.asarray(bulge, dtype=np.float64))):
+                sew.Add(f)
+        sew.Perform()
+        sewn = sew.SewedShape()
+        ex = TopExp_Explorer(sewn, TopAbs_SHELL)
+        if sew.NbFreeEdges() or sew.NbMultipleEdges() or not ex.More():
+            raise BrepError(f"OpenCASCADE could not close the wall of '{name}' at its round "
+                            "rims; export a mesh format")
+        result = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(ex.Current())).Solid()
+        props = GProp_GProps()
+        BRepGProp.VolumeProperties_s(result, props)  # its sign only: OCC's quick rule
+        if props.Mass() < 0:  # the sewn shell faced inward
+            result.Reverse()
+    except Standard_Failure as exc:
+        raise occ_failure(exc, f"the wall of '{name}'") from exc
+    if not BRepCheck_Analyzer(result).IsValid():
+        raise BrepError(f"the B-rep of the wall of '{name}' is not valid")
+    return result

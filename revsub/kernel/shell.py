@@ -211,6 +211,24 @@ def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
     return [(pts, tan, not pole, bool(pole), bool(pole))]
 
 
+def rim_ends(samples, normals, T: float) -> list:
+    """The round rims of an open profile's wall, as `shell_profile` makes them: for each free
+    end (not on the axis), (surface end (2,), offset end (2,), bulge (2,)) float64 in (x, z),
+    the offset end the surface end moved by T along the left unit normal and ``bulge`` the
+    unit direction beyond the end that the half circle between them bulges to. samples (n, 2)
+    and normals (n, 2) as for `shell_profile`; the far end first, then the first end."""
+    samples = np.asarray(samples, dtype=np.float64)
+    normals = np.asarray(normals, dtype=np.float64)
+    if samples[-1, 0] == 0.0 and samples[0, 0] != 0.0:  # read from the end on the axis
+        samples, normals = samples[::-1], normals[::-1]
+    left = left_normals(samples, normals)
+    travel = _unrot(left)
+    out = [(samples[-1], samples[-1] + T * left[-1], travel[-1])]
+    if samples[0, 0] != 0.0:
+        out.append((samples[0], samples[0] + T * left[0], -travel[0]))
+    return out
+
+
 def curvature_problem(dense, corners, T: float, *, kind: str):
     """Where a wall of thickness T folds: the first of the dense limit samples (n, 2) (corners
     (n,) bool excluded) at which T is at least the radius of curvature on the offset side, of
