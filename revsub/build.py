@@ -124,6 +124,8 @@ class Run:
         self.options = options or Options()
         self.manifold = manifold
         self._results: dict[str, Result] = {}
+        #: revolved shapes built only as operands of shape expressions: (revolved, TriMesh)
+        self._operands: dict[str, tuple] = {}
         self._breps: dict[str, tuple] = {}
 
     # -- planning -------------------------------------------------------------------------
@@ -171,9 +173,12 @@ class Run:
             from .solid import InvalidMesh, TriMesh, check_result, to_manifold
 
             shape = self.model.shapes[name]
-            self.model.check_limit(name)
-            revolved = shape.mesh()
-            mesh = TriMesh.from_revolved(revolved)
+            if name in self._operands:  # built for a shape expression already
+                revolved, mesh = self._operands.pop(name)
+            else:
+                self.model.check_limit(name)
+                revolved = shape.mesh()
+                mesh = TriMesh.from_revolved(revolved)
             try:
                 report = check_result(mesh, solid=shape.kind == "solid", genus=shape.genus,
                                       size=shape.size)
@@ -192,19 +197,46 @@ class Run:
         the triangle budget; genus and bodies as manifold3d and the mesh give them."""
         from .solid import (
             InvalidMesh,
+            TriMesh,
             boolean,
             check_report,
             is_empty,
             measure,
             mesh_of,
+            operand_checks,
             place,
             solid_of,
-            to_manifold,
         )
 
         def placed(leaf: Leaf):
             r = self.result(leaf.shape.name)
             return place(r.mesh, r.normals, leaf.matrix)
+
+        checked: set[str] = set()
+
+        def operand(leaf: Leaf):
+            """A placed solid's Manifold. A shape built only for this expression is checked
+            by manifold3d's construction of it (status, nothing collapsed, its genus,
+            positive volume: `operand_checks`) and its counts against the prediction,
+            instead of measuring its mesh as well (revsub's `measure` repeats those)."""
+            name = leaf.shape.name
+            if name in self._results:
+                r = self._results[name]
+                return solid_of(*place(r.mesh, r.normals, leaf.matrix))
+            if name not in self._operands:
+                self.model.check_limit(name)
+                revolved = leaf.shape.mesh()
+                self._operands[name] = (revolved, TriMesh.from_revolved(revolved))
+            revolved, mesh = self._operands[name]
+            man = solid_of(*place(mesh, revolved.normals, leaf.matrix))
+            if name not in checked:
+                try:
+                    operand_checks(man, mesh, genus=leaf.shape.genus, size=leaf.shape.size)
+                except InvalidMesh as exc:
+                    raise InternalError(f"solid {name}: the mesh failed its checks: "
+                                        f"{exc}") from None
+                checked.add(name)
+            return man
 
         if shape.kind == "surface":  # one surface, placed
             mesh, normals = placed(shape.tree)
@@ -217,7 +249,7 @@ class Run:
                 return out
 
             try:
-                result = post_order(shape.tree, lambda leaf: solid_of(*placed(leaf)), combine)
+                result = post_order(shape.tree, operand, combine)
                 mesh, normals, genus = mesh_of(result)
             except InvalidMesh as exc:
                 raise InternalError(f"solid {shape.name}: {exc}") from None
@@ -231,9 +263,9 @@ class Run:
                 "copies of a shape that is symmetric about z, turned by around): move the "
                 "shapes so that their surfaces cross or stay apart", src, shape.spec.span)])
         try:
+            # revsub's checks of the mesh read back; manifold3d's of it are those of the
+            # boolean's own result (its genus is the one reported), so it is not rebuilt
             report = check_report(measured, solid=shape.kind == "solid", genus=genus, size=None)
-            if self.manifold and shape.kind == "solid":
-                to_manifold(mesh, genus=genus)
         except InvalidMesh as exc:
             raise InternalError(f"{shape.kind} {shape.name}: the mesh failed its checks: "
                                 f"{exc}") from None

@@ -261,6 +261,8 @@ def place(mesh: TriMesh, normals: np.ndarray | None, matrix: np.ndarray):
     once; unit normals (N, 3) by the inverse transpose, renormalised; triangles reversed when
     the map turns space inside out (a mirror, a negative scale), so they stay counter-clockwise
     from outside. Returns (TriMesh, normals or None)."""
+    if np.array_equal(matrix, np.eye(4)):  # not placed: the same arrays
+        return mesh, normals
     a = matrix[:3, :3]
     v = mesh.vertices @ a.T + matrix[:3, 3]
     t = mesh.triangles if np.linalg.det(a) > 0 else mesh.triangles[:, ::-1].copy()
@@ -286,6 +288,29 @@ def solid_of(mesh: TriMesh, normals: np.ndarray | None = None):
     if getattr(status, "name", None) != "NoError":
         raise InvalidMesh(f"manifold3d refused the mesh: {status_text(status)}")
     return man
+
+
+def operand_checks(man, mesh: TriMesh, *, genus: int | None,
+                   size: tuple[int, int] | None) -> None:
+    """`check_result`'s checks of a solid's mesh, read from the Manifold that `solid_of` built
+    of it (manifold3d's construction already refused a mesh that is not a closed, consistently
+    oriented 2-manifold or has a non-finite vertex): vertex and triangle counts equal to
+    ``size``, every triangle kept (a zero-area one would be collapsed), genus ``genus``,
+    positive volume. Raises InvalidMesh."""
+    problems = []
+    counts = (int(mesh.vertices.shape[0]), int(mesh.triangles.shape[0]))
+    if size is not None and counts != tuple(size):
+        problems.append(f"{counts[0]} vertices and {counts[1]} triangles, predicted {size[0]} "
+                        f"and {size[1]}")
+    if man.num_tri() != counts[1]:
+        problems.append(f"manifold3d kept {man.num_tri()} triangles of {counts[1]} (zero-area "
+                        "triangles collapsed)")
+    if genus is not None and man.genus() != genus:
+        problems.append(f"genus {man.genus()}, expected {genus}")
+    if not man.volume() > 0:
+        problems.append(f"volume {man.volume()} (not outward)")
+    if problems:
+        raise InvalidMesh("; ".join(problems))
 
 
 def boolean(parts, op: str):
