@@ -332,3 +332,69 @@ def test_the_composed_mug_example():
     side = (v[:, 2] > 0.5 * p["h"] + 1) & (v[:, 2] < p["h"] - 1)
     assert np.all(np.minimum(np.abs(rad[side] - p["r"]), np.abs(rad[side] - (p["r"] - p["t"])))
                   <= 1e-12 * p["h"])
+
+
+def composed_example(name: str):
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "composed" / f"{name}.rsub"
+    m = load(Source.from_file(str(path)))
+    return m, Run(m, manifold=True)
+
+
+def test_the_fluted_knob_example_with_its_d_shaft_hole():
+    m, run = composed_example("knob")
+    p = m.description.params
+    r = run.result("knob")
+    assert r.report.watertight and r.report.genus == 0 and S.bodies(r.mesh) == 1
+    # what the booleans take away, bounded by the meshes' deviation (each within 0.01)
+    body = run.result("body").report
+    assert r.report.volume < body.volume
+    # the D: the shaft's circle less the segment beyond the flat, over the pin's length
+    rs, f = p["shaft_r"], p["flat"]
+    d_area = math.pi * rs * rs - (rs * rs * math.acos(f / rs) - f * math.sqrt(rs * rs - f * f))
+    hole = run.result("hole").report
+    assert abs(hole.volume - d_area * (p["depth"] + 1)) <= hole.area * 0.01 * 1.01
+    assert hole.bbox[1][0] == pytest.approx(f, abs=1e-12 * p["r"])  # the flat, exactly
+    assert hole.bbox[0][0] == pytest.approx(-rs, abs=0.01)  # within the tolerance
+    v = r.mesh.vertices
+    # nine flutes: the side's vertices at the full radius come in nine equal runs of angle
+    rad = np.hypot(v[:, 0], v[:, 1])
+    side = np.abs(rad - p["r"]) <= 1e-12 * p["r"]  # the ring vertices left of the cylinder
+    ang = np.sort(np.mod(np.degrees(np.arctan2(v[side, 1], v[side, 0])), 360.0))
+    gaps = np.diff(np.concatenate([ang, ang[:1] + 360.0]))
+    assert (gaps > 10).sum() == 9  # a flute between each two runs
+    # the flute's depth: nothing of the side is left within reach − flute_r of the axis
+    # except the flutes' own (exact) cylinders
+    fl = np.zeros(len(v), dtype=bool)
+    for k in range(9):
+        c = p["reach"] * np.array([math.cos(2 * math.pi * k / 9), math.sin(2 * math.pi * k / 9)])
+        fl |= np.abs(np.hypot(v[:, 0] - c[0], v[:, 1] - c[1]) - p["flute_r"]) <= 1e-9
+    assert fl.sum() > 100
+
+
+def test_the_608_bearing_example_is_nine_bodies():
+    m, run = composed_example("bearing608")
+    p = m.description.params
+    r = run.result("bearing")
+    # two rings (genus 1) and seven balls apart: manifold3d's genus of the whole is 1 − χ/2
+    # with χ = 2·0 + 7·2
+    assert r.report.watertight and r.report.genus == -6 and S.bodies(r.mesh) == 9
+    parts = [run.result(n).report for n in ("inner_race", "outer_race", "ball1")]
+    # the union of bodies apart is their meshes together: volumes add exactly (to rounding)
+    assert r.report.volume == pytest.approx(parts[0].volume + parts[1].volume
+                                            + 7 * parts[2].volume, rel=1e-12)
+    exact = (m.shapes["inner_race"].limit_measures[0] + m.shapes["outer_race"].limit_measures[0]
+             + 7 * 4 / 3 * math.pi * (p["ball"] / 2) ** 3)
+    assert abs(r.report.volume - exact) <= r.report.area * 0.005 * 1.01
+    # every ball vertex on its exact sphere, each centred on the pitch circle
+    v = r.mesh.vertices
+    found = 0
+    for k in range(7):
+        a = 2 * math.pi * k / 7
+        c = np.array([p["pitch"] * math.cos(a), p["pitch"] * math.sin(a), p["width"] / 2])
+        d = np.linalg.norm(v - c, axis=1)
+        mine = d < p["ball"] / 2 + 0.04  # the grooves are 0.08 clear of the balls
+        found += mine.sum()
+        assert np.abs(d[mine] - p["ball"] / 2).max() <= 1e-12 * p["od"]
+    assert found == 7 * run.result("ball1").report.vertices

@@ -61,3 +61,75 @@ def test_the_build123d_plugin_takes_a_shape_expression(tmp_path):
     p.write_text(NAPKIN)
     part = RevsubPart(str(p), solid="napkin")
     assert part.volume == pytest.approx(math.pi * 16**3 / 6, rel=1e-7)
+
+
+FLUTED = """
+profile body { (0, 0) sharp (10, 0) sharp (10, 8) sharp (0, 8) sharp }
+profile rod { (0, -1) sharp (2, -1) sharp (2, 9) sharp (0, 9) sharp }
+solid cap = revolve body tolerance 0.0005
+solid flute = revolve rod tolerance 0.0005
+solid knob = cap - flute move (10, 0, 0) around 9
+"""
+
+
+def test_fluted_knob_b_rep_volume_is_its_cross_section_times_height():
+    # contract 7.3 in STEP: nine placed copies taken away by OpenCASCADE; the cross-section
+    # π R² − 9 lens areas (radius 10 and 2 at distance 10), times the height 8
+    run = Run(load(Source("m.rsub", FLUTED)))
+    occ, info = run.brep("knob")
+    R, a, d = 10.0, 2.0, 10.0
+    lens = (a * a * math.acos((d * d + a * a - R * R) / (2 * d * a))
+            + R * R * math.acos((d * d + R * R - a * a) / (2 * d * R))
+            - 0.5 * math.sqrt((-d + a + R) * (d + a - R) * (d - a + R) * (d + a + R)))
+    exact = (math.pi * R * R - 9 * lens) * 8
+    assert _volume(occ) == pytest.approx(exact, rel=1e-7)
+    assert info["bodies"] == 1 and step_stats(occ)["valid"]
+
+
+def composed(name: str, tmp_path):
+    """A composed example built by the command line into tmp_path (its exports)."""
+    from pathlib import Path
+
+    from test_cli import run as run_cli
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "composed" / f"{name}.rsub"
+    status, _, err = run_cli("build", str(path), "--out-dir", str(tmp_path))
+    assert status == 0, err
+    m = load(Source.from_file(str(path)))
+    return m, Run(m)
+
+
+def test_the_608_bearing_example_in_step(tmp_path):
+    m, run = composed("bearing608", tmp_path)
+    p = m.description.params
+    stats = step_stats(read_step(str(tmp_path / "bearing608.step")))
+    # the races' exact volumes (their limit measures, Pappus for lines, fillets and grooves)
+    # and seven balls
+    exact = (m.shapes["inner_race"].limit_measures[0] + m.shapes["outer_race"].limit_measures[0]
+             + 7 * 4 / 3 * math.pi * (p["ball"] / 2) ** 3)
+    assert stats["valid"] and stats["solids"] == 9
+    assert stats["volume"] == pytest.approx(exact, rel=1e-7)
+    mesh = run.result("bearing").report
+    assert abs(mesh.volume - stats["volume"]) <= mesh.area * 0.005
+
+
+def test_the_knob_example_in_step(tmp_path):
+    _, run = composed("knob", tmp_path)
+    stats = step_stats(read_step(str(tmp_path / "knob.step")))
+    assert stats["valid"] and stats["solids"] == 1
+    mesh = run.result("knob").report  # every operand within 0.01 of its exact surface
+    assert abs(mesh.volume - stats["volume"]) <= mesh.area * 0.01
+    assert mesh.volume < run.result("body").report.volume
+
+
+def test_the_mug_example_in_step(tmp_path):
+    # the cup's round rim is a torus face: the mug's B-rep whole, and its cup against the
+    # exact wall's volume
+    m, run = composed("mug", tmp_path)
+    occ, info = run.brep("mug")
+    stats = step_stats(occ)
+    assert stats["valid"] and stats["solids"] == 1 and info["bodies"] == 1
+    cup, _ = run.brep("cup")
+    assert _volume(cup) == pytest.approx(m.shapes["cup"].limit_measures[0], rel=1e-7)
+    mesh = run.result("mug").report
+    assert abs(mesh.volume - stats["volume"]) <= mesh.area * 0.02
