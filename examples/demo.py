@@ -289,6 +289,28 @@ def model_files(out: Path, summary) -> None:
             t0 = time.perf_counter()
 
 
+def composed_files(out: Path, summary) -> None:
+    """Every examples/composed/*.rsub (shape expressions, walls, partial revolves: contract
+    7.3): built through the pipeline as `revsub build FILE --out-dir OUT` would, every export
+    of the file written into ``out``, each result checked by revsub and manifold3d."""
+    from revsub.build import Options, Run, load
+    from revsub.lang.source import Source
+    from revsub.solid import bodies
+
+    for path in sorted((Path(__file__).parent / "composed").glob("*.rsub")):
+        t0 = time.perf_counter()
+        options = Options(out_dir=str(out))
+        model = load(Source.from_file(str(path)), options)
+        run = Run(model, options, manifold=True)
+        run.write(model.exports)
+        for name in dict.fromkeys(n for t in model.exports for n in t.shapes):
+            r = run.result(name)
+            summary.append((f"composed/{path.name}", f"{name} ({bodies(r.mesh)})",
+                            r.report.triangles, r.report.volume, r.report.watertight,
+                            time.perf_counter() - t0))
+            t0 = time.perf_counter()
+
+
 def fig1_tensions():
     p = diamond()
     alphas = (-1.0, 0.0, 1.0, 10.0, 100.0)
@@ -592,6 +614,7 @@ def main(argv: list[str]) -> int:
 
     summary = []
     model_files(out, summary)
+    composed_files(out, summary)
     print(f"{'model':<18} {'result':<12} {'triangles':>9} {'volume':>14} {'watertight':>10} "
           f"{'time':>7}")
     for model, name, tris, vol, tight, seconds in summary:
