@@ -141,3 +141,32 @@ def test_render_draws_the_caps(tmp_path):
 
     status, _, err = run_cli("render", str(p), "--solid", "slice", "-o", str(tmp_path / "s.png"))
     assert status == 0, err
+
+
+def test_angle_with_poles_pi_is_part_of_the_whole_pi_revolve():
+    """Issue 14 listed `angle` with `poles pi` among the errors; revsub allows it (the
+    default for axis profiles), because the partial revolve is the whole π-revolve's surface
+    cut at 0 and A: its side vertices are the whole revolve's at the same angles, to rounding,
+    so a wedge of a free axis profile keeps the exact poles and smoothness the π rule gives
+    (with `poles interpolate` the surface is another one, with a cone at each pole where the
+    profile does not meet the axis square)."""
+    text = """
+profile vase { (0, 0) (8, 3) (12, 6) (5, 14) (7, 17) (0, 20) }
+solid whole = revolve vase segments 12 levels 3 poles pi
+solid part = revolve vase angle 90 segments 3 levels 3 poles pi
+solid other = revolve vase angle 90 segments 3 levels 3 poles interpolate
+"""
+    m = load(Source("m.rsub", text))
+    run = Run(m, manifold=True)
+    whole = run.result("whole").mesh.vertices
+    part = run.result("part")
+    v = part.mesh.vertices
+    # every vertex of the part is a vertex of the whole (the caps add none)
+    d = np.linalg.norm(v[:, None, :] - whole[None, :, :], axis=2).min(axis=1)
+    assert d.max() <= 1e-12 * 20
+    assert part.report.watertight and part.report.genus == 0
+    assert m.shapes["part"].limit_measures[0] == pytest.approx(
+        m.shapes["whole"].limit_measures[0] / 4, rel=1e-9)
+    other = run.result("other").mesh.vertices
+    d = np.linalg.norm(other[:, None, :] - whole[None, :, :], axis=2).min(axis=1)
+    assert d.max() > 1e-3  # the interpolating rule's surface is not the π-revolve's
