@@ -133,3 +133,27 @@ def test_the_mug_example_in_step(tmp_path):
     assert _volume(cup) == pytest.approx(m.shapes["cup"].limit_measures[0], rel=1e-7)
     mesh = run.result("mug").report
     assert abs(mesh.volume - stats["volume"]) <= mesh.area * 0.02
+
+
+def test_the_plugins_take_the_mug_expression():
+    # issue 14: RevsubPart(..., solid="mug") and cadquery's solid(..., solid="mug") give the
+    # shape expression's B-rep (the cup's round rim a torus face), one solid of the mug's volume
+    from pathlib import Path
+
+    path = str(Path(__file__).resolve().parents[1] / "examples" / "composed" / "mug.rsub")
+    m = load(Source.from_file(path))
+    occ, _ = Run(m).brep("mug", fewest_faces=True)
+    volume = _volume(occ)
+    need("build123d")
+    from revsub.build123d import RevsubPart
+
+    part = RevsubPart(path, solid="mug")
+    # (Gauss–Kronrod: OCC's default rule, part.volume, is off by 3e-4 on the offset faces)
+    assert _volume(part.wrapped) == pytest.approx(volume, rel=1e-7)
+    assert len(part.solids()) == 1
+    need("cadquery")
+    import revsub.cadquery as rc
+
+    s = rc.solid(path, solid="mug")
+    assert _volume(s.wrapped) == pytest.approx(volume, rel=1e-7)
+    assert s.label == "mug"
