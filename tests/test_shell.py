@@ -205,6 +205,7 @@ def test_step_of_walls_with_round_rims(tmp_path):
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
+    from OCP.gp import gp_Dir
 
     from revsub.export.brep import _volume
     from revsub.export.step import read_step, step_stats
@@ -228,8 +229,7 @@ def test_step_of_walls_with_round_rims(tmp_path):
         T = abs(run.model.shapes[name].shell)
         for torus in tori:  # the rim: a tube of diameter T about the z axis
             assert torus.MinorRadius() == pytest.approx(T / 2, rel=1e-9)
-            assert torus.Axis().Direction().IsParallel(
-                __import__("OCP.gp", fromlist=["gp_Dir"]).gp_Dir(0, 0, 1), 1e-12)
+            assert torus.Axis().Direction().IsParallel(gp_Dir(0, 0, 1), 1e-12)
         assert info["method"].endswith("+offset")
     status, _, err = run_cli("build", str(p))
     assert status == 0, err
