@@ -202,10 +202,10 @@ def test_step_of_walls_with_round_rims(tmp_path):
     need("OCP")
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.GeomAbs import GeomAbs_SurfaceType
+    from OCP.gp import gp_Dir
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
-    from OCP.gp import gp_Dir
 
     from revsub.export.brep import _volume
     from revsub.export.step import read_step, step_stats
