@@ -568,8 +568,7 @@ def occ_composite(shape, leaf_brep, on_empty, fold):
     def combine(node, parts):
         acc = parts[0]
         for part in parts[1:]:
-            mk = ops[node.op](acc, part)
-            mk.Build()
+            mk = ops[node.op](acc, part)  # the two-shape constructor computes it (no Build)
             if not mk.IsDone():
                 raise BrepError(f"OpenCASCADE could not compute the {node.op} at line "
                                 f"{node.span.line}, column {node.span.column} of '{shape.name}'; "
@@ -627,8 +626,7 @@ def occ_hollow(outer, thickness: float, name: str):
         if not mk.IsDone():
             raise BrepError(f"OpenCASCADE could not offset the B-rep of '{name}' for its wall; "
                             "export a mesh format")
-        cut = BRepAlgoAPI_Cut(outer, mk.Shape())
-        cut.Build()
+        cut = BRepAlgoAPI_Cut(outer, mk.Shape())  # computed by the constructor
         if not cut.IsDone():
             raise BrepError(f"OpenCASCADE could not hollow the B-rep of '{name}'; export a mesh "
                             "format")
