@@ -398,3 +398,13 @@ def test_the_608_bearing_example_is_nine_bodies():
         found += mine.sum()
         assert np.abs(d[mine] - p["ball"] / 2).max() <= 1e-12 * p["od"]
     assert found == 7 * run.result("ball1").report.vertices
+
+
+@pytest.mark.parametrize("name", ["mug", "knob", "bearing608"])
+def test_the_composed_examples_are_in_fmt_s_layout(name):
+    from pathlib import Path
+
+    from revsub.fmt import format_source
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "composed" / f"{name}.rsub"
+    assert format_source(Source.from_file(str(path))) == path.read_text()
