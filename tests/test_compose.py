@@ -408,3 +408,24 @@ def test_the_composed_examples_are_in_fmt_s_layout(name):
 
     path = Path(__file__).resolve().parents[1] / "examples" / "composed" / f"{name}.rsub"
     assert format_source(Source.from_file(str(path))) == path.read_text()
+
+
+def test_an_operand_s_checks_catch_what_manifold3d_lets_through():
+    # manifold3d keeps a zero-area triangle (a sliver along an edge of a tetrahedron), so the
+    # checks of an operand built only for a boolean measure it themselves
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0.5, 0, 0]], dtype=np.float64)
+    t = np.array([[0, 2, 4], [2, 1, 4], [0, 1, 3], [0, 3, 2], [1, 2, 3], [0, 4, 1]])
+    mesh = S.TriMesh(v, t)
+    man = S.solid_of(mesh)
+    assert man.num_tri() == 6  # kept
+    with pytest.raises(S.InvalidMesh, match="1 zero-area triangles"):
+        S.operand_checks(man, mesh, genus=0, size=(5, 6))
+    with pytest.raises(S.InvalidMesh, match="predicted 5 and 7"):
+        S.operand_checks(man, mesh, genus=0, size=(5, 7))
+    with pytest.raises(S.InvalidMesh, match="genus 0, expected 1"):
+        S.operand_checks(man, mesh, genus=1, size=None)
+    tet = S.TriMesh(v[:4], np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]))
+    S.operand_checks(S.solid_of(tet), tet, genus=0, size=(4, 4))  # a good one passes
+    inside_out = S.TriMesh(tet.vertices, tet.triangles[:, ::-1].copy())
+    with pytest.raises(S.InvalidMesh, match="not outward"):
+        S.operand_checks(S.solid_of(inside_out), inside_out, genus=0, size=None)

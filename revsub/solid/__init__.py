@@ -292,19 +292,22 @@ def solid_of(mesh: TriMesh, normals: np.ndarray | None = None):
 
 def operand_checks(man, mesh: TriMesh, *, genus: int | None,
                    size: tuple[int, int] | None) -> None:
-    """`check_result`'s checks of a solid's mesh, read from the Manifold that `solid_of` built
-    of it (manifold3d's construction already refused a mesh that is not a closed, consistently
-    oriented 2-manifold or has a non-finite vertex): vertex and triangle counts equal to
-    ``size``, every triangle kept (a zero-area one would be collapsed), genus ``genus``,
-    positive volume. Raises InvalidMesh."""
+    """`check_result`'s checks of a solid's mesh, those manifold3d's construction of it does
+    not make read from the Manifold that `solid_of` built (the construction already refused a
+    mesh that is not a closed, consistently oriented 2-manifold or has a non-finite vertex, so
+    the edge pass of `measure` is not repeated): vertex and triangle counts equal to ``size``
+    and every triangle kept, no zero-area triangle (manifold3d keeps them: measured here, as
+    `measure` does), genus ``genus``, positive volume. Raises InvalidMesh."""
     problems = []
     counts = (int(mesh.vertices.shape[0]), int(mesh.triangles.shape[0]))
     if size is not None and counts != tuple(size):
         problems.append(f"{counts[0]} vertices and {counts[1]} triangles, predicted {size[0]} "
                         f"and {size[1]}")
     if man.num_tri() != counts[1]:
-        problems.append(f"manifold3d kept {man.num_tri()} triangles of {counts[1]} (zero-area "
-                        "triangles collapsed)")
+        problems.append(f"manifold3d kept {man.num_tri()} triangles of {counts[1]}")
+    zero = _area_volume(mesh.vertices, mesh.triangles)[2]
+    if zero:
+        problems.append(f"{zero} zero-area triangles")
     if genus is not None and man.genus() != genus:
         problems.append(f"genus {man.genus()}, expected {genus}")
     if not man.volume() > 0:
