@@ -418,6 +418,8 @@ def place(mesh: TriMesh, normals: np.ndarray | None, matrix: np.ndarray):
     once; unit normals (N, 3) by the inverse transpose, renormalised; triangles reversed when
     the map turns space inside out (a mirror, a negative scale), so they stay counter-clockwise
     from outside. Returns (TriMesh, normals or None)."""
+    if np.array_equal(matrix, np.eye(4)):  # not placed: the same arrays
+        return mesh, normals
     a = matrix[:3, :3]
     v = mesh.vertices @ a.T + matrix[:3, 3]
     t = mesh.triangles if np.linalg.det(a) > 0 else mesh.triangles[:, ::-1].copy()
@@ -443,6 +445,32 @@ def solid_of(mesh: TriMesh, normals: np.ndarray | None = None):
     if getattr(status, "name", None) != "NoError":
         raise InvalidMesh(f"manifold3d refused the mesh: {status_text(status)}")
     return man
+
+
+def operand_checks(man, mesh: TriMesh, *, genus: int | None,
+                   size: tuple[int, int] | None) -> None:
+    """`check_result`'s checks of a solid's mesh, those manifold3d's construction of it does
+    not make read from the Manifold that `solid_of` built (the construction already refused a
+    mesh that is not a closed, consistently oriented 2-manifold or has a non-finite vertex, so
+    the edge pass of `measure` is not repeated): vertex and triangle counts equal to ``size``
+    and every triangle kept, no zero-area triangle (manifold3d keeps them: measured here, as
+    `measure` does), genus ``genus``, positive volume. Raises InvalidMesh."""
+    problems = []
+    counts = (int(mesh.vertices.shape[0]), int(mesh.triangles.shape[0]))
+    if size is not None and counts != tuple(size):
+        problems.append(f"{counts[0]} vertices and {counts[1]} triangles, predicted {size[0]} "
+                        f"and {size[1]}")
+    if man.num_tri() != counts[1]:
+        problems.append(f"manifold3d kept {man.num_tri()} triangles of {counts[1]}")
+    zero = _area_volume(mesh.vertices, mesh.triangles)[2]
+    if zero:
+        problems.append(f"{zero} zero-area triangles")
+    if genus is not None and man.genus() != genus:
+        problems.append(f"genus {man.genus()}, expected {genus}")
+    if not man.volume() > 0:
+        problems.append(f"volume {man.volume()} (not outward)")
+    if problems:
+        raise InvalidMesh("; ".join(problems))
 
 
 def boolean(parts, op: str):
