@@ -6,32 +6,31 @@ unary minus), so the tree is only as deep as the parentheses, which the parser b
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+from .records import record
 from .source import Span
 
 # -- expressions -------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Number:
     value: float
     text: str
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Name:
     id: str
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Pi:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Negate:
     """``count`` unary minus signs before ``operand``."""
 
@@ -40,7 +39,7 @@ class Negate:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Chain:
     """A left-associative run ``first op1 e1 op2 e2 …`` of one precedence (+ - or * /)."""
 
@@ -49,7 +48,7 @@ class Chain:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Power:
     """``b0 ^ b1 ^ … ^ bn``, right-associative. Each item is (minus signs, base): the signs of
     item i apply to ``b_i ^ (rest)``, so ``-2^2`` = −4 and ``2^-1^2`` = 2^(−(1^2))."""
@@ -58,7 +57,7 @@ class Power:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Call:
     func: str
     args: tuple[Expr, ...]
@@ -71,14 +70,14 @@ Expr = Number | Name | Pi | Negate | Chain | Power | Call
 # -- statements --------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Units:
     unit: str
     unit_span: Span
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Param:
     """``param`` (overridable, ``overridable=True``) or ``let``; a param may carry its
     ``range LO to HI``, ``step S`` and ``"DESCRIPTION"`` (contract 7.4)."""
@@ -94,7 +93,7 @@ class Param:
     description: str | None = None
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ParamRange:
     """``range LO to HI`` of a param."""
 
@@ -103,7 +102,7 @@ class ParamRange:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Group:
     """``group "NAME"``: the params after it belong to that group (for the schema)."""
 
@@ -112,7 +111,7 @@ class Group:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Modifier:
     """A point's ``sharp`` (expr None), ``tension EXPR`` or ``round EXPR`` (version 2)."""
 
@@ -121,7 +120,7 @@ class Modifier:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Point:
     x: Expr
     z: Expr
@@ -130,13 +129,13 @@ class Point:
     coords_span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class DefaultTension:
     expr: Expr
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Circle:
     cx: Expr
     cz: Expr
@@ -145,7 +144,7 @@ class Circle:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Arc:
     """``arc center (CX, CZ) radius R from A to B [points N]`` (version 2); points None when
     not given."""
@@ -159,7 +158,7 @@ class Arc:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ThroughPoint:
     """A point of a ``through`` block: the limit passes through it; ``tension`` of the
     segment from it to the next (None: the default in effect)."""
@@ -171,13 +170,13 @@ class ThroughPoint:
     coords_span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Through:
     points: tuple[ThroughPoint, ...]
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class SvgOption:
     """An option of an ``svg`` item: ``path "ID"`` (text), ``scale E``, ``move (X, Z)`` or
     ``tolerance E`` (exprs)."""
@@ -189,7 +188,7 @@ class SvgOption:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Svg:
     """``svg "FILE.svg" [path "ID"] [scale E] [move (X, Z)] [tolerance E]`` (version 2)."""
 
@@ -202,7 +201,7 @@ class Svg:
 Item = Point | DefaultTension | Circle | Arc | Through | Svg
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ProfileDef:
     name: str
     name_span: Span
@@ -211,7 +210,7 @@ class ProfileDef:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Option:
     """A revolve option: ``segments``/``levels`` with an expression, ``poles``/``ends``/``limit``
     with a word."""
@@ -223,7 +222,7 @@ class Option:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ShapeDef:
     """``solid NAME = revolve PROFILE OPTIONS`` (kind "solid") or the ``surface`` form."""
 
@@ -236,7 +235,7 @@ class ShapeDef:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Export:
     name: str
     name_span: Span
@@ -249,7 +248,7 @@ class Export:
 Statement = Units | Param | Group | ProfileDef | ShapeDef | Export
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Program:
     statements: tuple[Statement, ...]
 
@@ -257,7 +256,7 @@ class Program:
 # -- shapes from shapes (contract 7.3) ---------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ShapeRef:
     """A shape named in a shape expression."""
 
@@ -265,7 +264,7 @@ class ShapeRef:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Placement:
     """``move``/``rotate``/``mirror`` (three expressions), ``scale`` (one or three), ``around``
     (one); ``span`` from the keyword to the last value."""
@@ -276,7 +275,7 @@ class Placement:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Placed:
     """A shape or a parenthesised shape expression followed by placements, applied left to
     right."""
@@ -286,7 +285,7 @@ class Placed:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Combine:
     """``first op1 e1 op2 e2 …`` with ops ``+ - &``, one precedence, left to right; each rest
     item is (op, the operator's span, operand)."""
@@ -299,7 +298,7 @@ class Combine:
 ShapeExpr = ShapeRef | Placed | Combine
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ComposeDef:
     """``solid NAME = SHAPE-EXPRESSION`` (or ``surface``: one surface, placed)."""
 
@@ -310,7 +309,7 @@ class ComposeDef:
     span: Span
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class ExportMany:
     """``export (A, B, ...) "PATH"``: several shapes in one file."""
 

@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Literal
 
 from . import ast
 from .evaluate import EvalError, evaluate
 from .parser import parse
+from .records import record
 from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
 from .vocabulary import (
     FUNCTIONS,
@@ -45,7 +46,7 @@ Poles = Literal["pi", "interpolate"]
 Ends = Literal["interpolate", "extend"]
 
 
-@dataclass(frozen=True)
+@record
 class PointSpec:
     x: float
     z: float
@@ -62,7 +63,7 @@ class PointSpec:
     round_causes: frozenset = frozenset()  # the overridden params the radius depends on
 
 
-@dataclass(frozen=True)
+@record
 class ArcSpec:
     """An ``arc`` item: centre, radius, start and end angles (degrees), its polygon segments,
     and the tension of the segment that leaves its end (the default in effect)."""
@@ -78,7 +79,7 @@ class ArcSpec:
     causes: frozenset = frozenset()
 
 
-@dataclass(frozen=True)
+@record
 class SvgSpec:
     """An ``svg`` item: the file as written, the path id, scale, move, tolerance (None: the
     default, 1e-3 of the path's size), and the tension of the segments it makes."""
@@ -95,7 +96,7 @@ class SvgSpec:
     causes: frozenset = frozenset()
 
 
-@dataclass(frozen=True)
+@record
 class CircleSpec:
     cx: float
     cz: float
@@ -105,7 +106,7 @@ class CircleSpec:
     causes: frozenset = frozenset()
 
 
-@dataclass(frozen=True)
+@record
 class ProfileSpec:
     name: str
     closed: bool
@@ -129,7 +130,7 @@ class ProfileSpec:
         return any(isinstance(p, PointSpec) and p.through for p in self.parts)
 
 
-@dataclass(frozen=True)
+@record
 class ShapeSpec:
     kind: ShapeKind
     name: str
@@ -148,7 +149,7 @@ class ShapeSpec:
     rim: str = "flat"  # the wall's free ends: "flat" or "round"
 
 
-@dataclass(frozen=True)
+@record
 class ExportSpec:
     """An ``export`` statement: the shape's name and the path as written."""
 
@@ -165,7 +166,7 @@ class ExportSpec:
         return self.group or (self.shape,)
 
 
-@dataclass(frozen=True)
+@record
 class Declared:
     """A ``solid`` or ``surface`` statement, whatever became of its values."""
 
@@ -174,7 +175,7 @@ class Declared:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class ParamInfo:
     """A ``param``'s declaration for the schema and the viewer (contract 7.4): its default
     value (its expression's value, before its own override; None if that failed), its range
@@ -191,7 +192,7 @@ class ParamInfo:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class Description:
     """What a `.rsub` file says, evaluated: plain data for revsub.model."""
 
@@ -950,7 +951,7 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
 # -- shapes from shapes (contract 7.3) ---------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@record
 class RefSpec:
     """A shape named in a shape expression."""
 
@@ -958,7 +959,7 @@ class RefSpec:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class PlacementSpec:
     """An evaluated placement: ``move``/``rotate``/``mirror`` (3 values), ``scale`` (1 or 3),
     ``around`` (1, a whole number)."""
@@ -968,14 +969,14 @@ class PlacementSpec:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class PlacedSpec:
     operand: ShapeExprSpec
     placements: tuple[PlacementSpec, ...]
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class CombineSpec:
     """``first op e …`` left to right; rest items (op "+" | "-" | "&", operator span, operand)."""
 
@@ -987,7 +988,7 @@ class CombineSpec:
 ShapeExprSpec = RefSpec | PlacedSpec | CombineSpec
 
 
-@dataclass(frozen=True)
+@record
 class CompositeSpec:
     """``solid NAME = EXPRESSION`` (or a placed ``surface``), evaluated."""
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import os
 import unicodedata
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from ..errors import RevsubError
+from .records import record
 from .vocabulary import MAX_FILE_BYTES
 
 #: most diagnostics reported for one file: past it, one line says how many more there are
@@ -20,7 +21,7 @@ MAX_DIAGNOSTICS = 100
 ECHO_WIDTH = 100
 
 
-@dataclass(frozen=True, slots=True)
+@record(slots=True)
 class Span:
     line: int
     column: int
@@ -32,7 +33,7 @@ class Span:
         return Span(self.line, self.column, other.end_line, other.end_column)
 
 
-@dataclass(frozen=True)
+@record
 class Source:
     """A decoded model: ``name`` as shown in messages, ``text`` with LF line ends, no BOM."""
 
@@ -110,7 +111,7 @@ def _span_at(src: Source, offset: int) -> Span:
     return Span(line, col, line, col + 1)
 
 
-@dataclass(frozen=True)
+@record
 class Diagnostic:
     """One problem: a message, and where it is (``span`` None: the whole file or no file)."""
 
