@@ -10,18 +10,23 @@ point of the exact curve:
   R-gon of eq. (16) with tension cos(2π/R), for any R ≥ 3, so R is free (or M·2^k when the
   number of copies M is given). A chord of a circle of radius r misses it by r(1 − cos(π/R)).
 - **profile**: the exact limit points at a fine level L (`subdivide_curve` and `limit_curve`,
-  eqs. 7, 8 and 13 with the exact limit masks of eq. 17 generalised), of which only as many are
-  kept as the curve's own chord error needs: from each kept point the chord goes to the
-  farthest exact point it can reach without missing one of the exact points in between by
-  more than its share of E. A straight stretch keeps its two ends alone; where the curve bends
-  the chords are short. Corners, poles and the ends of open profiles are always kept.
+  eqs. 7, 8 and 13 with the exact limit masks of eq. 17 generalised), L high enough that the
+  shortest chord spans SPAN of them, of which only as many are kept as the tolerance needs.
+  Corners, poles and the ends of open profiles are always kept; a straight stretch keeps its
+  two ends alone; where the curve bends the chords are short.
 
-Between a face's corners the mesh is within the sum of the two chord errors of the surface (to
-second order); E is split between them in the way that gives the fewest triangles
-(`FRACTIONS` are tried). The chord errors are measured on the exact points one level finer than
-the finest chord used, so a chord is never accepted on an estimate; the level grows until the
-finest chords meet the bound. ``tests/test_adaptive.py`` measures the deviation of the result at
-vertices, edge midpoints and face centroids against the exact surface.
+For a ring count R, the samples are first placed by the density that gives every chord the
+same error: a chord of length L where the curve's curvature is κ misses it by κL²/8, and the
+ring chords add their radial sag r(1 − cos(π/R)) times the radial part of the curve's normal
+(little near a pole, where the surface is nearly flat across the ring). Then the deviation of
+every chord's band of faces is measured where a mesh is measured — at the profile edge's and
+the diagonal's midpoints and at both triangles' centroids, in the (r, z) half-plane, against
+the exact samples' segments between the chord's ends plus those segments' own chord error — and
+each chord's share of the samples is scaled by the square root of its measured error over E,
+for ROUNDS rounds; the fewest samples found with every band within E are kept. The ring counts
+tried run up from the fewest whose ring chords alone stay within E, and the one with the fewest
+triangles wins. ``tests/test_adaptive.py`` measures the deviation of the result at vertices,
+edge midpoints and face centroids against the exact surface, independently of this.
 """
 
 from __future__ import annotations
@@ -42,20 +47,26 @@ from .revolve import (
 )
 from .tension import MAX_OUTPUT_POINTS
 
-#: shares of the tolerance given to the rings that are tried (the rest goes to the profile)
-FRACTIONS = (0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7)
-#: the chord errors are accepted up to this share of their budget: a face's triangles depart a
-#: little from the band between its two profile chords and two ring chords (the sum of those
-#: chords' errors bounds the band), and the exact curve between the points a chord is measured
-#: on bulges a little further. 0.97 let the vase's face centroids out by 5 % (measured by
-#: tests/test_adaptive.py); 0.9 keeps every case tested inside
-SAFETY = 0.9
+#: the shortest chord spans at least this many exact samples of the fine level: their spacing
+#: is what the chords' ends can be placed on (a chord may come out one spacing shorter or
+#: longer than asked, up to 2/SPAN of its error) and what the deviation is measured on
+SPAN = 48
+#: the exact segments on each side of a measured point's own that its distance is taken to
+WINDOW = 3
+#: at least this many, where the finest level allowed gives no more
+MIN_SPAN = 4
 #: the finest profile level tried, and the most exact profile points computed
 MAX_PROFILE_LEVEL = 20
-MAX_PROFILE_POINTS = 1 << 21
-#: the most profile samples a tolerance may keep: the choice is a loop over them, and any
-#: profile needing more is far over a triangle budget once revolved
+MAX_PROFILE_POINTS = 1 << 18
+#: the most profile samples a tolerance may keep: any profile needing more is far over a
+#: triangle budget once revolved
 MAX_KEPT = 20_000
+#: rounds of moving the samples (each chord's share of the samples scaled by the square root of
+#: its measured error over the tolerance: a chord's error goes as its length squared)
+ROUNDS = 10
+#: ring counts tried around the best estimate, and their relative step
+RING_STEPS = 24
+RING_RATIO = 1.03
 
 
 @dataclass(frozen=True)
@@ -89,71 +100,6 @@ def _fine(poly, ptens, closed, rule, kind, poles, level):
     T = layout.samples
     s, t = weld_profile(lp[:T], tangent[:T], layout)
     return s, t, layout
-
-
-def _chord_errors(s: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """For each chord s[lo] → s[hi] (lo < hi, indices into s), the largest distance from it of
-    the points strictly between: (C,) float64. Vectorised over all chords at once."""
-    counts = hi - lo - 1
-    out = np.zeros(lo.shape[0])
-    inner = counts > 0
-    if not inner.any():
-        return out
-    lo_i, counts_i = lo[inner], counts[inner]
-    idx = np.repeat(lo_i, counts_i) + (np.arange(counts_i.sum())
-                                       - np.repeat(np.cumsum(counts_i) - counts_i, counts_i)) + 1
-    owner = np.repeat(np.arange(lo_i.shape[0]), counts_i)
-    a, b = s[lo_i][owner], s[hi[inner]][owner]
-    d = b - a
-    length = np.hypot(d[:, 0], d[:, 1])
-    p = s[idx] - a
-    along = np.clip((p * d).sum(axis=1) / np.maximum(length * length, 1e-300), 0.0, 1.0)
-    dist = np.hypot(*(p - along[:, None] * d).T)
-    err = np.zeros(lo_i.shape[0])
-    np.maximum.at(err, owner, dist)
-    out[inner] = err
-    return out
-
-
-def _greedy(s: np.ndarray, budget, keep: set, closed: bool) -> np.ndarray | None:
-    """The fewest chords through the exact points s (T, 2) (closed: with the chord back to the
-    first), each within ``budget(s, lo, hi)`` of every exact point it passes: from each kept
-    sample the farthest sample still within budget (doubling, then bisection), never passing a
-    sample of ``keep`` (corners). None when two neighbouring exact points are already too far
-    apart (a finer level is needed)."""
-    T = s.shape[0]
-    ext = np.vstack([s, s[:1]]) if closed else s
-    end = T if closed else T - 1  # index of the last sample (the closing copy when closed)
-    stops = [*sorted(i for i in keep if 0 < i < end), end]
-
-    def ok(a: int, b: int) -> bool:
-        lo, hi = np.array([a]), np.array([b])
-        return bool(_chord_errors(ext, lo, hi)[0] <= budget(ext, lo, hi)[0])
-
-    out, a, si = [0], 0, 0
-    while a < end:
-        while stops[si] <= a:
-            si += 1
-        limit = stops[si]
-        if limit - a >= 2 and not ok(a, a + 2):
-            return None  # the exact points themselves are too coarse here
-        step, good = 1, a + 1
-        while good + step <= limit and ok(a, good + step):
-            good += step
-            step *= 2
-        lo, hi = good, min(good + step, limit + 1)  # ok(a, lo); not ok from hi on
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if ok(a, mid):
-                lo = mid
-            else:
-                hi = mid
-        out.append(lo)
-        a = lo
-        if len(out) > MAX_KEPT:
-            raise ValueError(f"the tolerance is too small for this profile: it needs more than "
-                             f"{MAX_KEPT:,} samples along it")
-    return np.asarray(out[:-1] if closed else out) % T
 
 
 def adaptive_sampling(profile, tensions, tolerance: float, *, kind: str = "axis",
@@ -202,45 +148,262 @@ def adaptive_chain_sampling(pieces, tolerance: float, *, closed: bool, first_pol
 
 def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
     """The search of `adaptive_sampling` over the exact samples ``fine(level)`` gives:
-    (samples (T, 2), tangents (T, 2), corner indices, closed, first_pole, last_pole)."""
-    level = 2
+    (samples (T, 2), tangents (T, 2), corner indices, closed, first_pole, last_pole).
+
+    The level is raised until the shortest chord the tolerance allows spans SPAN samples. Then,
+    for each ring count R tried, the profile samples are placed by the density that gives every
+    chord the same error (`_Profile.density`), the deviation of every chord's band is measured
+    at the points a mesh is measured at (`_Profile.deviation`), and the samples are moved until
+    every band is within the tolerance with as few samples as the rounds find. The R with the
+    fewest triangles wins.
+    """
+    level = 3
     while True:
-        if n * 2 ** (level + 1) > MAX_PROFILE_POINTS or level + 1 > MAX_PROFILE_LEVEL:
+        if n * 2**level > MAX_PROFILE_POINTS or level > MAX_PROFILE_LEVEL:
             raise ValueError(f"a tolerance of {tolerance:g} needs more than "
                              f"{MAX_PROFILE_POINTS:,} exact profile points: use a larger one")
-        s, t, corners, closed, first_pole, last_pole = fine(level + 1)
+        prof = _Profile(*fine(level))
+        if level == 3 and prof.s[:, 0].max() > 0:  # too many ring points: said first
+            _ring_count(float(prof.s[:, 0].max()), tolerance, segments)
+        span = prof.span(tolerance)
+        if span >= SPAN:
+            break
+        step = max(1, int(np.ceil(np.log2(SPAN / max(span, 1e-9)))))
+        top = level
+        while top < level + step and n * 2 ** (top + 1) <= MAX_PROFILE_POINTS and \
+                top + 1 <= MAX_PROFILE_LEVEL:
+            top += 1
+        if top == level:  # no finer level is allowed
+            if span >= MIN_SPAN:
+                break
+            raise ValueError(f"a tolerance of {tolerance:g} needs more than "
+                             f"{MAX_PROFILE_POINTS:,} exact profile points: use a larger one")
+        level = top
+    rings = prof.ring_counts(tolerance, segments)
+    # the estimated count for every ring count, then the verified one for the best few
+    est = sorted(rings, key=lambda R: prof.triangles(R, prof.estimate(R, tolerance)))
+    best = None
+    for R in est[:3]:
+        idx = prof.place(R, tolerance)
+        if idx is None:
+            continue
+        cand = Sampling(prof.s[idx], prof.t[idx], prof.closed, prof.first_pole, prof.last_pole,
+                        R)
+        if best is None or cand.size[1] < best.size[1]:
+            best = cand
+    if best is None:
+        raise ValueError(f"a tolerance of {tolerance:g} is too small for this profile: use a "
+                         "larger one")
+    vertices = best.size[0]
+    if vertices > MAX_OUTPUT_POINTS:
+        raise ValueError(f"a tolerance of {tolerance:g} needs {vertices:,} vertices, "
+                         f"over the kernel's limit of {MAX_OUTPUT_POINTS:,}")
+    return best
+
+
+class _Profile:
+    """The exact samples of one level and what the choice needs of them: per segment (between
+    samples j and j + 1; closed: also the last back to the first) its length ``ds`` (S,), the
+    curve's turning over it ``turn`` (S,) (from the turning at its two samples, corners and ends
+    excluded), the radial part of its normal ``nr`` (S,); and the pieces between the samples
+    that are always kept (ends, poles, corners)."""
+
+    def __init__(self, s, t, corners, closed, first_pole, last_pole):
+        self.s, self.t = s, t
+        self.closed, self.first_pole, self.last_pole = closed, first_pole, last_pole
+        T = s.shape[0]
+        self.ext = np.vstack([s, s[:1]]) if closed else s  # the closing copy when closed
+        d = np.diff(self.ext, axis=0)
+        self.ds = np.hypot(d[:, 0], d[:, 1])
+        self.cum = np.r_[0.0, np.cumsum(self.ds)]  # arc length of the samples' polygon
+        S = self.ds.shape[0]
+        unit = d / np.maximum(self.ds, 1e-300)[:, None]
+        # the turning at each sample: the angle between the segments on its two sides
+        if closed:
+            prev, nxt = np.roll(unit, 1, axis=0), unit
+        else:
+            prev, nxt = unit[:-1], unit[1:]
+        cross = prev[:, 0] * nxt[:, 1] - prev[:, 1] * nxt[:, 0]
+        dot = (prev * nxt).sum(axis=1)
+        at = np.abs(np.arctan2(cross, dot))
+        vturn = np.zeros(T)
+        if closed:
+            vturn[:] = at
+        else:
+            vturn[1:-1] = at
+        stops = sorted({int(c) for c in corners if 0 <= c < T})
+        vturn[stops] = 0.0  # a corner's turn is the corner's, not the curve's
+        if not closed:  # an end's turning: its neighbour's
+            vturn[0], vturn[-1] = vturn[min(1, T - 1)], vturn[max(T - 2, 0)]
+        for c in stops:
+            if not closed and c in (0, T - 1):
+                continue
+            vturn[c] = 0.5 * (vturn[(c - 1) % T] + vturn[(c + 1) % T])
+        self.turn = 0.5 * (vturn[:S] + vturn[(np.arange(S) + 1) % T])
+        self.nr = np.abs(unit[:, 1])  # |t_z| is the normal's radial part
+        self.r = np.maximum(self.ext[:-1, 0], self.ext[1:, 0])
+        keep = {0, *stops} if closed else {0, T - 1, *stops}
+        self.stops = np.array(sorted(k for k in keep if 0 <= k <= S), dtype=np.int64)
+        if not closed:
+            self.stops = np.unique(np.r_[self.stops, S])
+        else:
+            self.stops = np.r_[self.stops, S]  # the closing copy ends the last piece
+
+    def span(self, tol: float) -> float:
+        """Samples the shortest chord spans: with half the tolerance for the profile, a chord of
+        curvature κ may be sqrt(4 tol / κ) long."""
+        curved = self.turn > 1e-12 * np.maximum(self.ds, 1e-300)
+        if not curved.any():
+            return np.inf
+        kappa = self.turn[curved] / self.ds[curved]
+        return float(np.min(np.sqrt(4.0 * tol / kappa) / self.ds[curved]))
+
+    def ring_counts(self, tol: float, segments: int | None) -> list[int]:
+        """The ring counts to try: from the fewest whose ring chords alone stay within the
+        tolerance at every sample, RING_STEPS steps of RING_RATIO (M·2^k: four of them)."""
+        rmax = float(self.s[:, 0].max())
+        if rmax <= 0:
+            return [segments or 3]
+        # the radial sag r (1 - cos(pi/R)) counts along the normal: where the curve is widest
+        # it is all radial, elsewhere it may be less
+        reach = float((np.abs(self.t[:, 1]) * self.s[:, 0]).max())
+        R0 = _ring_count(max(reach, 1e-300), tol, segments)
+        while self._ring_deviation(R0) > tol:
+            R0 = R0 * 2 if segments is not None else max(R0 + 1, int(R0 * 1.01))
+        if segments is not None:
+            return [R0 * 2**k for k in range(4)]
+        out, R = [], float(R0)
+        for _ in range(RING_STEPS):
+            if not out or round(R) > out[-1]:
+                out.append(round(R))
+            R *= RING_RATIO
+        return out
+
+    def _ring_deviation(self, R: int) -> float:
+        """The largest distance from the curve of the midpoints of ring edges, (r cos(π/R), z)
+        at every sample (to the segments on both sides of it)."""
+        q = self.s.copy()
+        q[:, 0] *= np.cos(np.pi / R)
+        T = self.s.shape[0]
+        S = self.ds.shape[0]
+        j = np.arange(T)
+        best = np.full(T, np.inf)
+        for seg in (j - 1, j):
+            ok = (seg >= 0) & (seg < S) if not self.closed else np.ones(T, bool)
+            sg = seg[ok] % S
+            best[ok] = np.minimum(best[ok], _to_segments(q[ok], self.ext[sg], self.ext[sg + 1]))
+        return float(best.max())
+
+    def density(self, R: int, tol: float) -> np.ndarray:
+        """Samples per segment (S,) that give every chord the same error: a chord of length L
+        where the curvature is κ misses the curve by κL²/8, and its band's deviation adds the
+        ring chords' radial sag r(1 − cos(π/R)) times the normal's radial part."""
+        ring = self.nr * self.r * (1.0 - np.cos(np.pi / R))
+        budget = np.maximum(tol - ring, 0.05 * tol)
+        return np.sqrt(self.turn * self.ds / (8.0 * budget))
+
+    def estimate(self, R: int, tol: float) -> int:
+        """Profile samples the density of R asks for."""
+        return self._count(self.density(R, tol)).sum() + self.stops.shape[0]
+
+    def _count(self, w: np.ndarray) -> np.ndarray:
+        """Chords of each piece (between stops) for the density w (S,)."""
+        cum = np.r_[0.0, np.cumsum(w)]
+        return np.maximum(1, np.ceil(np.diff(cum[self.stops]) - 1e-9).astype(np.int64))
+
+    def chords(self, w: np.ndarray) -> np.ndarray:
+        """The kept sample indices (into ext) for the density w: each piece cut into
+        ceil(its samples) chords of equal share of w, their ends on the nearest samples."""
+        cum = np.r_[0.0, np.cumsum(w)]
+        k = self._count(w)
+        lo, hi = self.stops[:-1], self.stops[1:]
+        piece = np.repeat(np.arange(lo.shape[0]), k - 1)
+        frac = (np.arange(int((k - 1).sum())) - np.repeat(np.cumsum(k - 1) - (k - 1), k - 1)
+                + 1) / np.repeat(k, k - 1)
+        target = cum[lo[piece]] + frac * (cum[hi[piece]] - cum[lo[piece]])
+        pos = np.searchsorted(cum, target)
+        pos = np.clip(pos, 1, cum.shape[0] - 1)
+        nearer = (target - cum[pos - 1]) < (cum[pos] - target)
+        pos = np.where(nearer, pos - 1, pos)
+        pos = np.clip(pos, lo[piece] + 1, hi[piece] - 1)
+        return np.unique(np.r_[self.stops, pos])
+
+    def deviation(self, idx: np.ndarray, R: int) -> np.ndarray:
+        """The deviation of each chord's band (C,) for the kept samples idx (into ext, the stops
+        among them): the largest distance to the curve of the points a mesh is measured at — the
+        profile edge's midpoint, the diagonal's midpoint and the two triangles' centroids, in
+        the (r, z) half-plane — to the exact samples' segments between the chord's ends, plus
+        those segments' own chord error (turn · ds / 8) so that the exact curve is never nearer
+        than measured."""
+        a, b = idx[:-1], idx[1:]
+        A, B = self.ext[a], self.ext[b]
+        ra, za, rb, zb = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
+        c, sn, ct = np.cos(np.pi / R), np.sin(np.pi / R), np.cos(2 * np.pi / R)
+        zm = 0.5 * (za + zb)
+        pts = np.stack([
+            np.c_[0.5 * (ra + rb), zm],
+            np.c_[0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0)), zm],
+            np.c_[np.hypot(c * (2 * ra + rb), sn * rb) / 3, (2 * za + zb) / 3],
+            np.c_[np.hypot(c * (ra + 2 * rb), sn * ra) / 3, (za + 2 * zb) / 3],
+        ], axis=1)  # (C, 4, 2)
+        # each point's nearest segments: around the one at its share of the chord's length
+        # (the points lie within the band of the chord; WINDOW segments on each side)
+        cum = self.cum
+        share = np.array([0.5, 0.5, 1 / 3, 2 / 3])
+        target = cum[a][:, None] + share * (cum[b] - cum[a])[:, None]  # (C, 4)
+        mid = np.searchsorted(cum, target) - 1
+        best = np.full(target.shape, np.inf)
+        for off in range(-WINDOW, WINDOW + 1):
+            seg = np.clip(mid + off, a[:, None], b[:, None] - 1)  # (C, 4)
+            q = pts.reshape(-1, 2)
+            sg = seg.reshape(-1)
+            np.minimum(best, _to_segments(q, self.ext[sg], self.ext[sg + 1]).reshape(best.shape),
+                       out=best)
+        own = np.maximum.reduceat(self.turn * self.ds / 8.0, a)
+        return best.max(axis=1) + own
+
+    def place(self, R: int, tol: float) -> np.ndarray | None:
+        """The fewest kept samples (indices into s) found for R within ROUNDS rounds, or None."""
+        w = self.density(R, tol)
         best = None
-        rmax = float(s[:, 0].max())
-        for f in FRACTIONS:
-            R = _ring_count(rmax, f * tolerance, segments)
-            if R is None:
-                continue
-            sag = 1.0 - np.cos(np.pi / R)
+        for _ in range(ROUNDS):
+            idx = self.chords(w)
+            if idx.shape[0] > MAX_KEPT:
+                raise ValueError(f"the tolerance is too small for this profile: it needs more "
+                                 f"than {MAX_KEPT:,} samples along it")
+            dev = self.deviation(idx, R)
+            ratio = dev / tol
+            if ratio.max() <= 1.0 and (best is None or idx.shape[0] < best.shape[0]):
+                best = idx
+            # every chord's share scaled by sqrt(its ratio): the errors even out at the
+            # tolerance, less the one spacing by which a chord's ends may miss their places;
+            # a failed chord's twice over, so that it does not fail again
+            scale = np.sqrt(np.maximum(ratio, 1e-6)) * (1.0 + 1.0 / np.diff(idx))
+            scale[ratio > 1.0] *= 1.01 * np.sqrt(ratio[ratio > 1.0])
+            w = w * np.repeat(scale, np.diff(idx))
+        if best is None:
+            return None
+        return best[:-1] % self.s.shape[0] if self.closed else best
 
-            def budget(s, lo, hi, sag=sag):
-                r = np.maximum(s[lo, 0], s[hi, 0])  # the wider end of the chord's band
-                return SAFETY * (tolerance - r * sag)
-
-            idx = _greedy(s, budget, corners, closed)
-            if idx is None:
-                continue
-            cand = Sampling(s[idx], t[idx], closed, first_pole, last_pole, R)
-            if best is None or cand.size[1] < best.size[1]:
-                best = cand
-        if best is not None:
-            vertices = best.size[0]
-            if vertices > MAX_OUTPUT_POINTS:
-                raise ValueError(f"a tolerance of {tolerance:g} needs {vertices:,} vertices, "
-                                 f"over the kernel's limit of {MAX_OUTPUT_POINTS:,}")
-            return best
-        level += 1
+    def triangles(self, R: int, samples: int) -> int:
+        poles = int(self.first_pole) + int(self.last_pole)
+        if self.closed:
+            return 2 * R * samples
+        return 2 * R * (samples - poles - 1) + R * poles
 
 
-def _ring_count(rmax: float, error: float, segments: int | None) -> int | None:
+def _to_segments(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Distances (N,) from points q (N, 2) to the segments p0 → p1 (N, 2) each."""
+    d = p1 - p0
+    w = q - p0
+    t = np.clip((w * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
+    e = w - t[:, None] * d
+    return np.hypot(e[:, 0], e[:, 1])
+
+
+def _ring_count(rmax: float, error: float, segments: int | None) -> int:
     """The fewest ring points (M·2^k with M = segments) whose chords miss the circle of
     radius rmax by at most ``error``."""
-    if rmax <= 0:
-        return segments or 3
     ratio = min(error / rmax, 1.0)
     half = np.arccos(1.0 - ratio) if ratio > 1e-8 else np.sqrt(2.0 * ratio)  # π / R
     if np.pi / half > MAX_OUTPUT_POINTS:
