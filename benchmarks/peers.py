@@ -751,6 +751,13 @@ def run(args) -> dict:
     peers = [p for p in PEERS if p in found]
     t_start = time.perf_counter()
     result = {"peers": peers, "missing": missing, "rows": [], "notes": []}
+    reused: dict = {}
+    if args.reuse:  # the other peers' rows of an earlier run (their searches take minutes)
+        for row in json.loads(Path(args.reuse).read_text())["rows"]:
+            for peer, cell in row["peers"].items():
+                if peer != "revsub" and "triangles" in cell:
+                    reused.setdefault(peer, {})[row["model"], row["bound"]] = cell
+        result["notes"].append(f"OpenSCAD, build123d and Blender rows reused from {args.reuse}")
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         result["notes"] += verify(tmp, "openscad" in found)
@@ -773,6 +780,10 @@ def run(args) -> dict:
             for peer in peers:
                 sub = tmp / peer
                 sub.mkdir(exist_ok=True)
+                if peer in reused and (model.name, row["bound"]) in reused[peer]:
+                    row["peers"][peer] = {**reused[peer][model.name, row["bound"]],
+                                          "reused": args.reuse}
+                    continue
                 t0 = time.perf_counter()
                 try:
                     choice = _choose(peer, model, bound, million, sub, b123, blend, found)
@@ -921,6 +932,8 @@ def main() -> None:
                     choices=["sphere", "torus", "vase"], help="models to run (all by default)")
     ap.add_argument("--no-million", action="store_true", help="leave out the 1M-torus row")
     ap.add_argument("--save", metavar="FILE", help="write the JSON after every row")
+    ap.add_argument("--reuse", metavar="FILE",
+                    help="take the other peers' rows from an earlier --save (revsub is run)")
     args = ap.parse_args()
     res = run(args)
     if args.json:
