@@ -455,9 +455,10 @@ def _cmd_check(args) -> int:
     model, options = _load(args)
     run = Run(model, options, manifold=True)  # the checks measure what check reports
     results = [run.result(name) for name in model.shapes]
+    rows = {id(r): _row(r) for r in results}  # once each: bodies() walks the whole mesh
     out = {
-        "solids": [_row(r) for r in results if r.shape.kind == "solid"],
-        "surfaces": [_row(r) for r in results if r.shape.kind == "surface"],
+        "solids": [rows[id(r)] for r in results if r.shape.kind == "solid"],
+        "surfaces": [rows[id(r)] for r in results if r.shape.kind == "surface"],
     }
     if args.json:
         print(json.dumps(out))
@@ -465,7 +466,7 @@ def _cmd_check(args) -> int:
     for r in [r for r in results if r.shape.kind == "solid"] + [
         r for r in results if r.shape.kind == "surface"
     ]:
-        row, shape = _row(r), r.shape
+        row, shape = rows[id(r)], r.shape
         lo, hi = row["bbox"]
         if r.revolved is None:  # a shape expression
             head = [("kind", f"{shape.kind} (shape expression)"),

@@ -260,23 +260,27 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if not pts:
         return None, None
     ok = spec.complete
+    # one array of the coordinates, then Python only at the points a check reports
+    xz = np.array([p.x for p in pts], dtype=np.float64)
+    xz = np.column_stack([xz, np.array([p.z for p in pts], dtype=np.float64)])
     negative = False
-    for p in pts:
-        if p.x < 0:
-            d.add(
-                p.coords_span,
-                f"x must not be negative (got {_fmt(p.x)}): x is the distance from "
-                "the axis, so a profile stays on one side of it",
-                p.causes,
-            )
-            negative = True
+    for i in np.flatnonzero(xz[:, 0] < 0):
+        p = pts[i]
+        d.add(
+            p.coords_span,
+            f"x must not be negative (got {_fmt(p.x)}): x is the distance from "
+            "the axis, so a profile stays on one side of it",
+            p.causes,
+        )
+        negative = True
     if not spec.coords_complete:
         return None, None
-    for p in pts:
-        if max(abs(p.x), abs(p.z)) > MAX_COORDINATE:
-            d.add(p.coords_span, f"coordinates are limited to {MAX_COORDINATE:g} in magnitude "
-                                 f"(got ({_fmt(p.x)}, {_fmt(p.z)}))", p.causes)
-            return None, None
+    big = np.flatnonzero(np.abs(xz).max(axis=1) > MAX_COORDINATE)
+    if big.size:
+        p = pts[big[0]]
+        d.add(p.coords_span, f"coordinates are limited to {MAX_COORDINATE:g} in magnitude "
+                             f"(got ({_fmt(p.x)}, {_fmt(p.z)}))", p.causes)
+        return None, None
     if not spec.closed and pts[-1].explicit:
         d.add(pts[-1].tension_span,
               "the last point of an open profile starts no segment, so it takes no tension")
@@ -284,54 +288,51 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if negative:  # the axis and crossing checks would report the same points again
         ends = pts[0].x <= 0 and pts[-1].x <= 0 and len(pts) > 1
         return None, ("closed" if spec.closed else "axis" if ends else "open")
-    if not _scale_ok(spec, [(p.x, p.z) for p in pts], pts, d):
+    if not _scale_ok(spec, xz, pts, d):
         ok = False
-        if _size(pts) < MIN_SIZE:  # a profile of no size: every other check would repeat it
+        if _size(xz) < MIN_SIZE:  # a profile of no size: every other check would repeat it
             return None, ("closed" if spec.closed else "axis" if pts[0].x == pts[-1].x == 0
                           else "open")
     # points closer to the axis than MIN_GAP of the profile's size count as on it
-    xz = np.array([(p.x, p.z) for p in pts], dtype=np.float64)
     near = MIN_GAP * float(np.linalg.norm(xz.max(axis=0) - xz.min(axis=0)))
-    on_axis = [p.x <= near for p in pts]
+    on_axis = xz[:, 0] <= near
     if spec.closed:
         kind = "closed"
-        for p, a in zip(pts, on_axis, strict=True):
-            if a:
-                d.add(p.coords_span, "a closed profile must not touch the axis (x = 0)"
-                      + _near_note(p.x), p.causes)
-                ok = False
-        distinct = {(p.x, p.z) for p in pts}
-        if len(distinct) < 3:
+        for i in np.flatnonzero(on_axis):
+            p = pts[i]
+            d.add(p.coords_span, "a closed profile must not touch the axis (x = 0)"
+                  + _near_note(p.x), p.causes)
+            ok = False
+        distinct = _distinct_count(pts, 3)
+        if distinct < 3:
             d.add(
                 spec.name_span,
                 f"closed profile '{spec.name}' needs at least 3 distinct "
-                f"points (has {len(distinct)})",
+                f"points (has {distinct})",
             )
             ok = False
     else:
         kind = "axis" if on_axis[0] and on_axis[-1] and len(pts) > 1 else "open"
-        for p, a in zip(pts[1:-1], on_axis[1:-1], strict=True):
-            if a:
-                d.add(p.coords_span, "a profile touches the axis (x = 0) only at its ends"
-                      + _near_note(p.x), p.causes)
-                ok = False
+        for i in np.flatnonzero(on_axis[1:-1]) + 1:
+            p = pts[i]
+            d.add(p.coords_span, "a profile touches the axis (x = 0) only at its ends"
+                  + _near_note(p.x), p.causes)
+            ok = False
         if len(pts) < 2:
             d.add(spec.name_span, f"profile '{spec.name}' needs at least 2 points")
             ok = False
-        elif kind == "axis" and len({(p.x, p.z) for p in pts}) < 3 and ok:
+        elif kind == "axis" and _distinct_count(pts, 3) < 3 and ok:
             d.add(spec.name_span, f"profile '{spec.name}' has no point off the axis")
             ok = False
-    reps = [3 if p.sharp else 1 for p in pts]
-    if sum(reps) > MAX_POINTS:
+    reps = np.where(np.array([p.sharp for p in pts], dtype=bool), 3, 1)
+    if int(reps.sum()) > MAX_POINTS:
         d.add(
             spec.name_span,
-            f"profile '{spec.name}' has {sum(reps):,} control points, over "
+            f"profile '{spec.name}' has {int(reps.sum()):,} control points, over "
             f"the limit of {MAX_POINTS:,}",
         )
         return None, kind
-    crossing = _first_crossing(
-        _distinct(np.array([(p.x, p.z) for p in pts]), spec.closed), spec.closed
-    )
+    crossing = _first_crossing(_distinct(xz, spec.closed), spec.closed)
     if crossing is not None:
         i, j = crossing
         order = _distinct_index(pts, spec.closed)
@@ -366,14 +367,25 @@ def _near_note(x: float) -> str:
             "so it counts as on it)")
 
 
-def _size(pts) -> float:
-    """The diagonal of the points' bounding box."""
-    a = np.array([(p.x, p.z) for p in pts], dtype=np.float64)
+def _size(xz) -> float:
+    """The diagonal of the bounding box of the points (n, 2)."""
+    a = np.asarray(xz, dtype=np.float64)
     return float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
 
 
+def _distinct_count(pts, most: int) -> int:
+    """How many distinct (x, z) the points have, counted up to ``most``."""
+    seen: set = set()
+    for p in pts:
+        seen.add((p.x, p.z))
+        if len(seen) >= most:
+            break
+    return len(seen)
+
+
 def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
-    """The profile is not too small, and distinct consecutive points are not too close."""
+    """The profile is not too small, and distinct consecutive points are not too close.
+    xz: the points (n, 2) float64."""
     a = np.asarray(xz, dtype=np.float64)
     size = float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
     if size < MIN_SIZE:
@@ -382,15 +394,16 @@ def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
               frozenset().union(*(p.causes for p in pts)))
         return False
     n = a.shape[0]
-    pairs = range(n) if spec.closed else range(n - 1)
-    for i in pairs:
+    step = (np.roll(a, -1, axis=0) - a) if spec.closed else (a[1:] - a[:-1])
+    gaps = np.sqrt(step[:, 0] * step[:, 0] + step[:, 1] * step[:, 1])
+    close = np.flatnonzero((gaps > 0) & (gaps < MIN_GAP * size))
+    if close.size:  # the first pair, as the walk along the profile meets it
+        i = int(close[0])
         j = (i + 1) % n
-        gap = float(np.linalg.norm(a[j] - a[i]))
-        if 0 < gap < MIN_GAP * size:
-            d.add(pts[j].coords_span, f"this point is {gap:.3g} from the previous one, closer "
-                  f"than {MIN_GAP:g} of the profile's size: make them the same point (sharp) or "
-                  "move them apart", pts[i].causes | pts[j].causes)
-            return False
+        d.add(pts[j].coords_span, f"this point is {float(gaps[i]):.3g} from the previous one, "
+              f"closer than {MIN_GAP:g} of the profile's size: make them the same point (sharp) "
+              "or move them apart", pts[i].causes | pts[j].causes)
+        return False
     return True
 
 

@@ -26,6 +26,7 @@ from typing import Literal
 
 from . import ast
 from .evaluate import EvalError, evaluate
+from .fastparse import paused_gc
 from .parser import parse
 from .records import record
 from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
@@ -222,8 +223,32 @@ class Description:
         return tuple(sorted(os.path.normpath(os.path.join(folder, n)) for n in names))
 
 
+def _literal(expr) -> bool:
+    """A number, or minus signs before one: an expression without names (the common case of
+    point-heavy files, taken without a walk)."""
+    return type(expr) is ast.Number or (isinstance(expr, ast.Negate)
+                                        and type(expr.operand) is ast.Number)
+
+
+def _literal_value(expr) -> float | None:
+    """The value of a literal (`_literal`) when it is finite (what evaluate gives), else None."""
+    if type(expr) is ast.Number:
+        v = expr.value
+    elif isinstance(expr, ast.Negate) and type(expr.operand) is ast.Number:
+        v = -expr.operand.value if expr.count % 2 else expr.operand.value
+    else:
+        return None
+    return v if math.isfinite(v) else None
+
+
 def _names_in(expr: ast.Expr):
-    """Every Name node in an expression (iteratively)."""
+    """Every Name node in an expression (iteratively): an iterable of ast.Name."""
+    if _literal(expr):
+        return ()
+    return _walk_names(expr)
+
+
+def _walk_names(expr: ast.Expr):
     stack = [expr]
     while stack:
         e = stack.pop()
@@ -352,9 +377,18 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
 
     for st in prog.statements:
         # uses first (a definition cannot refer to itself)
-        for e in _statement_exprs(st):
-            for n in _names_in(e):
-                use(n.id, n.span, "number", "name")
+        if isinstance(st, ast.ProfileDef):  # item by item: most are points of numbers
+            for it in st.items:
+                if type(it) is ast.Point and not it.modifiers and _literal(it.x) and \
+                        _literal(it.z):
+                    continue
+                for e in _item_exprs(it):
+                    for n in _names_in(e):
+                        use(n.id, n.span, "number", "name")
+        else:
+            for e in _statement_exprs(st):
+                for n in _names_in(e):
+                    use(n.id, n.span, "number", "name")
         if isinstance(st, ast.ShapeDef):
             use(st.profile, st.profile_span, "profile", "profile")
         if isinstance(st, ast.ComposeDef):
@@ -472,6 +506,9 @@ def check_options(prog: ast.Program, d: Diagnostics) -> None:
 # -- evaluation --------------------------------------------------------------------------------
 
 
+_NONE: frozenset = frozenset()
+
+
 class _Env:
     """Values of the names defined so far, and for each the overridden params it depends on."""
 
@@ -487,11 +524,14 @@ class _Env:
         for e in exprs:
             if e is not None:
                 for n in _names_in(e):
-                    out |= self.causes.get(n.id, frozenset())
-        return frozenset(out)
+                    out |= self.causes.get(n.id, _NONE)
+        return frozenset(out) if out else _NONE
 
 
 def _value(expr: ast.Expr, env: _Env, d: Diagnostics) -> float | None:
+    v = _literal_value(expr)  # a literal: evaluate's value without the walk
+    if v is not None:
+        return v
     for n in _names_in(expr):
         if n.id not in env:
             return None  # unknown or failed: already reported
@@ -608,6 +648,11 @@ def compile_source(
     the ``--levels`` override of every revolve. Raises RsubError with every diagnostic, unless
     ``diagnostics`` is given: then they are added to it (for the model's checks to follow) and
     the Description holds what could be evaluated."""
+    with paused_gc():  # a node or two per number of the file, none of them in a cycle
+        return _compile(source, overrides, levels, diagnostics)
+
+
+def _compile(source, overrides, levels, diagnostics) -> Description:
     prog = parse(source)
     overrides = dict(overrides or {})
     d = diagnostics
@@ -720,6 +765,14 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
     circle = None
     ok = coords_ok = True
     for it in st.items:
+        if type(it) is ast.Point and not it.modifiers:  # the common case, taken first
+            x, z = _literal_value(it.x), _literal_value(it.z)
+            if x is not None and z is not None:  # as _point makes it
+                spec = PointSpec(x, z, False, default, it.span, default_span, False,
+                                 it.coords_span, _NONE, None, None, False, _NONE)
+                points.append(spec)
+                parts.append(spec)
+                continue
         if isinstance(it, ast.DefaultTension):
             v = _tension(it.expr, env, d, it.span)
             if v is None:
@@ -777,7 +830,7 @@ def _point(it, env: _Env, d: Diagnostics, default: float, default_span):
     else:
         mods = it.modifiers
     good = True
-    sharp = any(m.kind == "sharp" for m in mods)
+    sharp = bool(mods) and any(m.kind == "sharp" for m in mods)
     t, t_span, explicit = default, default_span, False
     rnd = rnd_span = None
     rnd_causes = frozenset()

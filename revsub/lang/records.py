@@ -44,31 +44,38 @@ _FACTORY = _Factory()
 _TEMPLATES: dict = {}
 
 
-def _template(kinds: tuple[str, ...], post_init: bool):
+def _template(kinds: tuple[str, ...], post_init: bool, slots: bool):
     """The maker of an ``__init__`` for fields of these kinds (in order): "p" a parameter, "f" a
     parameter with a default factory, "F" no parameter, a factory, "V" no parameter, a default
-    value, "-" no parameter and nothing set (``init=False`` without a default)."""
-    key = (kinds, post_init)
+    value, "-" no parameter and nothing set (``init=False`` without a default). With slots each
+    field is set through ``object.__setattr__`` (as dataclass does); without, the instance's
+    ``__dict__`` is set at once, holding the same names and values (three times as fast for a
+    dozen fields)."""
+    key = (kinds, post_init, slots)
     make = _TEMPLATES.get(key)
     if make is not None:
         return make
-    params, body, free = [], [], ["_rec_set", "_rec_factory"]
+    params, values, free = [], [], ["_rec_set", "_rec_factory"]
     for i, kind in enumerate(kinds):
         free.append(f"_rec_n{i}")
         if kind in "pf":
             params.append(f"_rec_a{i}")
         if kind == "p":
-            body.append(f"_rec_set(self, _rec_n{i}, _rec_a{i})")
+            values.append((i, f"_rec_a{i}"))
         elif kind == "f":
             free.append(f"_rec_f{i}")
-            body.append(f"_rec_set(self, _rec_n{i}, _rec_f{i}() if _rec_a{i} is _rec_factory "
-                        f"else _rec_a{i})")
+            values.append((i, f"_rec_f{i}() if _rec_a{i} is _rec_factory else _rec_a{i}"))
         elif kind == "F":
             free.append(f"_rec_f{i}")
-            body.append(f"_rec_set(self, _rec_n{i}, _rec_f{i}())")
+            values.append((i, f"_rec_f{i}()"))
         elif kind == "V":
             free.append(f"_rec_v{i}")
-            body.append(f"_rec_set(self, _rec_n{i}, _rec_v{i})")
+            values.append((i, f"_rec_v{i}"))
+    if slots:
+        body = [f"_rec_set(self, _rec_n{i}, {v})" for i, v in values]
+    else:
+        body = ["_rec_set(self, '__dict__', {"
+                + ", ".join(f"_rec_n{i}: ({v})" for i, v in values) + "})"]
     if post_init:
         body.append("self.__post_init__()")
     text = (f"def make({', '.join(free)}):\n"
@@ -104,7 +111,8 @@ def _init(cls, fields) -> object:
             args.append(f.default)
         else:
             kinds.append("-")
-    init = _template(tuple(kinds), hasattr(cls, "__post_init__"))(*args)
+    slots = "__slots__" in cls.__dict__
+    init = _template(tuple(kinds), hasattr(cls, "__post_init__"), slots)(*args)
     init.__code__ = init.__code__.replace(co_varnames=("self", *names),
                                           co_qualname=f"{cls.__qualname__}.__init__")
     init.__qualname__ = f"{cls.__qualname__}.__init__"
