@@ -13,7 +13,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import os
-import secrets
 import time
 from collections.abc import Callable
 
@@ -97,7 +96,8 @@ class Staging:
         folder = os.path.dirname(os.path.abspath(path))
         remove_stale(folder)
         while True:
-            tmp = os.path.join(folder, f"{PREFIX}{secrets.token_hex(8)}{SUFFIX}")
+            # os.urandom is what secrets.token_hex reads, without hmac's import
+            tmp = os.path.join(folder, f"{PREFIX}{os.urandom(8).hex()}{SUFFIX}")
             # recorded before it exists: an interrupt at any moment (a signal may reach any of
             # the process's threads, so it cannot be held back) leaves nothing unrecorded
             self._files.append((tmp, path))
