@@ -63,7 +63,9 @@ MAX_PROFILE_POINTS = 1 << 18
 MAX_KEPT = 20_000
 #: rounds of moving the samples (each chord's share of the samples scaled by the square root of
 #: its measured error over the tolerance: a chord's error goes as its length squared)
-ROUNDS = 10
+ROUNDS = 8
+#: ... ending once this many rounds have found nothing better
+PATIENCE = 3
 #: ring counts tried around the best estimate, and their relative step
 RING_STEPS = 24
 RING_RATIO = 1.03
@@ -360,12 +362,34 @@ class _Profile:
             np.minimum(best, _to_segments(q, self.ext[sg], self.ext[sg + 1]).reshape(best.shape),
                        out=best)
         own = np.maximum.reduceat(self.turn * self.ds / 8.0, a)
-        return best.max(axis=1) + own
+        return np.maximum(best.max(axis=1), self._band_bound(a, b, R)) + own
+
+    def _band_bound(self, a: np.ndarray, b: np.ndarray, R: int) -> np.ndarray:
+        """A bound (C,) of each band's deviation anywhere on its faces, not only where a mesh
+        is measured: at every exact sample j between a chord's ends, its distance h_j from the
+        chord plus the faces' radial sag at its place t along the chord — the cross-section of
+        the band's two triangles there reaches the middle of a ring chord of radius
+        (1 − t) r_a + t r_b, sag r (1 − cos(π/R)) — times the chord normal's radial part.
+        Where the curve's bend is uneven (near a corner, a tight turn) the chord's worst point
+        is not at its middle, and the faces' points there are not among those measured."""
+        S = self.ds.shape[0]
+        owner = np.repeat(np.arange(a.shape[0]), b - a)  # the chord of each segment's start
+        j = np.arange(S)
+        A, B = self.ext[a][owner], self.ext[b][owner]
+        d = B - A
+        length2 = np.maximum((d * d).sum(axis=1), 1e-300)
+        p = self.ext[j] - A
+        tt = np.clip((p * d).sum(axis=1) / length2, 0.0, 1.0)
+        e = p - tt[:, None] * d
+        h = np.hypot(e[:, 0], e[:, 1])
+        lin = (1.0 - tt) * A[:, 0] + tt * B[:, 0]
+        nr = np.abs(d[:, 1]) / np.sqrt(length2)
+        return np.maximum.reduceat(h + lin * (1.0 - np.cos(np.pi / R)) * nr, a)
 
     def place(self, R: int, tol: float) -> np.ndarray | None:
         """The fewest kept samples (indices into s) found for R within ROUNDS rounds, or None."""
         w = self.density(R, tol)
-        best = None
+        best, since = None, 0
         for _ in range(ROUNDS):
             idx = self.chords(w)
             if idx.shape[0] > MAX_KEPT:
@@ -373,8 +397,11 @@ class _Profile:
                                  f"than {MAX_KEPT:,} samples along it")
             dev = self.deviation(idx, R)
             ratio = dev / tol
+            since += 1
             if ratio.max() <= 1.0 and (best is None or idx.shape[0] < best.shape[0]):
-                best = idx
+                best, since = idx, 0
+            if best is not None and since >= PATIENCE:
+                break
             # every chord's share scaled by sqrt(its ratio): the errors even out at the
             # tolerance, less the one spacing by which a chord's ends may miss their places;
             # a failed chord's twice over, so that it does not fail again
