@@ -30,7 +30,11 @@ every vertex, every edge midpoint and every face centroid of the STL each peer w
 surface of revolution that is the distance in the (r, z) half-plane from (hypot(x, y), z) to the
 profile curve: analytic for the sphere and torus; for the vase the distance to revsub's exact
 limit profile at level `REFERENCE_LEVEL` as a dense polyline (`Polyline`), whose own chord error
-is measured and printed. `verify` checks the measurement against a closed form first.
+is measured and printed. `verify` checks the measurement against a closed form first. The
+chosen mesh of every peer is measured once more on a barycentric grid of `DENSE` steps a side
+in every face ("dense dev"): a face's worst point need not be a vertex, an edge midpoint or its
+centroid (where a profile chord's error peaks away from its middle, say), and a mesher that
+placed its points for the first measure alone would pass it and fail this one.
 
 Times: the whole process writing the binary STL (start-up and imports included), best of
 ``--repeat`` fresh runs (3 for a peer whose run takes more than `SLOW` seconds, 1 above
@@ -77,6 +81,10 @@ SLOW = 5.0
 #: ... and once if it takes longer than this
 VERY_SLOW = 30.0
 MILLION = 1_048_576
+#: the dense check of each peer's chosen mesh: a barycentric grid of DENSE steps a side in every
+#: face (45 points), for meshes of at most DENSE_MAX triangles
+DENSE = 8
+DENSE_MAX = 200_000
 PEERS = ("revsub", "openscad", "build123d", "blender")
 
 
@@ -238,17 +246,27 @@ def read_stl(path) -> np.ndarray:
     return np.frombuffer(data, rec, n, 84)["v"].astype(np.float64)
 
 
-def deviation(tris: np.ndarray, model: Model, chunk: int = 200_000) -> float:
+def deviation(tris: np.ndarray, model: Model, chunk: int = 200_000, dense: int = 0) -> float:
     """Largest distance to the exact surface over every vertex, edge midpoint and face centroid
-    of the triangles (F, 3, 3)."""
+    of the triangles (F, 3, 3); with ``dense`` = k, over the points of a barycentric grid of k
+    steps a side in every face instead ((k + 1)(k + 2)/2 points a face: the faces' worst points
+    need not be among the first ones, e.g. where a profile chord's error peaks off its middle).
+    """
     worst = 0.0
+    if dense:
+        w = np.array([(i / dense, j / dense, 1 - (i + j) / dense)
+                      for i in range(dense + 1) for j in range(dense + 1 - i)])
+        chunk = max(1, chunk // w.shape[0])
     for s in range(0, tris.shape[0], chunk):
         t = tris[s : s + chunk]
-        pts = np.concatenate([
-            t.reshape(-1, 3),
-            (0.5 * (t + np.roll(t, -1, axis=1))).reshape(-1, 3),
-            t.mean(axis=1),
-        ])
+        if dense:
+            pts = np.einsum("wk,fkd->fwd", w, t).reshape(-1, 3)
+        else:
+            pts = np.concatenate([
+                t.reshape(-1, 3),
+                (0.5 * (t + np.roll(t, -1, axis=1))).reshape(-1, 3),
+                t.mean(axis=1),
+            ])
         d = model.distance(np.hypot(pts[:, 0], pts[:, 1]), pts[:, 2])
         worst = max(worst, float(d.max()))
     return worst
@@ -378,6 +396,7 @@ class Choice:
     deviation: float = math.nan
     seconds: float = math.nan
     runs: int = 0
+    dense: float = math.nan
 
 
 def _write(path: Path, text: str) -> Path:
@@ -617,6 +636,8 @@ def timed(choice: Choice, model: Model, repeat: int) -> Choice:
         times.append(time.perf_counter() - t)
     choice.seconds, choice.runs = min(times), len(times)
     choice.triangles, choice.deviation = measure_file(choice.out, model)
+    if choice.triangles <= DENSE_MAX:
+        choice.dense = deviation(read_stl(choice.out), model, dense=DENSE)
     return choice
 
 
@@ -793,7 +814,8 @@ def run(args) -> dict:
                     continue
                 row["peers"][peer] = {
                     "triangles": choice.triangles, "seconds": choice.seconds,
-                    "deviation": choice.deviation, "runs": choice.runs,
+                    "deviation": choice.deviation, "dense deviation": choice.dense,
+                    "runs": choice.runs,
                     "setting": choice.setting, "search seconds": time.perf_counter() - t0,
                 }
             result["rows"].append(row)
@@ -871,9 +893,11 @@ def _fmt_row(row, peers) -> str:
         c = row["peers"].get(p, {})
         if "triangles" in c:
             slow = "*" if c["runs"] < 7 else " "
-            cells.append(f"{c['triangles']:>11,} {c['seconds']:7.3f}{slow} {c['deviation']:.2e}")
+            dense = c.get("dense deviation", math.nan)
+            cells.append(f"{c['triangles']:>11,} {c['seconds']:7.3f}{slow} {c['deviation']:.2e}"
+                         f" {dense:.2e}")
         else:
-            cells.append(f"{'failed' if c else 'missing':>28}")
+            cells.append(f"{'failed' if c else 'missing':>37}")
     return "| " + " | ".join(cells) + " |"
 
 
@@ -883,14 +907,15 @@ def print_tables(res) -> None:
         print(f"MISSING peer {m}")
     print()
     head = ["model ", f"{'bound (of size = mm)':<20}"] + [
-        f"{p + ': triangles, s, dev mm':>28}" for p in peers]
+        f"{p + ': triangles, s, dev, dense dev mm':>37}" for p in peers]
     print("| " + " | ".join(head) + " |")
     print("|" + "|".join("-" * (len(h) + 2) for h in head) + "|")
     for row in res["rows"]:
         print(_fmt_row(row, peers))
     print()
     print("s: whole process writing the binary STL, best of 7 fresh runs (* best of 3: slow). dev:"
-          " largest distance to the exact surface over vertices, edge midpoints and centroids.")
+          " largest distance to the exact surface over vertices, edge midpoints and centroids;"
+          f" dense dev: over a barycentric grid of {DENSE} steps a side in every face.")
     print()
     print("Settings found (fewest triangles within the bound):")
     for row in res["rows"]:
