@@ -374,16 +374,16 @@ class _Profile:
         is not at its middle, and the faces' points there are not among those measured."""
         S = self.ds.shape[0]
         owner = np.repeat(np.arange(a.shape[0]), b - a)  # the chord of each segment's start
-        j = np.arange(S)
-        A, B = self.ext[a][owner], self.ext[b][owner]
-        d = B - A
-        length2 = np.maximum((d * d).sum(axis=1), 1e-300)
-        p = self.ext[j] - A
-        tt = np.clip((p * d).sum(axis=1) / length2, 0.0, 1.0)
-        e = p - tt[:, None] * d
-        h = np.hypot(e[:, 0], e[:, 1])
-        lin = (1.0 - tt) * A[:, 0] + tt * B[:, 0]
-        nr = np.abs(d[:, 1]) / np.sqrt(length2)
+        # column by column: numpy's reductions over an axis of two are slow
+        ax, az = self.ext[a, 0][owner], self.ext[a, 1][owner]
+        bx, bz = self.ext[b, 0][owner], self.ext[b, 1][owner]
+        dx, dz = bx - ax, bz - az
+        length2 = np.maximum(dx * dx + dz * dz, 1e-300)
+        px, pz = self.ext[:S, 0] - ax, self.ext[:S, 1] - az
+        tt = np.minimum(np.maximum((px * dx + pz * dz) / length2, 0.0), 1.0)
+        h = np.hypot(px - tt * dx, pz - tt * dz)
+        lin = (1.0 - tt) * ax + tt * bx
+        nr = np.abs(dz) / np.sqrt(length2)
         return np.maximum.reduceat(h + lin * (1.0 - np.cos(np.pi / R)) * nr, a)
 
     def place(self, R: int, tol: float) -> np.ndarray | None:
@@ -421,11 +421,11 @@ class _Profile:
 
 def _to_segments(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
     """Distances (N,) from points q (N, 2) to the segments p0 → p1 (N, 2) each."""
-    d = p1 - p0
-    w = q - p0
-    t = np.clip((w * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-300), 0.0, 1.0)
-    e = w - t[:, None] * d
-    return np.hypot(e[:, 0], e[:, 1])
+    dx, dz = p1[:, 0] - p0[:, 0], p1[:, 1] - p0[:, 1]
+    wx, wz = q[:, 0] - p0[:, 0], q[:, 1] - p0[:, 1]
+    t = np.minimum(np.maximum((wx * dx + wz * dz) / np.maximum(dx * dx + dz * dz, 1e-300), 0.0),
+                   1.0)
+    return np.hypot(wx - t * dx, wz - t * dz)
 
 
 def _ring_count(rmax: float, error: float, segments: int | None) -> int:
