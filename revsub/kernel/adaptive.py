@@ -247,7 +247,7 @@ class _Profile:
         keep = {0, *stops} if closed else {0, T - 1, *stops}
         self.stops = np.array(sorted(k for k in keep if 0 <= k <= S), dtype=np.int64)
         if not closed:
-            self.stops = np.unique(np.r_[self.stops, S])
+            self.stops = _sorted_unique(np.r_[self.stops, S])
         else:
             self.stops = np.r_[self.stops, S]  # the closing copy ends the last piece
 
@@ -328,7 +328,7 @@ class _Profile:
         nearer = (target - cum[pos - 1]) < (cum[pos] - target)
         pos = np.where(nearer, pos - 1, pos)
         pos = np.clip(pos, lo[piece] + 1, hi[piece] - 1)
-        return np.unique(np.r_[self.stops, pos])
+        return _sorted_unique(np.r_[self.stops, pos])
 
     def deviation(self, idx: np.ndarray, R: int) -> np.ndarray:
         """The deviation of each chord's band (C,) for the kept samples idx (into ext, the stops
@@ -417,6 +417,12 @@ class _Profile:
         if self.closed:
             return 2 * R * samples
         return 2 * R * (samples - poles - 1) + R * poles
+
+
+def _sorted_unique(a: np.ndarray) -> np.ndarray:
+    """np.unique of an int64 array, without the import of numpy.ma that np.unique makes."""
+    a = np.sort(a)
+    return a[np.r_[True, a[1:] != a[:-1]]] if a.size else a
 
 
 def _to_segments(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import threading
 from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -48,6 +47,8 @@ def grammar_text() -> str:
     """The grammar: the package data revsub/grammar/revsub.lark of an installed wheel, or
     grammar/revsub.lark of a source checkout (where the package is imported from the tree)."""
     try:
+        from importlib import resources  # only lark's path reads the grammar
+
         return resources.files("revsub.grammar").joinpath("revsub.lark").read_text("utf-8")
     except (ModuleNotFoundError, FileNotFoundError):
         checkout = Path(__file__).resolve().parents[2] / "grammar" / "revsub.lark"
