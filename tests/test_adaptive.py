@@ -166,3 +166,23 @@ def test_the_tolerance_option_of_the_language():
     assert levels.tolerance is None and levels.levels == 2
     assert load(Source("<t>", text), overrides={"tolerance": 0.05}).shapes["vase"].size[1] < \
         shape.size[1]
+
+
+@pytest.mark.parametrize("rel", [1e-3, 1e-4])
+def test_within_the_tolerance_inside_the_faces(rel):
+    """The faces' worst points need not be vertices, edge midpoints or centroids: where the
+    profile bends unevenly (the vase's tension-4 turn) a chord's error peaks away from its
+    middle. Measured on a barycentric grid of 8 steps a side in every face."""
+    p, t = _vase()
+    exact, _, _ = limit_profile(p, t, kind="axis", poles="pi", ends="interpolate", levels=12)
+    size = float(np.linalg.norm(exact.max(axis=0) - exact.min(axis=0)))
+    tol = rel * size
+    mesh = adaptive_revolve(p, t, tol, kind="axis", poles="pi")
+    tris = mesh.vertices[mesh.triangulate()]
+    k = 8
+    w = np.array([(i / k, j / k, 1 - (i + j) / k) for i in range(k + 1) for j in range(k + 1 - i)])
+    q = _to_profile(np.einsum("wk,fkd->fwd", w, tris).reshape(-1, 3))
+    # a mesh of revolution repeats each (r, z) around its rings: measure each once
+    q = np.unique(np.round(q, 12), axis=0)
+    dev = _distance_to_polyline(q, exact, closed=False)
+    assert dev.max() <= tol, (dev.max(), tol)
