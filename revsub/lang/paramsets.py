@@ -21,8 +21,8 @@ import json
 import math
 import os
 import re
-from dataclasses import dataclass
 
+from .records import record
 from .source import RsubError, Source, Span, printable, suggest
 
 #: parameter-set files larger than this are refused before they are read: OpenSCAD's sets of
@@ -33,7 +33,7 @@ _FORMAT_VERSION = "1"
 _NUMBER = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?")
 
 
-@dataclass(frozen=True)
+@record
 class ParameterSets:
     """The sets of one file, in file order: set name → {param name → value as written}. Only
     the sets a run picks have their values checked (a broken set elsewhere in the file is not

@@ -33,6 +33,7 @@ from .fastparse import (
     point_limit_error,
     unquote,
 )
+from .records import record
 from .source import RsubError, Source, Span, suggest
 from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS, OPTIONS, STATEMENTS
 
@@ -82,7 +83,7 @@ def _close_paren(tok: Token) -> Token:
     return tok
 
 
-@dataclasses.dataclass(frozen=True)
+@record
 class _Step:
     """``step S`` of a param, while its statement is reduced."""
 
