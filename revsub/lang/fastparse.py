@@ -33,6 +33,7 @@ import dataclasses
 import gc
 import re
 from bisect import bisect_right
+from itertools import accumulate
 
 from . import ast
 from .source import RsubError, Source, Span
@@ -255,20 +256,15 @@ class _Parser:
 
     def __init__(self, source: Source):
         self.source = source
-        self.text = text = source.text
-        starts = [0]
-        find = text.find
-        i = find("\n")
-        while i >= 0:
-            starts.append(i + 1)
-            i = find("\n", i + 1)
-        starts.append(len(text) + 1)  # a sentinel: the start of a line past the end
-        self.starts = starts
+        self.text = source.text
+        # the offset where each line starts, and a sentinel: the start of a line past the end
+        # (len(text) + 1); summed in C over the source's lines
+        self.starts = list(accumulate(map((1).__add__, map(len, source.lines)), initial=0))
         self.match = _TOKEN.match
         self.k, self.ts, self.te, self.tv = "", 0, 0, ""
         self.depth = 0
         self.points = 0
-        self.line, self.lo, self.hi = 1, 0, starts[1]
+        self.line, self.lo, self.hi = 1, 0, self.starts[1]
 
     # -- tokens
     def advance(self) -> None:
@@ -426,11 +422,17 @@ class _Parser:
 
     def simple_point(self, m: re.Match) -> ast.Point:
         """The point matched by _SIMPLE_POINT (on one line), its modifiers if any."""
-        s, e = m.start(), m.end(5)
+        # every group's extent in one call (m.regs), the texts sliced from them
+        (s, _), (ms, _), (xs, xe), (ns_, _), (zs, ze), (_, e), (ns, ne) = m.regs
         if not self.lo <= s < self.hi:
-            self.line = line = bisect_right(self.starts, s)
-            self.lo, self.hi = self.starts[line - 1], self.starts[line]
+            starts = self.starts
+            line = self.line + 1  # most often the next line: a point a line
+            if not (s >= self.hi and line < len(starts) and s < starts[line]):
+                line = bisect_right(starts, s)
+            self.line = line
+            self.lo, self.hi = starts[line - 1], starts[line]
         lo, line = self.lo, self.line
+        text = self.text
         new, number, a, b, c, d = _new, ast.Number, *_SPAN_SET
         na, nb, nc = _NUM_SET
         coords = new(Span)
@@ -438,42 +440,36 @@ class _Parser:
         b(coords, s - lo + 1)
         c(coords, line)
         d(coords, e - lo + 1)
-        xt, zt = m.group(2, 4)
-        xs, zs = m.start(2), m.start(4)
-        col = xs - lo + 1
+        xt, zt = text[xs:xe], text[zs:ze]
         sp = new(Span)
         a(sp, line)
-        b(sp, col)
+        b(sp, xs - lo + 1)
         c(sp, line)
-        d(sp, col + len(xt))
+        d(sp, xe - lo + 1)
         x = new(number)
         na(x, float(xt))
         nb(x, xt)
         nc(x, sp)
-        col = zs - lo + 1
         sp = new(Span)
         a(sp, line)
-        b(sp, col)
+        b(sp, zs - lo + 1)
         c(sp, line)
-        d(sp, col + len(zt))
+        d(sp, ze - lo + 1)
         z = new(number)
         na(z, float(zt))
         nb(z, zt)
         nc(z, sp)
-        minus = m.start(1)
-        if minus >= 0:
-            x = _Signed(1, x, _mk(line, minus - lo + 1, line, x.span.end_column))
-        minus = m.start(3)
-        if minus >= 0:
-            z = _Signed(1, z, _mk(line, minus - lo + 1, line, z.span.end_column))
-        ns, ne = m.span(6)
+        if ms >= 0:
+            x = _Signed(1, x, _mk(line, ms - lo + 1, line, xe - lo + 1))
+        if ns_ >= 0:
+            z = _Signed(1, z, _mk(line, ns_ - lo + 1, line, ze - lo + 1))
         if ns < 0:
             self.te = e
             self.advance()
             return self.finish_point(x, z, coords, coords)
         # the next token, read with the point, is '(' or '}': no modifiers, a valid lookahead
         self.ts, self.te = ns, ne
-        self.k = self.tv = m.group(6)
+        self.k = self.tv = text[ns:ne]
         self.points += 1
         if self.points > MAX_POINTS:
             raise point_limit_error(self.source, coords)
