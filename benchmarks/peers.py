@@ -789,7 +789,7 @@ def run(args) -> dict:
             if "build123d" in found else None
         blend = Worker([found["blender"], str(HERE / "blender_peer.py"), "--serve"]) \
             if "blender" in found else None
-        if b123 and "vase" in [m.name for m in models]:
+        if b123 and "vase" in [m.name for m in models] and "build123d" not in reused:
             result["notes"].append(_spline_error(models[2], tmp))
         jobs = [(m, b, None) for m in models for b in BOUNDS if m.name in args.models]
         if not args.no_million:
@@ -802,8 +802,11 @@ def run(args) -> dict:
                 sub = tmp / peer
                 sub.mkdir(exist_ok=True)
                 if peer in reused and (model.name, row["bound"]) in reused[peer]:
-                    row["peers"][peer] = {**reused[peer][model.name, row["bound"]],
-                                          "reused": args.reuse}
+                    cell = {**reused[peer][model.name, row["bound"]], "reused": args.reuse}
+                    if "dense deviation" not in cell and cell["triangles"] <= DENSE_MAX:
+                        cell["dense deviation"] = _dense_again(peer, model, bound, cell, sub,
+                                                               b123, blend, found)
+                    row["peers"][peer] = cell
                     continue
                 t0 = time.perf_counter()
                 try:
@@ -853,6 +856,22 @@ def _choose(peer, model, bound, million, sub, b123, blend, found) -> Choice:
     if peer == "build123d":
         return peer_build123d(model, bound, sub, setting, b123)
     return peer_blender(model, bound, sub, setting, blend, found["blender"])
+
+
+def _dense_again(peer, model, bound, cell, sub, b123, blend, found) -> float:
+    """The dense deviation of a reused row: its setting built once more (not timed)."""
+    if peer == "openscad":
+        choice = peer_openscad(model, bound, sub, cell["setting"])
+    elif peer == "build123d":
+        choice = peer_build123d(model, bound, sub, cell["setting"], b123)
+    else:
+        choice = peer_blender(model, bound, sub, cell["setting"], blend, found["blender"])
+    subprocess.run(choice.command, check=True, capture_output=True, env=ENV)
+    tris = read_stl(choice.out)
+    if tris.shape[0] != cell["triangles"]:
+        raise RuntimeError(f"{peer}: the reused setting gave {tris.shape[0]} triangles, "
+                           f"not {cell['triangles']}")
+    return deviation(tris, model, dense=DENSE)
 
 
 def _spline_error(vase: Model, tmp: Path) -> str:
