@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Literal
 
 from . import ast
 from .evaluate import EvalError, evaluate
+from .fastparse import paused_gc
 from .parser import parse
+from .records import record
 from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
 from .vocabulary import (
     FUNCTIONS,
@@ -45,7 +47,7 @@ Poles = Literal["pi", "interpolate"]
 Ends = Literal["interpolate", "extend"]
 
 
-@dataclass(frozen=True)
+@record
 class PointSpec:
     x: float
     z: float
@@ -62,7 +64,7 @@ class PointSpec:
     round_causes: frozenset = frozenset()  # the overridden params the radius depends on
 
 
-@dataclass(frozen=True)
+@record
 class ArcSpec:
     """An ``arc`` item: centre, radius, start and end angles (degrees), its polygon segments,
     and the tension of the segment that leaves its end (the default in effect)."""
@@ -78,7 +80,7 @@ class ArcSpec:
     causes: frozenset = frozenset()
 
 
-@dataclass(frozen=True)
+@record
 class SvgSpec:
     """An ``svg`` item: the file as written, the path id, scale, move, tolerance (None: the
     default, 1e-3 of the path's size), and the tension of the segments it makes."""
@@ -95,7 +97,7 @@ class SvgSpec:
     causes: frozenset = frozenset()
 
 
-@dataclass(frozen=True)
+@record
 class CircleSpec:
     cx: float
     cz: float
@@ -105,7 +107,7 @@ class CircleSpec:
     causes: frozenset = frozenset()
 
 
-@dataclass(frozen=True)
+@record
 class ProfileSpec:
     name: str
     closed: bool
@@ -129,7 +131,7 @@ class ProfileSpec:
         return any(isinstance(p, PointSpec) and p.through for p in self.parts)
 
 
-@dataclass(frozen=True)
+@record
 class ShapeSpec:
     kind: ShapeKind
     name: str
@@ -148,7 +150,7 @@ class ShapeSpec:
     rim: str = "flat"  # the wall's free ends: "flat" or "round"
 
 
-@dataclass(frozen=True)
+@record
 class ExportSpec:
     """An ``export`` statement: the shape's name and the path as written."""
 
@@ -165,7 +167,7 @@ class ExportSpec:
         return self.group or (self.shape,)
 
 
-@dataclass(frozen=True)
+@record
 class Declared:
     """A ``solid`` or ``surface`` statement, whatever became of its values."""
 
@@ -174,7 +176,7 @@ class Declared:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class ParamInfo:
     """A ``param``'s declaration for the schema and the viewer (contract 7.4): its default
     value (its expression's value, before its own override; None if that failed), its range
@@ -191,7 +193,7 @@ class ParamInfo:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class Description:
     """What a `.rsub` file says, evaluated: plain data for revsub.model."""
 
@@ -221,8 +223,32 @@ class Description:
         return tuple(sorted(os.path.normpath(os.path.join(folder, n)) for n in names))
 
 
+def _literal(expr) -> bool:
+    """A number, or minus signs before one: an expression without names (the common case of
+    point-heavy files, taken without a walk)."""
+    return type(expr) is ast.Number or (isinstance(expr, ast.Negate)
+                                        and type(expr.operand) is ast.Number)
+
+
+def _literal_value(expr) -> float | None:
+    """The value of a literal (`_literal`) when it is finite (what evaluate gives), else None."""
+    if type(expr) is ast.Number:
+        v = expr.value
+    elif isinstance(expr, ast.Negate) and type(expr.operand) is ast.Number:
+        v = -expr.operand.value if expr.count % 2 else expr.operand.value
+    else:
+        return None
+    return v if math.isfinite(v) else None
+
+
 def _names_in(expr: ast.Expr):
-    """Every Name node in an expression (iteratively)."""
+    """Every Name node in an expression (iteratively): an iterable of ast.Name."""
+    if _literal(expr):
+        return ()
+    return _walk_names(expr)
+
+
+def _walk_names(expr: ast.Expr):
     stack = [expr]
     while stack:
         e = stack.pop()
@@ -351,9 +377,18 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
 
     for st in prog.statements:
         # uses first (a definition cannot refer to itself)
-        for e in _statement_exprs(st):
-            for n in _names_in(e):
-                use(n.id, n.span, "number", "name")
+        if isinstance(st, ast.ProfileDef):  # item by item: most are points of numbers
+            for it in st.items:
+                if type(it) is ast.Point and not it.modifiers and _literal(it.x) and \
+                        _literal(it.z):
+                    continue
+                for e in _item_exprs(it):
+                    for n in _names_in(e):
+                        use(n.id, n.span, "number", "name")
+        else:
+            for e in _statement_exprs(st):
+                for n in _names_in(e):
+                    use(n.id, n.span, "number", "name")
         if isinstance(st, ast.ShapeDef):
             use(st.profile, st.profile_span, "profile", "profile")
         if isinstance(st, ast.ComposeDef):
@@ -471,6 +506,9 @@ def check_options(prog: ast.Program, d: Diagnostics) -> None:
 # -- evaluation --------------------------------------------------------------------------------
 
 
+_NONE: frozenset = frozenset()
+
+
 class _Env:
     """Values of the names defined so far, and for each the overridden params it depends on."""
 
@@ -486,11 +524,14 @@ class _Env:
         for e in exprs:
             if e is not None:
                 for n in _names_in(e):
-                    out |= self.causes.get(n.id, frozenset())
-        return frozenset(out)
+                    out |= self.causes.get(n.id, _NONE)
+        return frozenset(out) if out else _NONE
 
 
 def _value(expr: ast.Expr, env: _Env, d: Diagnostics) -> float | None:
+    v = _literal_value(expr)  # a literal: evaluate's value without the walk
+    if v is not None:
+        return v
     for n in _names_in(expr):
         if n.id not in env:
             return None  # unknown or failed: already reported
@@ -607,6 +648,11 @@ def compile_source(
     the ``--levels`` override of every revolve. Raises RsubError with every diagnostic, unless
     ``diagnostics`` is given: then they are added to it (for the model's checks to follow) and
     the Description holds what could be evaluated."""
+    with paused_gc():  # a node or two per number of the file, none of them in a cycle
+        return _compile(source, overrides, levels, diagnostics)
+
+
+def _compile(source, overrides, levels, diagnostics) -> Description:
     prog = parse(source)
     overrides = dict(overrides or {})
     d = diagnostics
@@ -719,6 +765,14 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
     circle = None
     ok = coords_ok = True
     for it in st.items:
+        if type(it) is ast.Point and not it.modifiers:  # the common case, taken first
+            x, z = _literal_value(it.x), _literal_value(it.z)
+            if x is not None and z is not None:  # as _point makes it
+                spec = PointSpec(x, z, False, default, it.span, default_span, False,
+                                 it.coords_span, _NONE, None, None, False, _NONE)
+                points.append(spec)
+                parts.append(spec)
+                continue
         if isinstance(it, ast.DefaultTension):
             v = _tension(it.expr, env, d, it.span)
             if v is None:
@@ -776,7 +830,7 @@ def _point(it, env: _Env, d: Diagnostics, default: float, default_span):
     else:
         mods = it.modifiers
     good = True
-    sharp = any(m.kind == "sharp" for m in mods)
+    sharp = bool(mods) and any(m.kind == "sharp" for m in mods)
     t, t_span, explicit = default, default_span, False
     rnd = rnd_span = None
     rnd_causes = frozenset()
@@ -950,7 +1004,7 @@ def _shape(st: ast.ShapeDef, env: _Env, d: Diagnostics, levels_override) -> Shap
 # -- shapes from shapes (contract 7.3) ---------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@record
 class RefSpec:
     """A shape named in a shape expression."""
 
@@ -958,7 +1012,7 @@ class RefSpec:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class PlacementSpec:
     """An evaluated placement: ``move``/``rotate``/``mirror`` (3 values), ``scale`` (1 or 3),
     ``around`` (1, a whole number)."""
@@ -968,14 +1022,14 @@ class PlacementSpec:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class PlacedSpec:
     operand: ShapeExprSpec
     placements: tuple[PlacementSpec, ...]
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class CombineSpec:
     """``first op e …`` left to right; rest items (op "+" | "-" | "&", operator span, operand)."""
 
@@ -987,7 +1041,7 @@ class CombineSpec:
 ShapeExprSpec = RefSpec | PlacedSpec | CombineSpec
 
 
-@dataclass(frozen=True)
+@record
 class CompositeSpec:
     """``solid NAME = EXPRESSION`` (or a placed ``surface``), evaluated."""
 

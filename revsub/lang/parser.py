@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import threading
 from functools import cache
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -34,6 +33,7 @@ from .fastparse import (
     point_limit_error,
     unquote,
 )
+from .records import record
 from .source import RsubError, Source, Span, suggest
 from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS, OPTIONS, STATEMENTS
 
@@ -48,6 +48,8 @@ def grammar_text() -> str:
     """The grammar: the package data revsub/grammar/revsub.lark of an installed wheel, or
     grammar/revsub.lark of a source checkout (where the package is imported from the tree)."""
     try:
+        from importlib import resources  # only lark's path reads the grammar
+
         return resources.files("revsub.grammar").joinpath("revsub.lark").read_text("utf-8")
     except (ModuleNotFoundError, FileNotFoundError):
         checkout = Path(__file__).resolve().parents[2] / "grammar" / "revsub.lark"
@@ -81,7 +83,7 @@ def _close_paren(tok: Token) -> Token:
     return tok
 
 
-@dataclasses.dataclass(frozen=True)
+@record
 class _Step:
     """``step S`` of a param, while its statement is reduced."""
 
