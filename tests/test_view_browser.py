@@ -81,6 +81,19 @@ class Page:
     def pixels(self) -> dict:
         return self.probe("pixels()")
 
+    def settled_pixels(self, timeout: float = 10.0) -> dict:
+        """The picture once the page has stopped changing it (on a loaded machine the layout of
+        the panel, and with it the canvas, may still settle after the first mesh is drawn): two
+        reads 0.2 s apart that agree."""
+        last, end = self.pixels(), time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.page.wait_for_timeout(200)
+            now = self.pixels()
+            if now == last:
+                return now
+            last = now
+        raise AssertionError(f"the picture kept changing for {timeout} s: {last}")
+
     def wait_mesh(self, after: int, timeout: float = 20_000) -> int:
         self.page.wait_for_function("(r) => window.__revsub && window.__revsub.meshRevision > r",
                                     arg=after, timeout=timeout)
@@ -174,14 +187,14 @@ def test_a_model_failing_at_start_shows_its_error_and_waits_for_the_fix(browser,
 
 def test_a_deleted_file_is_said_and_the_last_picture_stays(viewed):
     path, page = viewed
-    before = page.pixels()
+    before = page.settled_pixels()
     rev = page.probe("meshRevision")
     path.unlink()
     page.page.locator("#error").wait_for(state="visible", timeout=10_000)
     assert "vase.rsub: the file is missing (deleted or renamed)" in \
         page.page.locator("#error-text").text_content()
     assert "the file is missing" in page.page.locator("#status").text_content()
-    assert page.pixels() == before
+    assert page.settled_pixels() == before
     path.write_text(VASE.replace("param r = 20", "param r = 26"), encoding="utf-8")
     page.wait_mesh(rev)  # the server kept running and picked the file up again
     page.page.locator("#error").wait_for(state="hidden", timeout=10_000)
