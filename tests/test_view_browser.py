@@ -201,6 +201,28 @@ def test_a_deleted_file_is_said_and_the_last_picture_stays(viewed):
     assert page.pixels()["covered"] > 1.3 * before["covered"]
 
 
+def test_the_header_stays_one_line_whatever_the_status(viewed):
+    """The header shows the file's path and the status: a longer status (a missing file, an
+    error, building) must not wrap it onto a second line, which shrank the canvas and moved the
+    picture (seen with a 64-character path at 900 pixels)."""
+    _, page = viewed
+    heights = page.page.evaluate("""() => {
+      const f = document.getElementById('file'), s = document.getElementById('status');
+      const out = new Set();
+      for (let k = 0; k < 16; k++) {
+        f.textContent = '/tmp/' + 'folder-'.repeat(k) + 'vase.rsub';
+        for (const t of ['1,234 triangles · built in 123 ms',
+                         'the file is missing: showing the last good model · building…',
+                         'error: showing the last good model · building…']) {
+          s.textContent = t;
+          out.add(document.getElementById('view').clientHeight);
+        }
+      }
+      return [...out];
+    }""")
+    assert len(heights) == 1, heights
+
+
 def test_a_large_shape_moves_as_a_coarse_stand_in_of_the_same_outline(browser, tmp_path):
     """A shape of more than 150,000 triangles (here 220,416) is drawn while the view moves as
     a stand-in of about 50,000 (vertex clustering in the page), at one sample a pixel; the
