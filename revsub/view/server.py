@@ -536,6 +536,9 @@ def _handler(viewer: Viewer):
     session = viewer.session
 
     class Handler(BaseHTTPRequestHandler):
+        # headers, events and meshes go out as several small writes: without TCP_NODELAY,
+        # Nagle's algorithm holds each behind the client's delayed acknowledgement
+        disable_nagle_algorithm = True
         def version_string(self):
             return "revsub-view"
 

@@ -463,8 +463,10 @@ async function apply(state) {
 }
 
 let embeddedMesh = null;
+let earlyMesh = null; // {revision, buffer: a promise} that early.js asked for
 async function loadMesh(mesh) {
   if (embeddedMesh !== null) return embeddedMesh;
+  if (earlyMesh !== null && earlyMesh.revision === mesh.revision) return earlyMesh.buffer;
   const r = await fetch(mesh.url);
   return r.ok ? r.arrayBuffer() : null;
 }
@@ -492,6 +494,18 @@ if (embedded) {
   latest = data.state;
   pump();
 } else {
+  // early.js asked for the first state and its mesh while three.js was loading: show them at
+  // once unless the event stream's first state came first
+  const early = window.__revsubEarly;
+  if (early) {
+    early.then((e) => {
+      if (!e || probe.stateRevision || latest) return;
+      if (e.mesh) earlyMesh = e.mesh;
+      probe.times.state ??= performance.now();
+      latest = e.state;
+      pump();
+    });
+  }
   const events = new EventSource('/api/events');
   events.addEventListener('state', (e) => {
     probe.times.state ??= performance.now();
