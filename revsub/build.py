@@ -26,15 +26,16 @@ from __future__ import annotations
 import errno
 import os
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from .errors import EnvironmentFailure, InternalError, MissingDependency, UsageError
+from .lang.records import record
 from .lang.source import Diagnostic, RsubError, Source
 from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
 from .model import Composite, ExportTarget, Leaf, Model, Shape, post_order
 
 
-@dataclass(frozen=True)
+@record
 class Options:
     """What a run may change in a model and how much it may do.
 
@@ -64,7 +65,7 @@ def load(source: Source, options: Options | None = None, *, only=None) -> Model:
                       only=only, out_dir=o.out_dir, origins=o.origins, tolerance=o.tolerance)
 
 
-@dataclass(frozen=True)
+@record
 class Result:
     """A built shape: the kernel's `RevolvedMesh`, its triangles and revsub's report of them."""
 
@@ -84,7 +85,7 @@ class Result:
         return self.revolved.normals
 
 
-@dataclass(frozen=True)
+@record
 class Written:
     """A file a run wrote: the target, and the triangles it holds (0 for STEP)."""
 

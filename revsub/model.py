@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import os
 import stat
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from functools import cached_property
 from typing import Literal
 
@@ -42,6 +42,7 @@ from .lang.compile import (
     override_origins,
 )
 from .lang.evaluate import cos_deg, sin_deg
+from .lang.records import record
 from .lang.source import Diagnostics, Source, Span, suggest
 from .lang.vocabulary import FORMATS, MAX_POINTS, MAX_TRIANGLES
 
@@ -54,7 +55,7 @@ MIN_SIZE = 1e-6
 MIN_GAP = 1e-5
 
 
-@dataclass(frozen=True)
+@record
 class ProfileCurve:
     """A profile as the kernel takes it: the control polygon ``points`` (n, 2) float64 (x, z),
     sharp points repeated three times; ``tensions`` (n_seg,) float64 initial tensions
@@ -80,7 +81,7 @@ class ProfileCurve:
     through: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
+@record
 class Shape:
     """A ``solid`` or ``surface``: a profile revolved with its options."""
 
@@ -193,7 +194,7 @@ class Shape:
                        limit=self.limit, **self._args())
 
 
-@dataclass(frozen=True)
+@record
 class ExportTarget:
     """One file a run writes: the shape, the absolute path, the format, and where it was asked
     for (``span`` of the export statement; None for ``-o``); ``group``: every shape of an
@@ -210,7 +211,7 @@ class ExportTarget:
         return self.group or (self.shape,)
 
 
-@dataclass(frozen=True)
+@record
 class Model:
     description: Description
     profiles: dict[str, ProfileCurve]
@@ -818,7 +819,7 @@ def build_model(
 # -- version-2 chain profiles: arcs, rounded corners, through points, SVG items ----------------
 
 
-@dataclass(frozen=True)
+@record
 class _Node:
     """A point of a version-2 profile before it is cut into pieces: a control point (a corner
     when ``sharp``) or, with ``through``, a point the limit passes through; ``round`` the
@@ -833,7 +834,7 @@ class _Node:
     src: object
 
 
-@dataclass(frozen=True)
+@record
 class _ArcNode:
     """An exact arc: centre, radius, start and end angles (degrees), its polygon segments, the
     tension of the segment that leaves its end, and the item it came from."""
@@ -871,7 +872,7 @@ class _ArcNode:
         return min(self.start[0], self.end[0])
 
 
-@dataclass(frozen=True)
+@record
 class _Stretch:
     """A free piece of a chain before a shape solves it: control points (n, 2) float64 with
     tensions (n − 1,), which rows are through points (n,) bool, each row's item, and the end
@@ -1562,7 +1563,7 @@ def load(
 # -- partial revolves (the revolve option angle, contract 7.2) ---------------------------------
 
 
-@dataclass(frozen=True)
+@record
 class PartialShape(Shape):
     """A ``solid`` or ``surface`` revolved through ``angle`` degrees (0 < angle < 360) from +x
     counter-clockwise about +z; a solid is closed by the two flat faces of the profile's region.
@@ -1664,7 +1665,7 @@ class PartialShape(Shape):
 # -- walls (the revolve option shell, contract 7.2) --------------------------------------------
 
 
-@dataclass(frozen=True)
+@record
 class ShellMesh:
     """A hollow solid: the outer surface and the cavity's, turned inside out. vertices (N, 3)
     and normals (N, 3) float64 (outward from the material: the cavity's point into it),
@@ -1680,7 +1681,7 @@ class ShellMesh:
         return self.triangles
 
 
-@dataclass(frozen=True)
+@record
 class ShellShape(Shape):
     """A ``solid`` with a wall of thickness ``shell`` (contract 7.2), built on the whole
     revolve's exact profile samples and normals (`Shape.mesh`, whatever its profile items) by
@@ -1902,7 +1903,7 @@ def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
 # -- shapes from shapes (contract 7.3) ---------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@record
 class Leaf:
     """A revolved shape under one affine map: ``matrix`` (4, 4) float64 acting on column
     vectors (x, y, z, 1); ``span`` where the shape is named."""
@@ -1912,7 +1913,7 @@ class Leaf:
     span: Span
 
 
-@dataclass(frozen=True)
+@record
 class Boolean:
     """``op`` ("union" | "difference" | "intersection") of ``parts`` (nodes: Leaf or Boolean),
     left to right: a − b − c is (a − b) − c. ``span``: the operator (or the ``around``);
@@ -1961,7 +1962,7 @@ def placement_matrix(kind: str, values: tuple[float, ...]) -> np.ndarray:
     return m
 
 
-@dataclass(frozen=True)
+@record
 class Composite:
     """``solid NAME = EXPRESSION`` (or a placed ``surface``): shapes defined before it,
     placed and combined. Its `tree` has every placement pushed down to the revolved shapes

@@ -91,6 +91,43 @@ def test_post_init_and_undocumented_classes():
     assert A.__doc__ == "A(n: 'int')" and B.__doc__ == "B(n: 'int')"
 
 
+def test_a_record_on_a_record_is_the_frozen_dataclass_on_a_frozen_one():
+    def pair(make):
+        @make
+        class Base:
+            n: int
+            label: str = "b"
+
+        @make
+        class Sub(Base):
+            extra: float = 0.5
+
+        return Base, Sub
+
+    (rbase, rsub), (dbase, dsub) = pair(record), pair(dataclasses.dataclass(frozen=True))
+    for base, sub in ((rbase, rsub), (dbase, dsub)):
+        assert base.__dataclass_params__.frozen and sub.__dataclass_params__.frozen
+        s = sub(3, extra=2.0)
+        assert [f.name for f in dataclasses.fields(s)] == ["n", "label", "extra"]
+        assert (s.n, s.label, s.extra) == (3, "b", 2.0)
+        assert s == sub(3, "b", 2.0) and s != base(3, "b") and hash(s) == hash(sub(3, "b", 2.0))
+        assert dataclasses.replace(s, label="c").label == "c"
+        for name in ("n", "extra", "other"):
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                setattr(s, name, 1)
+    assert repr(rsub(3)) == repr(dsub(3)).replace(dsub.__qualname__, rsub.__qualname__)
+    assert inspect.signature(rsub) == inspect.signature(dsub)
+
+    @dataclasses.dataclass
+    class Loose:
+        n: int
+
+    with pytest.raises(TypeError, match="non-frozen"):
+        dataclasses.dataclass(frozen=True)(type("Tight", (Loose,), {}))
+    with pytest.raises(TypeError, match="non-frozen"):
+        record(type("Tight", (Loose,), {}))
+
+
 def test_records_refuse_what_they_would_override():
     with pytest.raises(TypeError):
         @record

@@ -8,10 +8,10 @@ the smooth B-rep.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from ..lang.records import record
 
 
-@dataclass(frozen=True)
+@record
 class Unit:
     """A model unit: its 3MF name, its size in metres, OCC's name for it."""
 
@@ -33,7 +33,7 @@ UNITS = {
 }
 
 
-@dataclass(frozen=True)
+@record
 class Format:
     """``name``; ``smooth``: carries the B-rep (STEP), else triangles; ``separate``: keeps
     several shapes of one export apart (3MF objects, GLB nodes, a STEP compound) rather than

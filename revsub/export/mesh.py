@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Iterator
-from dataclasses import dataclass
 
 import numpy as np
 
+from ..lang.records import record
 from ..solid import TriMesh
 from .formats import UNITS
 
 
-@dataclass(frozen=True)
+@record
 class MeshItem:
     """One shape of an export: its name, its triangles, whether it is a closed solid, and the
     limit surface's unit normals (N, 3) float64 at its vertices (None: not known)."""

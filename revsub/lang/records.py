@@ -181,7 +181,20 @@ def record(cls=None, /, *, slots: bool = False):
         for name in ("__eq__", "__hash__", "__repr__", "__init__", "__setattr__"):
             if name in cls.__dict__:
                 raise TypeError(f"record {cls.__name__} defines {name}: use a dataclass")
-        cls = dataclasses.dataclass(cls, init=False, repr=False, eq=False, slots=slots)
+        # a record's base records say frozen (as a frozen dataclass's do), and dataclass
+        # refuses a non-frozen class on a frozen base: they say not while this one is made
+        bases = [b.__dict__["__dataclass_params__"] for b in cls.__mro__[1:]
+                 if "__dataclass_params__" in b.__dict__]
+        frozen = [p.frozen for p in bases]
+        if not all(frozen):  # as dataclass(frozen=True) refuses it
+            raise TypeError("cannot inherit frozen dataclass from a non-frozen one")
+        for p in bases:
+            p.frozen = False
+        try:
+            cls = dataclasses.dataclass(cls, init=False, repr=False, eq=False, slots=slots)
+        finally:
+            for p, was in zip(bases, frozen, strict=True):
+                p.frozen = was
         fields = dataclasses.fields(cls)
         params = cls.__dataclass_params__
         params.init = params.repr = params.eq = params.frozen = True

@@ -9,14 +9,15 @@ bounding box, plus the defects that would make a slicer or CAD system refuse the
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
 from ..kernel.revolve import RevolvedMesh
+from ..lang.records import record
 
 
-@dataclass(frozen=True)
+@record
 class TriMesh:
     vertices: np.ndarray  # (N, 3) float64
     triangles: np.ndarray  # (F, 3) int64, counter-clockwise from outside
@@ -49,7 +50,7 @@ def revolved_layout(mesh: TriMesh) -> RevolvedMesh | None:
     return rm
 
 
-@dataclass(frozen=True)
+@record
 class MeshReport:
     vertices: int
     triangles: int
@@ -292,8 +293,10 @@ def float32_collapse(mesh: TriMesh) -> int:
         # are rounded and tested; every other one provably keeps its area in float32
         step, shortest = grid["step"], grid["shortest"]
         tt = t[grid["suspects"]]
-        v32 = v[np.unique(tt)].astype(np.float32).astype(np.float64)
-        tt = np.searchsorted(np.unique(tt), tt)
+        used = np.sort(tt, axis=None)  # np.unique's values (its first call imports numpy.ma)
+        used = used[np.r_[True, used[1:] != used[:-1]]] if used.size else used
+        v32 = v[used].astype(np.float32).astype(np.float64)
+        tt = np.searchsorted(used, tt)
         a, b, c = v32[tt[:, 0]], v32[tt[:, 1]], v32[tt[:, 2]]
         bad = int((~np.any(np.cross(b - a, c - a) != 0, axis=1)).sum()) if tt.size else 0
     else:
