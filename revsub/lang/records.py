@@ -190,6 +190,8 @@ def record(cls=None, /, *, slots: bool = False):
             raise TypeError("cannot inherit frozen dataclass from a non-frozen one")
         for p in bases:
             p.frozen = False
+        if not doc:  # else dataclass would write one from the signature of object's
+            cls.__doc__ = "-"  # __init__ (through tokenize's regular expressions: ~3 ms)
         try:
             cls = dataclasses.dataclass(cls, init=False, repr=False, eq=False, slots=slots)
         finally:
