@@ -387,7 +387,11 @@ class Run:
                     if same is not None:  # the same shapes in the same format: copy the bytes
                         shutil.copyfile(same, tmp)
                     else:
-                        items = [MeshItem(s.name, r.mesh, s.kind == "solid", r.normals)
+                        # normals only for a format that stores them: an STL's are its
+                        # faces', and a revolved mesh's vertex normals are computed on demand
+                        normals = FORMATS[t.format].normals
+                        items = [MeshItem(s.name, r.mesh, s.kind == "solid",
+                                          r.normals if normals else None)
                                  for s, r in zip(shapes, results, strict=True)]
                         with open(tmp, "wb") as fh:
                             mesh_writer(t.format)(items, units)(fh)

@@ -31,7 +31,7 @@ def write_result(path: str, shape, revolved, fmt: str, *, units: str = "mm") -> 
     Returns the number of triangles written (0 for STEP, which carries the smooth surface).
     """
     from ..solid import TriMesh
-    from .formats import mesh_writer
+    from .formats import FORMATS, mesh_writer
 
     if fmt == "step":
         from .step import write_step  # imports OCP: only here
@@ -39,6 +39,7 @@ def write_result(path: str, shape, revolved, fmt: str, *, units: str = "mm") -> 
         write_step(path, shape, units=units)
         return 0
     mesh = TriMesh.from_revolved(revolved)
-    item = MeshItem(shape.name, mesh, shape.kind == "solid", revolved.normals)
+    item = MeshItem(shape.name, mesh, shape.kind == "solid",
+                    revolved.normals if FORMATS[fmt].normals else None)
     write_atomic(path, mesh_writer(fmt)([item], units))
     return int(mesh.triangles.shape[0])

@@ -37,12 +37,15 @@ UNITS = {
 class Format:
     """``name``; ``smooth``: carries the B-rep (STEP), else triangles; ``separate``: keeps
     several shapes of one export apart (3MF objects, GLB nodes, a STEP compound) rather than
-    joining them into one mesh; ``float32``: stores coordinates as float32."""
+    joining them into one mesh; ``float32``: stores coordinates as float32; ``normals``: stores
+    the limit surface's vertex normals (`revsub.export.mesh.MeshItem.normals`: the others are
+    not given them, so a revolved mesh's are never computed for them)."""
 
     name: str
     smooth: bool = False
     separate: bool = False
     float32: bool = False
+    normals: bool = False
 
 
 FORMATS = {
@@ -50,7 +53,7 @@ FORMATS = {
     "obj": Format("obj"),
     "ply": Format("ply"),
     "3mf": Format("3mf", separate=True),
-    "glb": Format("glb", separate=True, float32=True),
+    "glb": Format("glb", separate=True, float32=True, normals=True),
     "step": Format("step", smooth=True, separate=True),
 }
 
