@@ -149,18 +149,29 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
     normals = np.empty((2, n_rows * R, 3), dtype=np.float32)
     k = max(1, (1 << 11) // R)
     # scratch rows padded off powers of two (planes 2^n bytes apart share cache sets)
-    buf = np.empty((5, 3, k, R + 3))[..., :R]
-    sq = np.empty((3, k, R + 3))[..., :R]
+    buf = np.empty((6, 3, k, R + 3))[..., :R]
+    sq = np.empty((5, k, R + 3))[..., :R]
     cc = c[:, None, None]
     root3 = 3.0**0.5
+    (a0, _, d0), (a1, d1, _) = rm.quad_triangle_corners
+    # both triangles of a quad start at its corner A and have the diagonal A → D as an edge
+    # (the first's second, the second's first): that edge, its square and A − c are computed
+    # once per quad, the same values as computed for each triangle
+    assert a0 == a1 and d0 == d1
     for i in range(0, n_rows, k):
         kk = min(k, n_rows - i)
-        e1, e2, n, ac, tmp = (x[:, :kk] for x in buf)
-        nn, l1, bound = (x[:kk] for x in sq)
+        eb, ed, ec, n, ac, tmp = (x[:, :kk] for x in buf)
+        nn, lb, ld, lc, bound = (x[:kk] for x in sq)
         for tri, corners in enumerate(rm.quad_triangle_corners):
             a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
-            np.subtract(b, a, out=e1)
-            np.subtract(d, a, out=e2)
+            if tri == 0:
+                e1, e2, l1, l2 = eb, ed, lb, ld
+                np.subtract(b, a, out=e1)
+                np.subtract(d, a, out=e2)
+                np.subtract(a, cc, out=ac)
+            else:
+                e1, e2, l1, l2 = ed, ec, ld, lc
+                np.subtract(d, a, out=e2)
             _cross(e1, e2, n, tmp[0])
             np.einsum("i...,i...->...", n, n, out=nn)
             smallest = float(nn.min())
@@ -172,28 +183,29 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
             nb = normals[tri, i * R : (i + kk) * R].reshape(kk, R, 3)
             for x in range(3):
                 nb[..., x] = np.divide(n[x], bound, out=tmp[x])
-            np.subtract(a, cc, out=ac)
             vol += float(np.vdot(ac, n))
-            np.einsum("i...,i...->...", e1, e1, out=l1)
-            np.einsum("i...,i...->...", e2, e2, out=bound)
-            shortest2 = min(shortest2, float(l1.min()), float(bound.min()))
+            if tri == 0:
+                np.einsum("i...,i...->...", e1, e1, out=l1)
+                shortest2 = min(shortest2, float(l1.min()))
+            np.einsum("i...,i...->...", e2, e2, out=l2)
+            shortest2 = min(shortest2, float(l2.min()))
             # float32 moves each coordinate by at most step / 2, so each edge by at most
             # √3·step, and the cross product by at most √3·step·(|e1| + |e2|) + 3·step²
             # (|e1| + |e2| ≤ √(2 (l1 + l2))); twice that plus float64's own rounding (far
             # below 1e-12 |e1||e2|) bounds it safely: a triangle whose |n| is above the bound
             # cannot become degenerate in float32. The bound grows with l1 + l2: tested for
             # the block's largest first, each triangle only when that fails.
-            np.add(l1, bound, out=l1)
-            longest = float(l1.max())
+            l12 = np.add(l1, l2, out=bound)
+            longest = float(l12.max())
             if smallest > _f32_bound(longest, step) ** 2:
                 continue
-            np.multiply(l1, 2.0, out=bound)
-            np.sqrt(bound, out=bound)
-            bound *= 2.0 * root3 * step
-            bound += 6.0 * step * step
-            l1 *= 5e-13
-            bound += l1
-            np.multiply(bound, bound, out=bound)
+            np.multiply(l12, 2.0, out=tmp[0])
+            np.sqrt(tmp[0], out=tmp[0])
+            tmp[0] *= 2.0 * root3 * step
+            tmp[0] += 6.0 * step * step
+            l12 *= 5e-13
+            tmp[0] += l12
+            np.multiply(tmp[0], tmp[0], out=bound)
             weak = np.flatnonzero(nn <= bound)
             if weak.size:
                 row, col = np.divmod(weak, R)
