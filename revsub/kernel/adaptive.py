@@ -244,6 +244,12 @@ class _Profile:
         self.turn = 0.5 * (vturn[:S] + vturn[(np.arange(S) + 1) % T])
         self.nr = np.abs(unit[:, 1])  # |t_z| is the normal's radial part
         self.r = np.maximum(self.ext[:-1, 0], self.ext[1:, 0])
+        # products every ring count and round reuse (the same values computed once), and the
+        # samples' columns contiguous
+        self.nr_r = self.nr * self.r
+        self.turn_ds = self.turn * self.ds
+        self.own = self.turn_ds / 8.0  # each segment's own chord error
+        self.ex, self.ez = self.ext[:, 0].copy(), self.ext[:, 1].copy()
         keep = {0, *stops} if closed else {0, T - 1, *stops}
         self.stops = np.array(sorted(k for k in keep if 0 <= k <= S), dtype=np.int64)
         if not closed:
@@ -288,36 +294,39 @@ class _Profile:
         q[:, 0] *= np.cos(np.pi / R)
         T = self.s.shape[0]
         S = self.ds.shape[0]
-        j = np.arange(T)
-        best = np.full(T, np.inf)
-        for seg in (j - 1, j):
-            ok = (seg >= 0) & (seg < S) if not self.closed else np.ones(T, bool)
-            sg = seg[ok] % S
-            best[ok] = np.minimum(best[ok], _to_segments(q[ok], self.ext[sg], self.ext[sg + 1]))
+        ext = self.ext
+        if self.closed:  # S = T: the segment before sample 0 is the closing one, S − 1
+            before = _to_segments(q, np.concatenate([ext[S - 1 : S], ext[: T - 1]]), ext[:T])
+            return float(np.minimum(before, _to_segments(q, ext[:T], ext[1 : T + 1])).max())
+        best = np.full(T, np.inf)  # open: S = T − 1, no segment before the first or after
+        best[1:] = _to_segments(q[1:], ext[: T - 1], ext[1:T])  # the last sample
+        best[:S] = np.minimum(best[:S], _to_segments(q[:S], ext[:S], ext[1 : S + 1]))
         return float(best.max())
 
     def density(self, R: int, tol: float) -> np.ndarray:
         """Samples per segment (S,) that give every chord the same error: a chord of length L
         where the curvature is κ misses the curve by κL²/8, and its band's deviation adds the
         ring chords' radial sag r(1 − cos(π/R)) times the normal's radial part."""
-        ring = self.nr * self.r * (1.0 - np.cos(np.pi / R))
+        ring = self.nr_r * (1.0 - np.cos(np.pi / R))
         budget = np.maximum(tol - ring, 0.05 * tol)
-        return np.sqrt(self.turn * self.ds / (8.0 * budget))
+        return np.sqrt(self.turn_ds / (8.0 * budget))
 
     def estimate(self, R: int, tol: float) -> int:
         """Profile samples the density of R asks for."""
         return self._count(self.density(R, tol)).sum() + self.stops.shape[0]
 
-    def _count(self, w: np.ndarray) -> np.ndarray:
-        """Chords of each piece (between stops) for the density w (S,)."""
-        cum = np.r_[0.0, np.cumsum(w)]
+    def _count(self, w: np.ndarray, cum: np.ndarray | None = None) -> np.ndarray:
+        """Chords of each piece (between stops) for the density w (S,) (``cum``: its
+        `_cumulative`, when made already)."""
+        if cum is None:
+            cum = _cumulative(w)
         return np.maximum(1, np.ceil(np.diff(cum[self.stops]) - 1e-9).astype(np.int64))
 
     def chords(self, w: np.ndarray) -> np.ndarray:
         """The kept sample indices (into ext) for the density w: each piece cut into
         ceil(its samples) chords of equal share of w, their ends on the nearest samples."""
-        cum = np.r_[0.0, np.cumsum(w)]
-        k = self._count(w)
+        cum = _cumulative(w)
+        k = self._count(w, cum)
         lo, hi = self.stops[:-1], self.stops[1:]
         piece = np.repeat(np.arange(lo.shape[0]), k - 1)
         frac = (np.arange(int((k - 1).sum())) - np.repeat(np.cumsum(k - 1) - (k - 1), k - 1)
@@ -342,26 +351,30 @@ class _Profile:
         ra, za, rb, zb = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
         c, sn, ct = np.cos(np.pi / R), np.sin(np.pi / R), np.cos(2 * np.pi / R)
         zm = 0.5 * (za + zb)
-        pts = np.stack([
-            np.c_[0.5 * (ra + rb), zm],
-            np.c_[0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0)), zm],
-            np.c_[np.hypot(c * (2 * ra + rb), sn * rb) / 3, (2 * za + zb) / 3],
-            np.c_[np.hypot(c * (ra + 2 * rb), sn * ra) / 3, (za + 2 * zb) / 3],
-        ], axis=1)  # (C, 4, 2)
+        pts = np.empty((a.shape[0], 4, 2))  # (C, 4, 2)
+        pts[:, 0, 0] = 0.5 * (ra + rb)
+        pts[:, 0, 1] = zm
+        pts[:, 1, 0] = 0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0))
+        pts[:, 1, 1] = zm
+        pts[:, 2, 0] = np.hypot(c * (2 * ra + rb), sn * rb) / 3
+        pts[:, 2, 1] = (2 * za + zb) / 3
+        pts[:, 3, 0] = np.hypot(c * (ra + 2 * rb), sn * ra) / 3
+        pts[:, 3, 1] = (za + 2 * zb) / 3
         # each point's nearest segments: around the one at its share of the chord's length
         # (the points lie within the band of the chord; WINDOW segments on each side)
         cum = self.cum
         share = np.array([0.5, 0.5, 1 / 3, 2 / 3])
         target = cum[a][:, None] + share * (cum[b] - cum[a])[:, None]  # (C, 4)
         mid = np.searchsorted(cum, target) - 1
-        best = np.full(target.shape, np.inf)
-        for off in range(-WINDOW, WINDOW + 1):
-            seg = np.clip(mid + off, a[:, None], b[:, None] - 1)  # (C, 4)
-            q = pts.reshape(-1, 2)
-            sg = seg.reshape(-1)
-            np.minimum(best, _to_segments(q, self.ext[sg], self.ext[sg + 1]).reshape(best.shape),
-                       out=best)
-        own = np.maximum.reduceat(self.turn * self.ds / 8.0, a)
+        # every offset at once: (2·WINDOW + 1, C, 4) segments, each clipped to the chord's
+        seg = mid + np.arange(-WINDOW, WINDOW + 1)[:, None, None]
+        np.maximum(seg, a[:, None], out=seg)
+        np.minimum(seg, b[:, None] - 1, out=seg)
+        sg = seg.reshape(-1)
+        q = np.broadcast_to(pts.reshape(1, -1, 2), (seg.shape[0], pts.shape[0] * 4, 2))
+        best = _to_segments(q.reshape(-1, 2), self.ext[sg], self.ext[sg + 1]).reshape(
+            seg.shape).min(axis=0)
+        own = np.maximum.reduceat(self.own, a)
         return np.maximum(best.max(axis=1), self._band_bound(a, b, R)) + own
 
     def _band_bound(self, a: np.ndarray, b: np.ndarray, R: int) -> np.ndarray:
@@ -373,17 +386,20 @@ class _Profile:
         Where the curve's bend is uneven (near a corner, a tight turn) the chord's worst point
         is not at its middle, and the faces' points there are not among those measured."""
         S = self.ds.shape[0]
-        owner = np.repeat(np.arange(a.shape[0]), b - a)  # the chord of each segment's start
-        # column by column: numpy's reductions over an axis of two are slow
-        ax, az = self.ext[a, 0][owner], self.ext[a, 1][owner]
-        bx, bz = self.ext[b, 0][owner], self.ext[b, 1][owner]
+        # column by column (numpy's reductions over an axis of two are slow); what depends on
+        # the chord alone computed per chord and repeated over its segments (the chords'
+        # segments are 0 .. S - 1 in order)
+        ax, az, bx, bz = self.ex[a], self.ez[a], self.ex[b], self.ez[b]
         dx, dz = bx - ax, bz - az
         length2 = np.maximum(dx * dx + dz * dz, 1e-300)
-        px, pz = self.ext[:S, 0] - ax, self.ext[:S, 1] - az
+        nr = np.abs(dz) / np.sqrt(length2)
+        count = b - a
+        ax, az, bx, dx, dz, length2, nr = (np.repeat(x, count) for x in
+                                            (ax, az, bx, dx, dz, length2, nr))
+        px, pz = self.ex[:S] - ax, self.ez[:S] - az
         tt = np.minimum(np.maximum((px * dx + pz * dz) / length2, 0.0), 1.0)
         h = np.hypot(px - tt * dx, pz - tt * dz)
         lin = (1.0 - tt) * ax + tt * bx
-        nr = np.abs(dz) / np.sqrt(length2)
         return np.maximum.reduceat(h + lin * (1.0 - np.cos(np.pi / R)) * nr, a)
 
     def place(self, R: int, tol: float) -> np.ndarray | None:
@@ -417,6 +433,14 @@ class _Profile:
         if self.closed:
             return 2 * R * samples
         return 2 * R * (samples - poles - 1) + R * poles
+
+
+def _cumulative(w: np.ndarray) -> np.ndarray:
+    """(S + 1,): 0 and the running sums of w (S,) (``np.r_[0.0, np.cumsum(w)]``)."""
+    cum = np.empty(w.shape[0] + 1)
+    cum[0] = 0.0
+    np.cumsum(w, out=cum[1:])
+    return cum
 
 
 def _sorted_unique(a: np.ndarray) -> np.ndarray:
