@@ -6,6 +6,7 @@ import copy
 import dataclasses
 import inspect
 import pickle
+import typing
 
 import pytest
 
@@ -126,6 +127,28 @@ def test_a_record_on_a_record_is_the_frozen_dataclass_on_a_frozen_one():
         dataclasses.dataclass(frozen=True)(type("Tight", (Loose,), {}))
     with pytest.raises(TypeError, match="non-frozen"):
         record(type("Tight", (Loose,), {}))
+
+
+def test_what_records_do_not_make_themselves_dataclass_makes():
+    """A ClassVar, a mutable default, a non-string annotation: dataclass's own processing,
+    with the same fields as a frozen dataclass."""
+
+    def body():
+        class WithClassVar:
+            n: int
+            shared: typing.ClassVar[int] = 3
+
+        return WithClassVar
+
+    real, rec = dataclasses.dataclass(frozen=True)(body()), record(body())
+    assert [f.name for f in dataclasses.fields(rec)] == [f.name for f in dataclasses.fields(real)]
+    assert rec(1).shared == real(1).shared == 3 and rec.__match_args__ == real.__match_args__
+    with pytest.raises(ValueError, match="mutable default"):
+        @record
+        class Mutable:
+            items: list = []  # noqa: RUF012
+    plain = record(type("Plain", (), {"__annotations__": {"x": int}, "x": 2}))
+    assert plain().x == 2 and dataclasses.fields(plain)[0].type is int
 
 
 def test_records_refuse_what_they_would_override():

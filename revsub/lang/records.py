@@ -21,7 +21,9 @@ immutability, `dataclasses.replace`, pickling, slots.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import types
 from operator import attrgetter
 from reprlib import recursive_repr
 
@@ -172,6 +174,73 @@ def _methods(cls, fields):
     return out
 
 
+#: the parameters of ``dataclass(init=False, repr=False, eq=False)``, copied for each record
+_PARAMS = dataclasses.dataclass(init=False, repr=False, eq=False)(
+    type("_Params", (), {"__doc__": "-"})).__dataclass_params__
+#: annotations that dataclass treats otherwise than as fields
+_SPECIAL = ("ClassVar", "InitVar", "KW_ONLY")
+
+
+def _fields_of(cls, slots: bool):
+    """What ``dataclass(cls, init=False, repr=False, eq=False, slots=slots)`` does, for the
+    plain classes records are (string annotations, no ClassVar, InitVar or KW_ONLY, defaults
+    that dataclass accepts, no slotted bases): the fields and parameters set, defaults as class
+    attributes, ``__match_args__``, and with slots the class remade with its fields as slots.
+    Without dataclass's code for the general case (a regular expression per annotation, its
+    checks): a third of a record's cost. None for any other class: dataclass makes it."""
+    if type(cls) is not type or "__slots__" in cls.__dict__:
+        return None
+    own = cls.__dict__.get("__annotations__", {})  # noqa: RUF063 (as dataclass reads them)
+    fields = {}
+    for b in cls.__mro__[-1:0:-1]:
+        base = getattr(b, "__dataclass_fields__", None)
+        if base is not None:
+            fields.update((f.name, f) for f in base.values())
+    if slots and any("__slots__" in b.__dict__ for b in cls.__mro__[1:-1]):
+        return None
+    made = []
+    for name, tp in own.items():
+        if not isinstance(tp, str) or any(w in tp for w in _SPECIAL):
+            return None
+        default = cls.__dict__.get(name, _NO_DEFAULT)
+        if isinstance(default, dataclasses.Field):
+            f = default
+        elif isinstance(default, types.MemberDescriptorType):
+            return None  # a slot of the class itself
+        else:
+            f = dataclasses.field(default=default)
+        if f.default is not _NO_DEFAULT and f.default.__class__.__hash__ is None:
+            return None  # a mutable default: dataclass refuses it
+        made.append((name, tp, f))
+    if any(isinstance(v, dataclasses.Field) and k not in own for k, v in cls.__dict__.items()):
+        return None  # a field() without an annotation: dataclass refuses it
+    for name, tp, f in made:
+        f.name, f.type, f._field_type = name, tp, dataclasses._FIELD
+        if f.kw_only is _NO_DEFAULT:
+            f.kw_only = False
+        fields[name] = f
+        if isinstance(cls.__dict__.get(name), dataclasses.Field):
+            if f.default is _NO_DEFAULT:
+                delattr(cls, name)
+            else:
+                setattr(cls, name, f.default)
+    cls.__dataclass_fields__ = fields
+    cls.__dataclass_params__ = copy.copy(_PARAMS)
+    every = [f for f in fields.values() if f._field_type is dataclasses._FIELD]
+    if "__match_args__" not in cls.__dict__:
+        cls.__match_args__ = tuple(f.name for f in every if f.init and not f.kw_only)
+    if not slots:
+        return cls
+    names = tuple(f.name for f in every)
+    body = {k: v for k, v in cls.__dict__.items()
+            if k not in names and k not in ("__dict__", "__weakref__")}
+    body["__slots__"] = names
+    qualname = cls.__qualname__
+    cls = type(cls)(cls.__name__, cls.__bases__, body)
+    cls.__qualname__ = qualname
+    return cls
+
+
 def record(cls=None, /, *, slots: bool = False):
     """``@record`` or ``@record(slots=True)``: the class as ``@dataclass(frozen=True)`` (with
     ``slots``) makes it, built without compiling code for it (see the module docstring)."""
@@ -193,7 +262,9 @@ def record(cls=None, /, *, slots: bool = False):
         if not doc:  # else dataclass would write one from the signature of object's
             cls.__doc__ = "-"  # __init__ (through tokenize's regular expressions: ~3 ms)
         try:
-            cls = dataclasses.dataclass(cls, init=False, repr=False, eq=False, slots=slots)
+            made = _fields_of(cls, slots)
+            cls = made if made is not None else dataclasses.dataclass(
+                cls, init=False, repr=False, eq=False, slots=slots)
         finally:
             for p, was in zip(bases, frozen, strict=True):
                 p.frozen = was
