@@ -49,7 +49,35 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_INPUT)
 
 
-def _parser() -> argparse.ArgumentParser:
+class _Skipped:
+    """A command's parser not built (`_parser` with ``only``): takes its arguments, keeps none."""
+
+    def add_argument(self, *args, **kwargs):
+        return None
+
+    def add_mutually_exclusive_group(self, *args, **kwargs):
+        return self
+
+
+class _OnlyCommand:
+    """The subparsers of `_parser`, building only the parser of command ``only`` (argparse
+    makes every parser and argument at once: ~10 ms of every run for the eleven commands)."""
+
+    def __init__(self, sub, only: str):
+        self._sub, self._only = sub, only
+
+    def add_parser(self, name, **kwargs):
+        return self._sub.add_parser(name, **kwargs) if name == self._only else _Skipped()
+
+
+def _command(argv: list[str]) -> str | None:
+    """The command of a command line (its first word that is not a flag), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def _parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser; ``only``: a command, the one whose parser is built (another
+    command, or an unknown one, is then not recognised: for those the whole parser)."""
     p = _Parser(
         prog="revsub",
         description="Compile .rsub models of smooth solids of revolution (Morin-Warren-Weimer "
@@ -96,6 +124,8 @@ def _parser() -> argparse.ArgumentParser:
                         help="profile control points a STEP export may fit (default "
                         f"{MAX_STEP_POINTS:,})")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    if only is not None:
+        sub = _OnlyCommand(sub, only)
 
     b = sub.add_parser(
         "build", parents=[model, build, writes, sets],
@@ -237,7 +267,12 @@ def _positive(text: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    only = _command(argv)
+    # the parser of the command alone when the line names one (help, usage errors and every
+    # other line: the whole parser, which lists every command)
+    args = _parser(only if only in _COMMANDS and "-h" not in argv and "--help" not in argv
+                   else None).parse_args(argv)
     if args.command is None:
         _parser().print_help(sys.stderr)
         return EXIT_INPUT
