@@ -455,10 +455,19 @@ def _row(result) -> dict:
 
 def _cmd_check(args) -> int:
     from .build import Run
+    from .errors import InternalError
+    from .solid import InvalidMesh, confirm_solid
 
     model, options = _load(args)
-    run = Run(model, options, manifold=True)  # the checks measure what check reports
+    run = Run(model, options)  # its checks measure what check reports
     results = [run.result(name) for name in model.shapes]
+    for r in results:  # manifold3d's acceptance, where the checks do not prove it already
+        if r.revolved is not None and r.shape.kind == "solid":
+            try:
+                confirm_solid(r.mesh, genus=r.shape.genus)
+            except InvalidMesh as exc:
+                raise InternalError(f"solid {r.shape.name}: the mesh failed its checks: "
+                                    f"{exc}") from None
     rows = {id(r): _row(r) for r in results}  # once each: bodies() walks the whole mesh
     out = {
         "solids": [rows[id(r)] for r in results if r.shape.kind == "solid"],

@@ -410,6 +410,30 @@ def to_manifold(mesh: TriMesh, *, genus: int):
     return man
 
 
+def confirm_solid(mesh: TriMesh, *, genus: int):
+    """What ``revsub check`` asks of a solid beyond `check_result`: manifold3d's acceptance
+    (`to_manifold`), unless `revolved_layout` proves everything that construction checks.
+
+    manifold3d's constructor from a `Mesh64` checks that the coordinates are finite, that
+    every index names a vertex and that every halfedge is paired with one opposite halfedge;
+    `to_manifold` then reads back its genus, volume and triangle count. For a mesh whose
+    triangles are its `RevolvedMesh`'s own (``revolved_layout(mesh)`` not None) each of these
+    is already established by `check_result`: the pairing and the edge count from the grid
+    (`RevolvedMesh.edge_counts`, proven for the layouts it answers for, and compared with the
+    edge sort on every small layout by tests/test_revolve.py), hence the genus from the Euler
+    characteristic; indices in range by construction; finiteness, the positive volume and no
+    zero-area triangle from the grid pass; and nothing is collapsed, since nothing is merged.
+    So such a mesh is not handed to manifold3d again (on a 100,000-point profile's 800,000
+    triangles that construction alone took 1.1 s of the 4 s of ``revsub check``); every other
+    solid mesh (partial revolves with their caps, walls) is. The tests still build the
+    Manifold of every example and of every property-test solid (tests/test_examples.py,
+    tests/test_fuzz.py), so the proof and manifold3d are held to the same answer.
+    Returns the Manifold, or None where it was not needed. Raises InvalidMesh."""
+    if revolved_layout(mesh) is not None:
+        return None
+    return to_manifold(mesh, genus=genus)
+
+
 # -- booleans and placements (contract 7.3) ----------------------------------------------------
 
 
@@ -526,6 +550,10 @@ def bodies(mesh: TriMesh, *, solid: bool = True) -> int:
     t = mesh.triangles
     if not t.shape[0]:
         return 0
+    if revolved_layout(mesh) is not None:
+        # a revolved grid is one connected piece: its rings are cycles joined row to row by
+        # the quads (and the fans); a solid's encloses positive volume (check_result)
+        return 1
     used = np.zeros(n, dtype=bool)
     used[t.reshape(-1)] = True
     a = np.concatenate([t[:, 0], t[:, 1]])
