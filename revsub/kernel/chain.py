@@ -262,35 +262,22 @@ def chain_polygon(pieces) -> np.ndarray:
 
 
 def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, float]:
-    """(volume or None, area) of the exact limit surface of a revolved chain profile, by the
-    Richardson extrapolation of `revsub.kernel.profile.limit_measures` on `chain_samples` at two
-    fine levels (an arc's inscribed polygon, like a free piece's, misses by c·h² + O(h⁴); the
-    coarser level's samples are every other sample of the finer one, joins included).
-    ``solid``: the profile bounds a region (closed, or both ends on the axis)."""
-    from .profile import MEASURE_POINTS, polygon_measures
+    """(volume or None, area) of the exact limit surface of a revolved chain profile: each
+    piece's limit curve in closed form, integrated by adaptive quadrature
+    (`revsub.kernel.pieces.limit_integrals`, to 1e-14), over the piece's own window; the
+    pieces' integrals add up along the chain. ``solid``: the profile bounds a region (closed,
+    or both ends on the axis); ``closed`` is implied by the pieces (the last ends where the
+    first starts)."""
+    from .pieces import limit_integrals
 
-    n = sum(np.asarray(p.points).shape[0] for p in pieces)
-    level = 10
-    while level > 3 and n * 2 ** (level + 1) > MEASURE_POINTS:
-        level -= 1
-    s, _, _ = _unwelded(pieces, level + 1, closed)
-    fine, coarse = polygon_measures(s, closed=closed), polygon_measures(s[::2], closed=closed)
-    return ((4.0 * fine[0] - coarse[0]) / 3.0 if solid else None), (4.0 * fine[1] - coarse[1]) / 3.0
-
-
-def _unwelded(pieces, levels: int, closed: bool):
-    """The chain's limit samples with every piece's own samples kept (no welding), so that
-    every other sample is the chain at one level less: (T, 2) float64, and None twice."""
-    out = []
-    for i, pc in enumerate(pieces):
+    volume = area = 0.0
+    for pc in pieces:
         poly, tens, rule, start, stop = piece_polygon(pc)
-        pK, tK = subdivide_curve(poly, tens, levels, closed=False, ends=rule)
-        lp, _ = limit_curve(pK, tK, closed=False, ends=rule)
-        if rule == "interpolate":
-            lp = lp[start * 2**levels : (stop - 1) * 2**levels + 1]
-        lp = lp.copy()
-        if pc.ends is not None:
-            lp[0], lp[-1] = pc.ends
-        out.append(lp if i == 0 else lp[1:])
-    s = np.concatenate(out)
-    return (s[:-1] if closed else s), None, None
+        if rule == "extend":
+            v, a, _ = limit_integrals(poly, tens, closed=False, rule=rule)
+        else:
+            v, a, _ = limit_integrals(poly, tens, closed=False, rule=rule, first=start,
+                                      stop=stop - 1)
+        volume += v
+        area += a
+    return (abs(volume) if solid else None), area

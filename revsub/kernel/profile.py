@@ -64,37 +64,25 @@ def polygon_measures(samples: np.ndarray, *, closed: bool) -> tuple[float, float
     return abs(volume), area
 
 
-#: exact limit points the measures of `limit_measures` are extrapolated from, at most
-MEASURE_POINTS = 1 << 16
-
-
-def limit_measures(points, tensions, *, kind: str, poles: str, ends: str):
+def limit_measures(points, tensions, *, kind: str, poles: str, ends: str,
+                   with_error: bool = False):
     """(volume or None, area) of the exact limit surface of a revolved profile — not of a mesh.
 
-    The revolves of the limit polygons at two fine levels K and K + 1 (exact limit points,
-    inscribed in the curve) miss the curve's measures by c·h² + O(h⁴), h = 2^-K, so Richardson
-    extrapolation (4·M_{K+1} − M_K)/3 removes the h² term: the result is within about 1e-12
-    of the exact measures at the levels used (tests/test_limit_profile.py: sphere, torus,
-    cylinder, cone against their formulas). The level-K samples are every other level-(K + 1)
-    sample (a vertex keeps its limit point when the polygon is refined), so one subdivision
-    serves both; coinciding samples need no welding (their segments measure nothing). The
-    volume is None for an open profile (a surface).
-    """
-    n = np.asarray(points).shape[0]
-    level = 10
-    while level > 3 and n * 2 ** (level + 1) > MEASURE_POINTS:
-        level -= 1
+    The limit profile in closed form, span by span, integrated by adaptive Gauss–Legendre
+    quadrature to 1e-14 of the total (`revsub.kernel.pieces.limit_integrals`): V = π ∫ x² dz
+    along the profile (from pole to pole for an axis profile, around a closed one), A = 2π ∫ x
+    |p'| ds. tests/test_limit_profile.py holds it to the sphere's, torus's, cylinder's and
+    cone's formulas and, on zigzag profiles of many points and on mixed tensions, to a Romberg
+    extrapolation of dense exact limit points (agreement to a few 1e-15). The volume is None
+    for an open profile (a surface). ``with_error``: also the quadrature's estimate of its own
+    error, (2,) float64 (absolute, volume and area)."""
+    from .pieces import limit_integrals
+
     poly, ptens, closed, rule = profile_polygon(points, tensions, kind, poles, ends)
-    layout = sample_layout(poly, closed, rule, level + 1, True, kind, poles)
-    pK, tK = subdivide_curve(poly, ptens, level + 1, closed=closed, ends=rule)
-    lp, _ = limit_curve(pK, tK, closed=closed, ends=rule)
-    s = lp[: layout.samples]
     if kind == "axis" and poles == "pi":  # the half from pole to pole
-        s = s.copy()
-        s[0, 0] = s[-1, 0] = 0.0
-    shut = kind != "open"
-    fine = polygon_measures(s, closed=shut)
-    coarse = polygon_measures(s[::2], closed=shut)
-    volume = (4.0 * fine[0] - coarse[0]) / 3.0
-    area = (4.0 * fine[1] - coarse[1]) / 3.0
-    return (volume if kind != "open" else None), area
+        n = np.asarray(points).shape[0]
+        v, a, err = limit_integrals(poly, ptens, closed=True, rule=rule, first=0, stop=n - 1)
+    else:
+        v, a, err = limit_integrals(poly, ptens, closed=closed, rule=rule)
+    out = (abs(v) if kind != "open" else None), a
+    return (*out, err) if with_error else out
