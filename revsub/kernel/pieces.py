@@ -339,12 +339,18 @@ def _integrate(base, Q, G, share, sign, rtol):
     out = np.zeros(2)
     err = np.zeros(2)
     tol = None
+    whole = None  # after the first pass: each interval's rule, its parent's half
     for depth in range(MAX_DEPTH + 1):
         if not piece.size:
             break
-        res = _rules(base, Q, inv, vals, coef, piece, lo, width, sign)  # (I, 2, 3)
-        halves = res[..., 1] + res[..., 2]
-        diff = np.abs(res[..., 0] - halves)  # (I, 2)
+        if whole is None:
+            res = _rules(base, Q, inv, vals, coef, piece, lo, width, sign, _NODES, _WEIGHTS)
+            whole, parts = res[..., 0], res[..., 1:]
+        else:  # only the halves' rules are new
+            parts = _rules(base, Q, inv, vals, coef, piece, lo, width, sign, _NODES[8:],
+                           _WEIGHTS[8:, 1:])
+        halves = parts[..., 0] + parts[..., 1]
+        diff = np.abs(whole - halves)  # (I, 2)
         if tol is None:  # the scale: the sum of the magnitudes (V may cancel along a curve)
             scale = [np.abs(np.ascontiguousarray(halves[:, j])).sum() for j in (0, 1)]
             tol = rtol * np.maximum(scale, np.finfo(float).tiny)
@@ -355,6 +361,7 @@ def _integrate(base, Q, G, share, sign, rtol):
         out += [np.ascontiguousarray(halves[ok, j]).sum() for j in (0, 1)]
         err += [np.ascontiguousarray(diff[ok, j]).sum() for j in (0, 1)]
         piece, lo, width = piece[~ok], lo[~ok], width[~ok]
+        whole = parts[~ok].transpose(0, 2, 1).reshape(-1, 2)  # (2I, 2): the children's rules
         piece = np.repeat(piece, 2)
         width = np.repeat(0.5 * width, 2)
         lo = np.repeat(lo, 2) + np.tile([0.0, 1.0], lo.shape[0]) * width
@@ -365,9 +372,10 @@ def _integrate(base, Q, G, share, sign, rtol):
 _CHUNK = 2048
 
 
-def _rules(base, Q, inv, vals, coef, piece, lo, width, sign):
-    """The 8-point rules of every interval and of its halves: (I, 2, 3) float64, [V, A] ×
-    [whole, first half, second half]. Every interval of one pass has the same width."""
+def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
+    """Rules over every interval: (I, 2, R) float64, [V, A] × the R columns of ``weights``
+    (N, R) over ``nodes`` (N,) in units of the interval (`_NODES`, `_WEIGHTS`: the interval's
+    8-point rule and its halves'). Every interval of one pass has the same width."""
     # intervals sharing a space and a position share their basis weights: group them
     w = float(width[0])
     scale = round(1.0 / w)
@@ -375,7 +383,7 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign):
     keys, kinv = np.unique(kid, return_inverse=True)
     kinv = kinv.ravel()
     g_of, lo_of = keys // scale, (keys % scale) * w
-    res = np.empty((piece.shape[0], 2, 3))
+    res = np.empty((piece.shape[0], 2, weights.shape[1]))
     if keys.shape[0] <= 64:
         if keys.shape[0] == 1:
             groups = [np.arange(piece.shape[0])]
@@ -385,16 +393,16 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign):
             groups = [order[bounds[k] : bounds[k + 1]] for k in range(keys.shape[0])]
         for k, rows in enumerate(groups):
             gi = int(g_of[k])
-            B = span_basis(vals[gi], coef[gi], lo_of[k] + w * _NODES)  # (2, 24, 4): d/ds too
+            B = span_basis(vals[gi], coef[gi], lo_of[k] + w * nodes)  # (2, N, 4): d/ds too
             bv, bd = np.ascontiguousarray(B[0].T), np.ascontiguousarray(B[1].T)
             for c in range(0, rows.shape[0], _CHUNK):  # temporaries that stay in the cache
                 r = rows[c : c + _CHUNK]
                 q, b = Q[piece[r]], base[piece[r]]
                 res[r] = _sums(b[:, :1] + q[..., 0] @ bv, b[:, 1:] + q[..., 1] @ bv,
-                               q[..., 0] @ bd, q[..., 1] @ bd, w, sign[piece[r]])
+                               q[..., 0] @ bd, q[..., 1] @ bd, w, sign[piece[r]], weights)
         return res
-    s = lo_of[:, None] + w * _NODES  # (K, 24)
-    B = span_basis(vals[g_of][:, None], coef[g_of][:, None], s)  # (2, K, 24, 4)
+    s = lo_of[:, None] + w * nodes  # (K, N)
+    B = span_basis(vals[g_of][:, None], coef[g_of][:, None], s)  # (2, K, N, 4)
     for start in range(0, piece.shape[0], _CHUNK):
         rows = slice(start, start + _CHUNK)
         kk = kinv[rows]
@@ -403,14 +411,14 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign):
         z = b[:, 1:] + np.einsum("inj,ij->in", B[0][kk], q[..., 1])
         dx = np.einsum("inj,ij->in", B[1][kk], q[..., 0])
         dz = np.einsum("inj,ij->in", B[1][kk], q[..., 1])
-        res[rows] = _sums(x, z, dx, dz, w, sign[piece[rows]])
+        res[rows] = _sums(x, z, dx, dz, w, sign[piece[rows]], weights)
     return res
 
 
-def _sums(x, z, dx, dz, width, sign):
-    """(I, 2, 3) from the values x, z (I, 24) and derivatives d/ds at the intervals' _NODES,
-    width scalar or (I, 1) and sign (I,): ∫ π x² z' ds (times sign) and ∫ 2π x |p'| ds over
-    each interval, whole and by halves."""
+def _sums(x, z, dx, dz, width, sign, weights):
+    """(I, 2, R) from the values x, z (I, N) and derivatives d/ds at the intervals' nodes,
+    the width of every interval and sign (I,): ∫ π x² z' ds (times sign) and ∫ 2π x |p'| ds
+    by each of the R rules of ``weights`` (N, R)."""
     dx *= dx
     dz2 = dz * dz
     dx += dz2
@@ -418,8 +426,8 @@ def _sums(x, z, dx, dz, width, sign):
     dx *= x  # x |p'|
     x *= x
     x *= dz  # x² z'
-    out = np.empty((x.shape[0], 2, 3))
-    out[:, 0] = (x @ _WEIGHTS) * (np.pi * width)
+    out = np.empty((x.shape[0], 2, weights.shape[1]))
+    out[:, 0] = (x @ weights) * (np.pi * width)
     out[:, 0] *= sign[:, None]
-    out[:, 1] = (dx @ _WEIGHTS) * (2.0 * np.pi * width)
+    out[:, 1] = (dx @ weights) * (2.0 * np.pi * width)
     return out
