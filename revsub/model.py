@@ -542,9 +542,13 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
         raise ValueError("the control polygon is too entangled to check for self-crossing")
     first = None
     starts = np.arange(m)
-    block = max(1, 2_000_000 // max(1, int(counts.max(initial=1))))
-    for s in range(0, m, block):
-        e = min(m, s + block)
+    # blocks of about 2M candidate pairs each, cut by their running count (one segment
+    # overlapping all the others, such as an axis profile's closing segment along the
+    # axis, would otherwise shrink every block to a few segments: 5,000 blocks for 100,000)
+    running = np.cumsum(np.maximum(counts, 0))
+    cuts = np.searchsorted(running, np.arange(2_000_000, total, 2_000_000), side="right")
+    edges = np.unique(np.concatenate([[0], cuts, [m]]))
+    for s, e in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
         c = np.maximum(counts[s:e], 0)
         if not c.sum():
             continue
