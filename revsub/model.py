@@ -1628,8 +1628,8 @@ class PartialShape(Shape):
     @cached_property
     def limit_measures(self) -> tuple[float | None, float]:
         """The whole revolve's measures × A/360, plus for a solid the two flat faces: the
-        region's area (a circle's by formula, else extrapolated from exact limit points at two
-        fine levels like `revsub.kernel.profile.limit_measures`)."""
+        region's area (a circle's by formula, else |∮ x dz| over the exact limit profile by
+        the quadrature of `revsub.kernel.profile.limit_measures`)."""
         volume, area = self.whole.limit_measures
         f = self.angle / 360.0
         if volume is None:
@@ -1643,16 +1643,13 @@ class PartialShape(Shape):
         if c is not None:
             whole = np.pi * c.radius**2
             return whole / 2 if self.profile.kind == "axis" else whole
-        n = self.profile.points.shape[0]
-        level = 10
-        while level > 3 and n * 2 ** (level + 1) > 1 << 20:
-            level -= 1
-        out = []
-        for k in (level, level + 1):
-            s = self.limit_profile(k)  # a chain's too
-            x, z = s[:, 0], s[:, 1]
-            out.append(abs(float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)))) / 2)
-        return (4.0 * out[1] - out[0]) / 3.0
+        if self.profile.pieces is not None:
+            from .kernel.chain import chain_region_area
+
+            return chain_region_area(self.profile.pieces)
+        from .kernel.profile import limit_region_area
+
+        return limit_region_area(self.profile.points, self.profile.tensions, **self._args())
 
     def mesh(self):
         """The partial revolve, a `revsub.kernel.partial.PartialMesh`."""
@@ -1770,9 +1767,11 @@ class ShellShape(Shape):
     def limit_measures(self) -> tuple[float | None, float]:
         """(volume, area) of the exact wall: the revolves of its exact profile samples (offset
         limit points, corner arcs and rims inscribed) at two fine levels L and L + 1, the arcs'
-        steps halved with the level, extrapolated as (4·M_{L+1} − M_L)/3 like
-        `revsub.kernel.profile.limit_measures`; a hollow solid's outer surface by that
-        function."""
+        steps halved with the level, extrapolated as (4·M_{L+1} − M_L)/3 (the offset curve has
+        no closed form here: this is the two-level Richardson extrapolation that
+        `revsub.kernel.profile.limit_measures` no longer uses, accurate to about 1e-9 on the
+        walls of tests/test_shell.py, less on profiles of many sharp turns); a hollow solid's
+        outer surface by `revsub.kernel.profile.limit_measures`."""
         from .kernel.profile import polygon_measures
         from .kernel.shell import shell_profile
 

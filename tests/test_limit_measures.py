@@ -147,3 +147,30 @@ def test_mixed_tensions_against_romberg(seed, closed, rule):
     scale = _polygon_measures(np.abs(p), False)[1] + abs(ref[0])
     assert abs(v - ref[0]) <= 1e-13 * scale
     assert abs(a - ref[1]) <= 1e-13 * ref[1]
+
+
+def test_region_area_against_romberg():
+    """A partial revolve's flat faces: the area the zigzag's limit profile bounds with the
+    axis (|∮ x dz|, `limit_region_area`) against the Romberg extrapolation of the shoelace
+    areas of its exact limit points, to 1e-13."""
+    from revsub.kernel.profile import limit_region_area
+
+    n = 500
+    pts = _zigzag(n)
+    got = limit_region_area(pts, np.ones(n - 1), kind="axis", poles="pi", ends="interpolate")
+    poly, ptens, _, rule = profile_polygon(pts, np.ones(n - 1), "axis", "pi", "interpolate")
+    level = 12
+    pk, tk = subdivide_curve(poly, ptens, level, closed=True, ends=rule)
+    lp, _ = limit_curve(pk, tk, closed=True, ends=rule)
+    s = lp[: (n - 1) * 2**level + 1].copy()
+    s[0, 0] = s[-1, 0] = 0.0
+
+    def shoelace(q):  # by trapezoids along z (no large products that cancel), summed pairwise
+        x, z = q[:, 0], q[:, 1]
+        return abs(float(np.sum((x[:-1] + x[1:]) * np.diff(z)))) / 2
+
+    m = [shoelace(s[::4]), shoelace(s[::2]), shoelace(s)]
+    r1 = [(4 * m[1] - m[0]) / 3, (4 * m[2] - m[1]) / 3]
+    ref = (16 * r1[1] - r1[0]) / 15
+    assert abs(r1[1] - ref) <= 1e-13 * ref
+    assert abs(got - ref) <= 1e-13 * ref

@@ -261,6 +261,20 @@ def chain_polygon(pieces) -> np.ndarray:
     return np.concatenate(out)
 
 
+def chain_region_area(pieces) -> float:
+    """The area of the region a chain profile bounds in the (x, z) plane (closed, or with the
+    axis between its ends on it): |∮ x dz|, each piece's by `limit_integrals`."""
+    from .pieces import limit_integrals
+
+    total = 0.0
+    for pc in pieces:
+        poly, tens, rule, start, stop = piece_polygon(pc)
+        window = {} if rule == "extend" else {"first": start, "stop": stop - 1}
+        total += limit_integrals(poly, tens, closed=False, rule=rule, region=True,
+                                 **window)[2]
+    return abs(total)
+
+
 def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, float]:
     """(volume or None, area) of the exact limit surface of a revolved chain profile: each
     piece's limit curve in closed form, integrated by adaptive quadrature

@@ -209,7 +209,7 @@ def _reflected_segment(n, j):
 
 
 def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | None = None,
-                    stop: int | None = None, rtol: float = 1e-12):
+                    stop: int | None = None, rtol: float = 1e-12, region: bool = False):
     """(V, A, error) of the limit curve of a polygon: V = π ∫ x² dz (signed, along the
     curve's direction) and A = 2π ∫ x |p'| ds, the volume swept by the region between the
     curve and the axis and the area of the surface of revolution of the curve, and the
@@ -270,7 +270,10 @@ def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | N
         x0, z0, x1, z1 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
         out[0] += direction * np.pi * float(np.sum((x0 * x0 + x0 * x1 + x1 * x1) * (z1 - z0))) / 3.0
         out[1] += np.pi * float(np.sum((x0 + x1) * np.hypot(x1 - x0, z1 - z0)))
-    return out[0], out[1], err
+        out[2] += direction * 0.5 * float(np.sum((x0 + x1) * (z1 - z0)))
+    if region:
+        return out[0], out[1], out[2], err
+    return out[0], out[1], err[:2]
 
 
 def _mixed_pieces(win, ta, tb, tc, far_mixed):
@@ -329,15 +332,15 @@ def _integrate(base, Q, G, share, sign, rtol):
     """Adaptive Gauss–Legendre over pieces: base (P, 2) and Q (P, 4, 2) the control points'
     offsets from it, G (P,) γ, share (P,)
     each piece's length in level-0 span units, sign (P,) ±1 for V (a piece read backward).
-    Returns ([V, A], [error V, error A])."""
+    Returns ([V, A, R], [error V, error A, error R])."""
     total_share = float(share.sum())
     vals, inv = np.unique(G, return_inverse=True)
     coef = basis_coefficients(vals) if vals.size else np.zeros((0, 2, 4))
     piece = np.arange(G.shape[0])
     lo = np.zeros(G.shape[0])
     width = np.ones(G.shape[0])
-    out = np.zeros(2)
-    err = np.zeros(2)
+    out = np.zeros(3)
+    err = np.zeros(3)
     tol = None
     whole = None  # after the first pass: each interval's rule, its parent's half
     for depth in range(MAX_DEPTH + 1):
@@ -350,18 +353,18 @@ def _integrate(base, Q, G, share, sign, rtol):
             parts = _rules(base, Q, inv, vals, coef, piece, lo, width, sign, _NODES[8:],
                            _WEIGHTS[8:, 1:])
         halves = parts[..., 0] + parts[..., 1]
-        diff = np.abs(whole - halves)  # (I, 2)
+        diff = np.abs(whole - halves)  # (I, 3)
         if tol is None:  # the scale: the sum of the magnitudes (V may cancel along a curve)
-            scale = [np.abs(np.ascontiguousarray(halves[:, j])).sum() for j in (0, 1)]
+            scale = [np.abs(np.ascontiguousarray(halves[:, j])).sum() for j in range(3)]
             tol = rtol * np.maximum(scale, np.finfo(float).tiny)
         allow = (share[piece] * width / total_share)[:, None] * tol
         ok = np.all(diff <= allow, axis=1) | (depth == MAX_DEPTH)
         # column by column: numpy sums a contiguous 1-D array pairwise, but a reduction along
-        # the rows of an (I, 2) array one row after another (an error growing with I)
-        out += [np.ascontiguousarray(halves[ok, j]).sum() for j in (0, 1)]
-        err += [np.ascontiguousarray(diff[ok, j]).sum() for j in (0, 1)]
+        # the rows of an (I, 3) array one row after another (an error growing with I)
+        out += [np.ascontiguousarray(halves[ok, j]).sum() for j in range(3)]
+        err += [np.ascontiguousarray(diff[ok, j]).sum() for j in range(3)]
         piece, lo, width = piece[~ok], lo[~ok], width[~ok]
-        whole = parts[~ok].transpose(0, 2, 1).reshape(-1, 2)  # (2I, 2): the children's rules
+        whole = parts[~ok].transpose(0, 2, 1).reshape(-1, 3)  # (2I, 3): the children's rules
         piece = np.repeat(piece, 2)
         width = np.repeat(0.5 * width, 2)
         lo = np.repeat(lo, 2) + np.tile([0.0, 1.0], lo.shape[0]) * width
@@ -373,7 +376,7 @@ _CHUNK = 2048
 
 
 def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
-    """Rules over every interval: (I, 2, R) float64, [V, A] × the R columns of ``weights``
+    """Rules over every interval: (I, 3, R) float64, [V, A, R] × the R columns of ``weights``
     (N, R) over ``nodes`` (N,) in units of the interval (`_NODES`, `_WEIGHTS`: the interval's
     8-point rule and its halves'). Every interval of one pass has the same width."""
     # intervals sharing a space and a position share their basis weights: group them
@@ -383,7 +386,7 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
     keys, kinv = np.unique(kid, return_inverse=True)
     kinv = kinv.ravel()
     g_of, lo_of = keys // scale, (keys % scale) * w
-    res = np.empty((piece.shape[0], 2, weights.shape[1]))
+    res = np.empty((piece.shape[0], 3, weights.shape[1]))
     if keys.shape[0] <= 64:
         if keys.shape[0] == 1:
             groups = [np.arange(piece.shape[0])]
@@ -416,17 +419,20 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
 
 
 def _sums(x, z, dx, dz, width, sign, weights):
-    """(I, 2, R) from the values x, z (I, N) and derivatives d/ds at the intervals' nodes,
-    the width of every interval and sign (I,): ∫ π x² z' ds (times sign) and ∫ 2π x |p'| ds
-    by each of the R rules of ``weights`` (N, R)."""
+    """(I, 3, R) from the values x, z (I, N) and derivatives d/ds at the intervals' nodes,
+    the width of every interval and sign (I,): ∫ π x² z' ds, ∫ 2π x |p'| ds and ∫ x z' ds
+    (the first and last times sign) by each of the R rules of ``weights`` (N, R)."""
     dx *= dx
     dz2 = dz * dz
     dx += dz2
     np.sqrt(dx, out=dx)
     dx *= x  # x |p'|
+    out = np.empty((x.shape[0], 3, weights.shape[1]))
+    np.multiply(x, dz, out=dz2)  # x z' (dz2 reused)
+    out[:, 2] = (dz2 @ weights) * width
+    out[:, 2] *= sign[:, None]
     x *= x
     x *= dz  # x² z'
-    out = np.empty((x.shape[0], 2, weights.shape[1]))
     out[:, 0] = (x @ weights) * (np.pi * width)
     out[:, 0] *= sign[:, None]
     out[:, 1] = (dx @ weights) * (2.0 * np.pi * width)

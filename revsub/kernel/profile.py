@@ -86,3 +86,19 @@ def limit_measures(points, tensions, *, kind: str, poles: str, ends: str,
         v, a, err = limit_integrals(poly, ptens, closed=closed, rule=rule)
     out = (abs(v) if kind != "open" else None), a
     return (*out, err) if with_error else out
+
+
+def limit_region_area(points, tensions, *, kind: str, poles: str, ends: str) -> float:
+    """The area of the region in the (x, z) plane that the exact limit profile of an axis or
+    closed profile bounds (with the axis between the poles): |∮ x dz|, by the quadrature of
+    `limit_measures` (a partial revolve's flat faces)."""
+    from .pieces import limit_integrals
+
+    poly, ptens, closed, rule = profile_polygon(points, tensions, kind, poles, ends)
+    if kind == "axis" and poles == "pi":
+        n = np.asarray(points).shape[0]
+        out = limit_integrals(poly, ptens, closed=True, rule=rule, first=0, stop=n - 1,
+                              region=True)
+    else:
+        out = limit_integrals(poly, ptens, closed=closed, rule=rule, region=True)
+    return abs(out[2])
