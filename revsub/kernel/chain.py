@@ -272,7 +272,7 @@ def chain_region_area(pieces) -> float:
         window = {} if rule == "extend" else {"first": start, "stop": stop - 1}
         total += limit_integrals(poly, tens, closed=False, rule=rule, region=True,
                                  **window)[2]
-    return abs(total)
+    return abs(float(total))
 
 
 def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, float]:
@@ -294,4 +294,4 @@ def chain_measures(pieces, *, closed: bool, solid: bool) -> tuple[float | None, 
                                       stop=stop - 1)
         volume += v
         area += a
-    return (abs(volume) if solid else None), area
+    return (abs(float(volume)) if solid else None), float(area)

@@ -84,7 +84,7 @@ def limit_measures(points, tensions, *, kind: str, poles: str, ends: str,
         v, a, err = limit_integrals(poly, ptens, closed=True, rule=rule, first=0, stop=n - 1)
     else:
         v, a, err = limit_integrals(poly, ptens, closed=closed, rule=rule)
-    out = (abs(v) if kind != "open" else None), a
+    out = (abs(float(v)) if kind != "open" else None), float(a)
     return (*out, err) if with_error else out
 
 
@@ -101,4 +101,4 @@ def limit_region_area(points, tensions, *, kind: str, poles: str, ends: str) -> 
                               region=True)
     else:
         out = limit_integrals(poly, ptens, closed=closed, rule=rule, region=True)
-    return abs(out[2])
+    return abs(float(out[2]))
