@@ -18,15 +18,17 @@ uniform vertex rule gives there), so its spans are uniform pieces too.
 Gauss–Legendre quadrature: each interval's 8-point rule against the sum of its halves' rules,
 halves bisected again until the difference (an overestimate of the halves' error for an
 analytic integrand: its error falls by far more than the 8-point rule's own when the interval
-is halved) is below ``rtol`` of the total, in proportion to the interval's share of the
+is halved) is below ``rtol`` (default 1e-12) of the total, in proportion to the interval's share of the
 curve's parameter. The area's integrand x·sqrt(x'² + z'²) has complex singularities close to
 the span where the curve turns sharply (a zigzag profile's turns), which no fixed rule would
 meet; the bisection finds them.
 
-Tests: tests/test_limit_profile.py holds these pieces to the scheme's own limit points at
-dyadic parameters (uniform, mixed and extreme tensions, ends, closed and π profiles) and the
-measures to closed forms and to an independent Romberg extrapolation of dense exact limit
-points on a zigzag profile.
+Tests: tests/test_limit_measures.py holds these pieces to the scheme's own limit points at
+dyadic parameters (tensions from −1 to 1e12, both end rules, closed polygons) and the measures
+to an independent Romberg extrapolation of dense exact limit points (zigzag profiles of 200
+and 2,000 points, mixed tensions, a region's area): agreement to 1e-13 asserted, a few 1e-15
+measured; tests/test_limit_profile.py to the sphere's, torus's, cylinder's and cone's
+formulas.
 """
 
 from __future__ import annotations
@@ -218,7 +220,9 @@ def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | N
     points (m, 2) float64 (x, z); tensions (m_seg,) float64 initial tensions; closed, rule
     (``"interpolate"`` | ``"extend"``) as for `revsub.kernel.curve.subdivide_curve`. ``first``
     and ``stop``: only spans first..stop − 1 of the polygon (span i from point i to i + 1; a
-    closed polygon's π-profile half), else the whole domain."""
+    closed polygon's π-profile half), else the whole domain. ``rtol``: the error estimate of
+    each integral held below rtol of the sum of its contributions' magnitudes. ``region``:
+    (V, A, R, error (3,)) with R = ∫ x dz (signed), the area a closed curve bounds."""
     p = np.asarray(points, dtype=np.float64)
     E, TE, lo, hi = _padded(p, tensions, closed, rule)
     if first is not None:

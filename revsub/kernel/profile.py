@@ -69,13 +69,14 @@ def limit_measures(points, tensions, *, kind: str, poles: str, ends: str,
     """(volume or None, area) of the exact limit surface of a revolved profile — not of a mesh.
 
     The limit profile in closed form, span by span, integrated by adaptive Gauss–Legendre
-    quadrature to 1e-14 of the total (`revsub.kernel.pieces.limit_integrals`): V = π ∫ x² dz
-    along the profile (from pole to pole for an axis profile, around a closed one), A = 2π ∫ x
-    |p'| ds. tests/test_limit_profile.py holds it to the sphere's, torus's, cylinder's and
-    cone's formulas and, on zigzag profiles of many points and on mixed tensions, to a Romberg
-    extrapolation of dense exact limit points (agreement to a few 1e-15). The volume is None
-    for an open profile (a surface). ``with_error``: also the quadrature's estimate of its own
-    error, (2,) float64 (absolute, volume and area)."""
+    quadrature whose own error estimate is held below 1e-12 of the integrals' magnitudes
+    (`revsub.kernel.pieces.limit_integrals`): V = π ∫ x² dz along the profile (from pole to
+    pole for an axis profile, around a closed one), A = 2π ∫ x |p'| ds.
+    tests/test_limit_profile.py holds it to the sphere's, torus's, cylinder's and cone's
+    formulas, tests/test_limit_measures.py on zigzag profiles of many points and on mixed
+    tensions to a Romberg extrapolation of dense exact limit points (a few 1e-15 measured).
+    The volume is None for an open profile (a surface). ``with_error``: also the quadrature's
+    estimate of its own error, (2,) float64 (absolute, volume and area)."""
     from .pieces import limit_integrals
 
     poly, ptens, closed, rule = profile_polygon(points, tensions, kind, poles, ends)
