@@ -19,9 +19,9 @@ Gauss–Legendre quadrature: each interval's 8-point rule against the sum of its
 halves bisected again until the difference (an overestimate of the halves' error for an
 analytic integrand: its error falls by far more than the 8-point rule's own when the interval
 is halved) is below ``rtol`` (default 1e-12) of the total, in proportion to the interval's
-share of the curve's parameter. The area's integrand x·sqrt(x'² + z'²) has complex singularities close to
-the span where the curve turns sharply (a zigzag profile's turns), which no fixed rule would
-meet; the bisection finds them.
+share of the curve's parameter. The area's integrand x·sqrt(x'² + z'²) has complex
+singularities close to the span where the curve turns sharply (a zigzag profile's turns),
+which no fixed rule would meet; the bisection finds them.
 
 Tests: tests/test_limit_measures.py holds these pieces to the scheme's own limit points at
 dyadic parameters (tensions from −1 to 1e12, both end rules, closed polygons) and the measures
