@@ -58,7 +58,8 @@ def server_side(levels: int, saves: int) -> dict:
                 "pushed": pushed, "downloaded": downloaded, "build": build, "encode": encode}
 
 
-def browser_side(levels: int, saves: int) -> dict | None:
+def _browser():
+    """(Chromium's executable, Playwright's sync_playwright), or None without either."""
     exe = chromium()
     if exe is None:
         return None
@@ -66,6 +67,14 @@ def browser_side(levels: int, saves: int) -> dict | None:
         from playwright.sync_api import sync_playwright
     except ImportError:
         return None
+    return exe, sync_playwright
+
+
+def browser_side(levels: int, saves: int) -> dict | None:
+    found = _browser()
+    if found is None:
+        return None
+    exe, sync_playwright = found
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as p:
         path = model_dir(Path(tmp))
         b = p.chromium.launch(executable_path=exe, args=ARGS)
@@ -109,13 +118,10 @@ def orbit_fps(size: tuple[int, int], *, seconds: float = 3.0, repeats: int = 3) 
     each way the page draws (``moving``: the frames of a moving view, a large shape's stand-in;
     ``full``: the same with the full mesh; ``still``: the fine frame of a still view). None
     without a browser."""
-    exe = chromium()
-    if exe is None:
+    found = _browser()
+    if found is None:
         return None
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        return None
+    exe, sync_playwright = found
     segments, levels = size
     text = VASE.replace("segments 12 levels 4", f"segments {segments} levels {levels}")
     out: dict = {}
