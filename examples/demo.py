@@ -615,11 +615,13 @@ def main(argv: list[str]) -> int:
     summary = []
     model_files(out, summary)
     composed_files(out, summary)
-    print(f"{'model':<18} {'result':<12} {'triangles':>9} {'volume':>14} {'watertight':>10} "
+    wm = max([len("model")] + [len(row[0]) for row in summary])  # columns as wide as their
+    wn = max([len("result")] + [len(row[1]) for row in summary])  # longest entry
+    print(f"{'model':<{wm}} {'result':<{wn}} {'triangles':>9} {'volume':>14} {'watertight':>10} "
           f"{'time':>7}")
     for model, name, tris, vol, tight, seconds in summary:
         v = "-" if vol != vol else f"{vol:.6g}"
-        print(f"{model:<18} {name:<12} {tris:>9,} {v:>14} {'yes' if tight else 'no':>10} "
+        print(f"{model:<{wm}} {name:<{wn}} {tris:>9,} {v:>14} {'yes' if tight else 'no':>10} "
               f"{seconds:6.2f}s")
     print()
 
