@@ -298,6 +298,9 @@ def main(argv: list[str] | None = None) -> int:
             _err(f"revsub: error: {printable(str(exc))}")
         return exc.exit_status
     except KeyboardInterrupt:
+        # every write has unwound: a further signal (while the interpreter shuts down) ends
+        # the process at once, with no traceback from a handler
+        _default_signals()
         _err("revsub: interrupted")
         return 130
     except BrokenPipeError:
@@ -331,6 +334,10 @@ def _where(exc: OSError) -> str:
     return "writing the output"
 
 
+#: the signals revsub unwinds like Ctrl-C
+_STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2")
+
+
 def _terminate_as_interrupt() -> None:
     """SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 and SIGUSR2 (a killed job, a closed terminal, a stray
     signal) unwind like Ctrl-C, so a write in progress removes its temporary files and leaves
@@ -340,10 +347,21 @@ def _terminate_as_interrupt() -> None:
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    for sig in ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2"):
+    for sig in _STOP_SIGNALS:
         if hasattr(signal, sig):
             try:
                 signal.signal(getattr(signal, sig), handler)
+            except ValueError:  # not the main thread
+                pass
+
+
+def _default_signals() -> None:
+    import signal
+
+    for sig in ("SIGINT", *_STOP_SIGNALS):
+        if hasattr(signal, sig):
+            try:
+                signal.signal(getattr(signal, sig), signal.SIG_DFL)
             except ValueError:  # not the main thread
                 pass
 

@@ -266,20 +266,65 @@ def variant_key(text: str, params: dict, fmt: str, solid: str, options: dict) ->
     return h.hexdigest()
 
 
-_BUSY = False  # a worker is building a variant (SIGTERM then unwinds it: no partial file)
+#: the output of the variant this process is building and its identity before (None when not
+#: building): an interrupt unwinds the build only until that output is renamed into place
+_TARGET: tuple[str | None, object] | None = None
+
+
+def _stoppable(target) -> bool:
+    """Whether a build whose target is ``target`` may still be unwound: its output is not in
+    place yet (the file is as it was before the build; a Dask build writes here later)."""
+    return target is not None and (target[0] is None or _identity(target[0]) == target[1])
+
+
+#: the signals that stop a sweep (as `revsub.cli` turns them into KeyboardInterrupt)
+_STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2")
+
+
+class _Guard:
+    """Holds an interrupt back while a finished variant's output and its row are recorded, so
+    no file is left without its row. With ``path`` (an output this block may write), an
+    interrupt still unwinds the block until that file is renamed into place. ``hit``: an
+    interrupt was held; the caller acts on it after the block. Only the main thread can set
+    handlers; elsewhere this does nothing."""
+
+    def __init__(self, path: str | None = None):
+        self.target = None if path is None else (path, _identity(path))
+        self.hit = False
+        self._saved: dict = {}
+
+    def _handler(self, signum, frame) -> None:
+        if _stoppable(self.target):
+            raise KeyboardInterrupt
+        self.hit = True
+
+    def __enter__(self) -> _Guard:
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for name in _STOP_SIGNALS:
+                sig = getattr(signal, name, None)
+                if sig is not None and signal.getsignal(sig) is not signal.SIG_IGN:
+                    self._saved[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self._saved.items():
+            signal.signal(sig, handler)
 
 
 def _worker_init() -> None:
     """A pool worker: Ctrl-C is the parent's to handle (it lets the variant in progress
-    finish); SIGTERM (the parent's second Ctrl-C) unwinds a build in progress, so Staging
-    removes its temporary file, and is ignored between builds. revsub's pipeline is imported
-    once, before the first task."""
+    finish); SIGTERM (the parent's second Ctrl-C) unwinds a build until its output is renamed
+    into place, so Staging removes its temporary file; after that, and between builds, it is
+    ignored (the pool's shutdown then ends the worker). revsub's pipeline is imported once,
+    before the first task."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def term(signum, frame):
-        # only a build unwinds: between tasks the worker may hold the pool's queue locks, and
-        # the pool's shutdown ends it cleanly after this
-        if _BUSY:
+        # between tasks the worker may hold the pool's queue locks: only a build unwinds; a
+        # build whose file is in place finishes, so its row reaches the parent
+        if _stoppable(_TARGET):
             raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, term)
@@ -293,14 +338,14 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
     its format, the shape, the options; ``task["bytes"]`` True: write into a private folder
     and return the file's bytes (Dask), else write the output in place. Returns the row's
     fields and the bytes (or None)."""
-    global _BUSY
+    global _TARGET
     import tempfile
 
     from .build import Options, Run, load
     from .lang.source import RsubError, Source
     from .model import ExportTarget
 
-    _BUSY = True
+    _TARGET = (None, None) if task["bytes"] else (task["output"], _identity(task["output"]))
     start = time.perf_counter()
     row: dict = {}
     data = None
@@ -322,16 +367,7 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
                         data = fh.read()
                 digest = hashlib.sha256(data).hexdigest()
             else:
-                before = _identity(task["output"])
-                try:
-                    run.write([ExportTarget(shape.name, task["output"], task["format"], None)])
-                except KeyboardInterrupt:
-                    # stopped after the rename (a new file in place): the output is whole, so
-                    # it gets its row; the interrupt goes on once the row is recorded
-                    now = _identity(task["output"])
-                    if now is None or now == before:
-                        raise
-                    row["interrupted"] = True
+                run.write([ExportTarget(shape.name, task["output"], task["format"], None)])
                 digest = _file_sha256(task["output"])
             rep = run.result(shape.name).report
             row.update(vertices=int(rep.vertices), triangles=int(rep.triangles),
@@ -349,7 +385,7 @@ def build_variant(task: dict, text: str | None = None) -> tuple[dict, bytes | No
         except Exception as exc:  # a bug in revsub: reported, and the sweep goes on
             row.update(status="internal", message=f"{type(exc).__name__}: {exc}")
     finally:
-        _BUSY = False
+        _TARGET = None
     row["seconds"] = round(time.perf_counter() - start, 6)
     return row, data
 
@@ -673,9 +709,11 @@ class _Progress:
 
 def _run_inline(tasks, text, on_done) -> None:
     for t in tasks:
-        row, _ = build_variant(t, text)
-        on_done(t, row, None)
-        if row.get("interrupted"):
+        # an interrupt stops the build until its file is in place; then it waits for the row
+        with _Guard(t["output"]) as guard:
+            row, _ = build_variant(t, text)
+            on_done(t, row, None)
+        if guard.hit:
             raise KeyboardInterrupt
 
 
@@ -700,14 +738,37 @@ def _run_pool(tasks, text, jobs: int, on_done, progress: _Progress) -> None:
     todo = iter(tasks)
     interrupted = False
     try:
-        # keep at most 2 tasks a worker queued: an interrupt then has little to cancel
-        for t in todo:
-            pending[pool.submit(build_variant, t, text)] = t
-            if len(pending) >= 2 * jobs:
-                break
-        while pending:
+        while True:
             try:
+                # at most 2 tasks a worker queued (an interrupt then has little to cancel);
+                # a submitted task is in `pending` before an interrupt acts
+                with _Guard() as guard:
+                    while not interrupted and len(pending) < 2 * jobs:
+                        t = next(todo, None)
+                        if t is None:
+                            break
+                        pending[pool.submit(build_variant, t, text)] = t
+                if guard.hit:
+                    raise KeyboardInterrupt
+                if not pending:
+                    break
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    # a finished variant's file is in place: its row is recorded before an
+                    # interrupt acts (the future leaves `pending` only with its row)
+                    with _Guard() as guard:
+                        try:
+                            row, _ = f.result()
+                        except KeyboardInterrupt:
+                            row = None  # stopped by a second Ctrl-C: no file, no row
+                        except Exception as exc:  # the worker died (killed, out of memory)
+                            row = {"status": "internal", "seconds": 0.0,
+                                   "message": f"the worker stopped: {exc}"}
+                        if row is not None:
+                            on_done(pending[f], row, None)
+                        del pending[f]
+                    if guard.hit:
+                        raise KeyboardInterrupt
             except KeyboardInterrupt:
                 if interrupted:
                     raise
@@ -718,30 +779,16 @@ def _run_pool(tasks, text, jobs: int, on_done, progress: _Progress) -> None:
                         del pending[f]
                 progress.write(f"revsub: interrupted: finishing the {len(running)} variant(s) "
                                "in progress (Ctrl-C again stops them)")
-                continue
-            for f in done:
-                t = pending.pop(f)
-                try:
-                    row, _ = f.result()
-                except KeyboardInterrupt:
-                    continue  # stopped by a second Ctrl-C: no file, no row
-                except Exception as exc:  # the worker died (killed, out of memory)
-                    row = {"status": "internal", "message": f"the worker stopped: {exc}",
-                           "seconds": 0.0}
-                on_done(t, row, None)
-                if not interrupted:
-                    for t2 in todo:
-                        pending[pool.submit(build_variant, t2, text)] = t2
-                        break
         if interrupted:
             raise KeyboardInterrupt
     except BaseException:
-        _stop_workers(pool)
-        pool.shutdown(wait=True, cancel_futures=True)
-        # a variant that finished before its worker was stopped has its file: record it
-        for f, t in pending.items():
-            if f.done() and not f.cancelled() and f.exception() is None:
-                on_done(t, f.result()[0], None)
+        with _Guard():
+            _stop_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=True)
+            # a variant that finished before its worker was stopped has its file: record it
+            for f, t in pending.items():
+                if f.done() and not f.cancelled() and f.exception() is None:
+                    on_done(t, f.result()[0], None)
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
@@ -821,7 +868,11 @@ def _run_dask(tasks, text, client, on_done) -> None:
             except Exception as exc:  # the worker died or could not run revsub
                 row, data = {"status": "internal", "seconds": 0.0,
                              "message": f"the Dask task failed: {exc}"}, None
-            on_done(t, row, data)
+            # an interrupt stops the file's write until it is in place, then waits for its row
+            with _Guard(t["output"] if data is not None else None) as guard:
+                on_done(t, row, data)
+            if guard.hit:
+                raise KeyboardInterrupt
     finally:
         with contextlib.suppress(Exception):
             client.cancel(futures)
@@ -940,8 +991,7 @@ def run_command(args) -> int:
     def on_done(task: dict, result: dict, data: bytes | None) -> None:
         row = Row(task["index"], task["set"], task["params"], task["shown"], key=task["key"])
         for k, v in result.items():
-            if k != "interrupted":
-                setattr(row, k, v)
+            setattr(row, k, v)
         if data is not None and row.status == "ok":
             _write_bytes(task["output"], data)
         record(row.as_dict())

@@ -378,9 +378,12 @@ def test_progress_on_a_terminal(model, tmp_path):
     assert "/11" in text and "variant/s" in text and "<" in text  # done/total, rate, time left
 
 
-def test_an_interrupt_keeps_every_finished_output_and_its_row(model, tmp_path):
+# the second signal at several moments: a file renamed into place just before it must still get
+# its row (one process, or the pool's parent and its workers); CI once met that moment
+@pytest.mark.parametrize(("jobs", "gap"), [("2", 0.1), ("2", 0.0), ("2", 0.03), ("1", 0.03)])
+def test_an_interrupt_keeps_every_finished_output_and_its_row(model, tmp_path, jobs, gap):
     p = subprocess.Popen([sys.executable, "-m", "revsub", "sweep", str(model), "-o",
-                          "out/v-{r}.obj", "-D", "r=5:0.25:40", "--jobs", "2"], cwd=tmp_path,
+                          "out/v-{r}.obj", "-D", "r=5:0.25:40", "--jobs", jobs], cwd=tmp_path,
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                          env={**os.environ, "PYTHONPATH": str(ROOT)})
     manifest = tmp_path / "out/vase.manifest.csv"
@@ -390,7 +393,7 @@ def test_an_interrupt_keeps_every_finished_output_and_its_row(model, tmp_path):
             break
         time.sleep(0.02)
     p.send_signal(signal.SIGTERM)  # as Ctrl-C (the CLI unwinds both alike)
-    time.sleep(0.1)
+    time.sleep(gap)
     p.send_signal(signal.SIGTERM)  # again: the variants in progress stop too
     _, err = p.communicate(timeout=60)
     # 130: the command unwound; -SIGTERM: the variants in progress had all finished before the
