@@ -68,8 +68,9 @@ MAX_BYTES = 1024**3
 #: default budget of files written by one run (``--max-files``)
 MAX_FILES = 64
 #: default budget of profile control points exported as smooth B-reps (``--max-step-points``):
-#: the B-rep's fit and OCC's work grow faster than them (1,000 points: about 9 s; 2,000:
-#: 52 s and 750 MB measured on two loaded cores), so the default stays at what is quick
+#: the B-rep's cost is linear in them but large per point where tensions vary (1,000 points of
+#: mixed tensions: a 3.7 s B-rep and its 0.4 s STEP; 3,000: 9.0 s and 0.9 s; 10,000: about
+#: 25 s and 2.2 GB; benchmarks/brep_speed.py), so the default stays at what is quick
 MAX_STEP_POINTS = 1_000
 #: the default budgets of a whole ``revsub sweep`` (``--max-files``, ``--max-bytes``,
 #: ``--max-triangles``; each variant also stays within the budgets of one run)
