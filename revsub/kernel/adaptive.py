@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import sorted_unique
 from .curve import limit_curve, subdivide_curve
 from .revolve import (
     RevolvedMesh,
@@ -253,7 +254,7 @@ class _Profile:
         keep = {0, *stops} if closed else {0, T - 1, *stops}
         self.stops = np.array(sorted(k for k in keep if 0 <= k <= S), dtype=np.int64)
         if not closed:
-            self.stops = _sorted_unique(np.r_[self.stops, S])
+            self.stops = sorted_unique(np.r_[self.stops, S])
         else:
             self.stops = np.r_[self.stops, S]  # the closing copy ends the last piece
 
@@ -337,7 +338,7 @@ class _Profile:
         nearer = (target - cum[pos - 1]) < (cum[pos] - target)
         pos = np.where(nearer, pos - 1, pos)
         pos = np.clip(pos, lo[piece] + 1, hi[piece] - 1)
-        return _sorted_unique(np.r_[self.stops, pos])
+        return sorted_unique(np.r_[self.stops, pos])
 
     def deviation(self, idx: np.ndarray, R: int) -> np.ndarray:
         """The deviation of each chord's band (C,) for the kept samples idx (into ext, the stops
@@ -441,12 +442,6 @@ def _cumulative(w: np.ndarray) -> np.ndarray:
     cum[0] = 0.0
     np.cumsum(w, out=cum[1:])
     return cum
-
-
-def _sorted_unique(a: np.ndarray) -> np.ndarray:
-    """np.unique of an int64 array, without the import of numpy.ma that np.unique makes."""
-    a = np.sort(a)
-    return a[np.r_[True, a[1:] != a[:-1]]] if a.size else a
 
 
 def _to_segments(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
