@@ -26,10 +26,9 @@ from __future__ import annotations
 import errno
 import os
 import shutil
-from dataclasses import field
 
 from .errors import EnvironmentFailure, InternalError, MissingDependency, UsageError
-from .lang.records import record
+from .lang.records import field, record
 from .lang.source import Diagnostic, RsubError, Source
 from .lang.vocabulary import MAX_BYTES, MAX_FILES, MAX_STEP_POINTS, MAX_TRIANGLES
 from .model import Composite, ExportTarget, Leaf, Model, Shape, post_order

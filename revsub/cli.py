@@ -583,9 +583,8 @@ def _shown(path: str) -> str:
 
 
 def _cmd_build(args) -> int:
-    from dataclasses import replace
-
     from .build import Run
+    from .lang.records import replace
     from .model import output_target, pick_name
 
     if args.output is not None:

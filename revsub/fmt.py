@@ -28,13 +28,13 @@ input (spans aside), or `format_source` raises InternalError instead of changing
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 from dataclasses import dataclass, field
 from functools import cache
 from typing import TYPE_CHECKING
 
 from .errors import InternalError
+from .lang import records
 from .lang.fastparse import paused_gc
 from .lang.parser import grammar_text, parse
 from .lang.source import Source, Span
@@ -328,8 +328,8 @@ def strip_spans(node):
             done.append((*tag, *kids))
         elif isinstance(x, Span):  # a span held in a tuple (an operator's, say)
             done.append(None)
-        elif dataclasses.is_dataclass(x) and not isinstance(x, type):
-            kept = [f.name for f in dataclasses.fields(x) if not f.name.endswith("span")]
+        elif records.is_record(x) and not isinstance(x, type):
+            kept = [f.name for f in records.fields(x) if not f.name.endswith("span")]
             stack.append(((("node", type(x).__name__, *kept), len(kept)), True))
             stack.extend((getattr(x, k), False) for k in reversed(kept))
         elif isinstance(x, tuple | list):

@@ -21,7 +21,7 @@ import re
 from dataclasses import dataclass, field
 from functools import cache
 
-from .lang import ast
+from .lang import ast, records
 from .lang.source import Diagnostic, RsubError, Source, Span
 from .lang.vocabulary import (
     FUNCTIONS,
@@ -163,9 +163,8 @@ _FIELDS: dict[type, tuple[str, ...]] = {}
 def _fields(cls: type) -> tuple[str, ...]:
     names = _FIELDS.get(cls)
     if names is None:
-        import dataclasses
 
-        names = tuple(f.name for f in dataclasses.fields(cls) if not f.name.endswith("span"))
+        names = tuple(f.name for f in records.fields(cls) if not f.name.endswith("span"))
         _FIELDS[cls] = names
     return names
 
@@ -180,7 +179,7 @@ def _nodes_of(node, cls) -> list:
             out.append(x)
         elif isinstance(x, tuple | list):
             stack.extend(x)
-        elif hasattr(type(x), "__dataclass_fields__") and not isinstance(x, Span):
+        elif records.is_record(x) and not isinstance(x, Span):
             stack.extend(getattr(x, f) for f in _fields(type(x)))
     return out
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import os
 import stat
-from dataclasses import replace
 from functools import cached_property
 from typing import Literal
 
@@ -42,7 +41,7 @@ from .lang.compile import (
     override_origins,
 )
 from .lang.evaluate import cos_deg, sin_deg
-from .lang.records import record
+from .lang.records import record, replace
 from .lang.source import Diagnostics, Source, Span, suggest
 from .lang.vocabulary import FORMATS, MAX_POINTS, MAX_TRIANGLES
 

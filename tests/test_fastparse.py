@@ -6,7 +6,6 @@ every node's class and every span — or raise the very error lark raises (the l
 escapes), or give up (GiveUp) and leave the file to lark. It may never build a different AST.
 """
 
-import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from test_fuzz import SEEDS, mutated, programs
 
-from revsub.lang import ast, fastparse, parser
+from revsub.lang import ast, fastparse, parser, records
 from revsub.lang.fastparse import GiveUp, Signed, parse_fast
 from revsub.lang.parser import parse, parse_lark
 from revsub.lang.source import RsubError, Source, Span
@@ -77,8 +76,8 @@ def _names(node):
         yield node.unit
     if isinstance(node, ast.Option) and node.word is not None and node.name != "poles":
         yield node.word
-    if dataclasses.is_dataclass(node):
-        for f in dataclasses.fields(node):
+    if records.is_record(node):
+        for f in records.fields(node):
             yield from _names(getattr(node, f.name))
     elif isinstance(node, tuple):
         for x in node:
@@ -309,7 +308,7 @@ def test_the_nodes_built_through_their_slots_have_no_post_init():
     assert Span in fastparse.FAST_BUILT and ast.Point in fastparse.FAST_BUILT
     for cls in fastparse.FAST_BUILT:
         assert not hasattr(cls, "__post_init__")
-        assert dataclasses.fields(cls) and "__dict__" not in dir(cls)
+        assert records.fields(cls) and "__dict__" not in dir(cls)
 
 
 def test_both_paths_build_the_same_signed_class():

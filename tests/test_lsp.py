@@ -468,11 +468,10 @@ def test_any_text_gets_answers_and_never_an_exception(text, data):
 def test_hover_shows_a_param_s_range_and_description_when_the_ast_has_them():
     """Another branch adds ``range``, ``step`` and ``description`` to ast.Param; the hover reads
     them when they are there (here a subclass stands in for that Param)."""
-    import dataclasses
-
     from revsub.lang import ast
+    from revsub.lang.records import record
 
-    @dataclasses.dataclass(frozen=True)
+    @record
     class RangedParam(ast.Param):
         range: tuple = None
         step: object = None

@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import field
 from typing import Literal
 
 from . import ast
 from .evaluate import EvalError, evaluate
 from .fastparse import paused_gc
 from .parser import parse
-from .records import record
+from .records import field, record
 from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
 from .vocabulary import (
     FUNCTIONS,

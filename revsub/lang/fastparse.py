@@ -29,13 +29,12 @@ level costs two Python frames here; a RecursionError still only makes the fast p
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import re
 from bisect import bisect_right
 from itertools import accumulate
 
-from . import ast
+from . import ast, records
 from .source import RsubError, Source, Span
 from .vocabulary import FUNCTIONS, KEYWORDS, MAX_NESTING, MAX_POINTS
 
@@ -149,7 +148,7 @@ _POINT_SET = tuple(
 def _maker(cls):
     """A constructor of the frozen slots dataclass ``cls`` (positional, its fields in order) that
     sets the slots directly: the object its __init__ would make, in half the time."""
-    sets = [getattr(cls, f.name).__set__ for f in dataclasses.fields(cls)]
+    sets = [getattr(cls, f.name).__set__ for f in records.fields(cls)]
     new = _new
     if len(sets) == 1:
         (a,) = sets
@@ -841,7 +840,7 @@ def token_count(text: str) -> int:
 
 
 def _relocated(node, span: Span):
-    """``dataclasses.replace(node, span=span)``, as lark's path does for a group, without its
+    """``replace(node, span=span)``, as lark's path does for a group, without its
     cost (a parenthesised number or name is common)."""
     cls = type(node)
     if cls is ast.Number:
@@ -854,4 +853,4 @@ def _relocated(node, span: Span):
         return _Power(node.items, span)
     if cls is ast.Call:
         return _Call(node.func, node.args, span, node.func_span)
-    return dataclasses.replace(node, span=span)
+    return records.replace(node, span=span)

@@ -17,13 +17,12 @@ can write ("an expression", "')'"), never internal terminal names.
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import ast
+from . import ast, records
 from .fastparse import (
     GiveUp,
     Signed,
@@ -180,7 +179,7 @@ class _Build:
         return ast.ShapeRef(str(c[0]), _tok(c[0]))
 
     def shape_group(self, c):
-        return dataclasses.replace(c[1], span=_join(c[0], c[2]))
+        return records.replace(c[1], span=_join(c[0], c[2]))
 
     def vec3(self, c):
         return (c[1], c[3], c[5], _join(c[0], c[6]))
@@ -354,7 +353,7 @@ class _Build:
         if isinstance(inner, Signed):  # a parenthesised negation is an ordinary operand
             inner = ast.Negate(inner.count, inner.operand, inner.span)
         # the parenthesised expression is located at its parentheses
-        return dataclasses.replace(inner, span=_join(c[0], c[2]))
+        return records.replace(inner, span=_join(c[0], c[2]))
 
 
 def _private(path: str, *, folder: bool) -> bool:

@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import os
 import unicodedata
-from dataclasses import field
 
 from ..errors import RevsubError
-from .records import record
+from .records import field, record
 from .vocabulary import MAX_FILE_BYTES
 
 #: most diagnostics reported for one file: past it, one line says how many more there are

@@ -9,12 +9,10 @@ bounding box, plus the defects that would make a slicer or CAD system refuse the
 
 from __future__ import annotations
 
-from dataclasses import field
-
 import numpy as np
 
 from ..kernel.revolve import RevolvedMesh
-from ..lang.records import record
+from ..lang.records import field, record
 
 
 @record

@@ -43,7 +43,6 @@ import socketserver
 import sys
 import threading
 import time
-from dataclasses import replace
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -51,6 +50,7 @@ from urllib.parse import parse_qs, urlsplit
 
 from ..build import Options, Run, load
 from ..errors import MissingDependency, RevsubError, UsageError
+from ..lang.records import replace
 from ..lang.source import RsubError, Source, printable
 from .payload import encode, param_rows
 
