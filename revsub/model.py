@@ -24,6 +24,7 @@ import numpy as np
 
 from .errors import UsageError
 from .kernel import revolve, revolve_size
+from .kernel.arrays import sorted_unique
 from .lang.compile import (
     ARC_DEGREES_PER_POINT,
     ARC_MIN_POINTS,
@@ -547,7 +548,7 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
     # axis, would otherwise shrink every block to a few segments: 5,000 blocks for 100,000)
     running = np.cumsum(np.maximum(counts, 0))
     cuts = np.searchsorted(running, np.arange(2_000_000, total, 2_000_000), side="right")
-    edges = np.unique(np.concatenate([[0], cuts, [m]]))
+    edges = sorted_unique(np.concatenate([[0], cuts, [m]]))
     for s, e in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
         c = np.maximum(counts[s:e], 0)
         if not c.sum():

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernel.arrays import sorted_unique
 from ..kernel.revolve import RevolvedMesh
 from ..lang.records import field, record
 
@@ -596,7 +597,7 @@ def bodies(mesh: TriMesh, *, solid: bool = True) -> int:
                 break
             parent = nxt
     if not solid:
-        return int(np.unique(parent[used]).shape[0])
+        return int(sorted_unique(parent[used]).shape[0])
     v = mesh.vertices - mesh.vertices.mean(axis=0)
     six = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]]))
     labels, comp = np.unique(parent[t[:, 0]], return_inverse=True)
