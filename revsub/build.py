@@ -348,6 +348,7 @@ class Run:
         """Plan, build and check everything the targets need, then write every file; nothing
         is written if anything fails. Returns what was written, in order."""
         from .export import MeshItem, Staging
+        from .export.files import early_writeback
         from .export.formats import FORMATS, mesh_writer
 
         targets = self.plan(targets)
@@ -393,7 +394,7 @@ class Run:
                                           r.normals if normals else None)
                                  for s, r in zip(shapes, results, strict=True)]
                         with open(tmp, "wb") as fh:
-                            mesh_writer(t.format)(items, units)(fh)
+                            mesh_writer(t.format)(items, units)(early_writeback(fh))
                         formatted[(t.shapes, t.format)] = tmp
                     written.append(Written(t, shapes,
                                            sum(int(r.mesh.triangles.shape[0]) for r in results)))

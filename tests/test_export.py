@@ -348,3 +348,28 @@ def test_3mf_deflate_with_and_without_isal(tmp_path, monkeypatch, isal):
         assert z.testzip() is None
         model = z.read("3D/3dmodel.model")
     assert b"".join(threemf_vertex_chunks(mesh.vertices)) in model
+
+
+def test_early_writeback_asks_for_every_written_range_and_keeps_the_bytes(tmp_path, monkeypatch):
+    import itertools
+    import os
+
+    from revsub.export import files
+
+    if not hasattr(os, "posix_fadvise"):
+        pytest.skip("no posix_fadvise on this system: files are written as they are")
+    asked = []
+    real = os.posix_fadvise
+    monkeypatch.setattr(files, "WRITEBACK_BYTES", 1000)
+    monkeypatch.setattr(os, "posix_fadvise",
+                        lambda fd, off, n, advice: (asked.append((off, n, advice)),
+                                                    real(fd, off, n, advice))[1])
+    chunks = [bytes([i % 251]) * (137 * i + 11) for i in range(40)]
+    path = tmp_path / "out.bin"
+    files.write_atomic(str(path), lambda fh: [fh.write(c) for c in chunks])
+    assert path.read_bytes() == b"".join(chunks)
+    # contiguous ranges from 0, each at least WRITEBACK_BYTES long, within the file
+    assert asked and asked[0][0] == 0
+    for (o1, n1, a), (o2, _, _) in itertools.pairwise(asked):
+        assert a == os.POSIX_FADV_DONTNEED and n1 >= 1000 and o1 + n1 == o2
+    assert asked[-1][0] + asked[-1][1] <= path.stat().st_size

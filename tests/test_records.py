@@ -175,7 +175,7 @@ def test_records_refuse_what_they_would_override_and_foreign_fields():
 
             def __eq__(self, other):
                 return True
-    with pytest.raises(TypeError, match="records.field"):
+    with pytest.raises(TypeError, match=r"records\.field"):
         @record
         class B:
             n: list = dataclasses.field(default_factory=list)
