@@ -23,7 +23,6 @@ that need them, so ``revsub --help`` starts at once.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 
@@ -318,6 +317,12 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERNAL
 
 
+def _json():
+    import json  # only for the commands that print JSON
+
+    return json
+
+
 def _err(text: str) -> None:
     """Print to standard error, never failing on a closed or full stream."""
     try:
@@ -444,9 +449,9 @@ def _cmd_params(args) -> int:
     desc = compile_source(source, options.overrides, diagnostics=d)
     d.raise_if_any()
     if args.schema:
-        print(json.dumps(_schema(desc, args.file), sort_keys=True, separators=(",", ":")))
+        print(_json().dumps(_schema(desc, args.file), sort_keys=True, separators=(",", ":")))
     elif args.json:
-        print(json.dumps(desc.params))
+        print(_json().dumps(desc.params))
     else:
         width = max((len(k) for k in desc.params), default=0)
         for k, v in desc.params.items():
@@ -527,7 +532,7 @@ def _cmd_check(args) -> int:
         "surfaces": [rows[id(r)] for r in results if r.shape.kind == "surface"],
     }
     if args.json:
-        print(json.dumps(out))
+        print(_json().dumps(out))
         return EXIT_OK
     for r in [r for r in results if r.shape.kind == "solid"] + [
         r for r in results if r.shape.kind == "surface"
@@ -682,7 +687,7 @@ def _cmd_compare(args) -> int:
         except OSError as exc:
             raise UsageError(f"cannot write {args.plot}: {exc.strerror or exc}") from None
     if args.json:
-        print(json.dumps({"rows": rows}))
+        print(_json().dumps({"rows": rows}))
     else:
         print(format_table(rows, gap))
     return EXIT_OK
