@@ -304,7 +304,8 @@ class _Guard:
         if threading.current_thread() is threading.main_thread():
             for name in _STOP_SIGNALS:
                 sig = getattr(signal, name, None)
-                if sig is not None and signal.getsignal(sig) is not signal.SIG_IGN:
+                # an ignored signal stays ignored; one whose handler is not Python's is left
+                if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
                     self._saved[sig] = signal.signal(sig, self._handler)
         return self
 
