@@ -40,6 +40,7 @@ from .lang.compile import (
     ShapeSpec,
     SvgSpec,
     override_origins,
+    point_columns,
 )
 from .lang.evaluate import cos_deg, sin_deg
 from .lang.records import record
@@ -276,9 +277,10 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if not pts:
         return None, None
     ok = spec.complete
-    # one array of the coordinates, then Python only at the points a check reports
-    xz = np.array([p.x for p in pts], dtype=np.float64)
-    xz = np.column_stack([xz, np.array([p.z for p in pts], dtype=np.float64)])
+    # one array of the coordinates (a run of literal points read whole, without its
+    # PointSpecs), then Python only at the points a check reports
+    x, z, t, sharp, through = point_columns(pts)
+    xz = np.column_stack([np.frombuffer(x, dtype=np.float64), np.frombuffer(z, dtype=np.float64)])
     negative = False
     for i in np.flatnonzero(xz[:, 0] < 0):
         p = pts[i]
@@ -340,7 +342,7 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
         elif kind == "axis" and _distinct_count(pts, 3) < 3 and ok:
             d.add(spec.name_span, f"profile '{spec.name}' has no point off the axis")
             ok = False
-    reps = np.where(np.array([p.sharp for p in pts], dtype=bool), 3, 1)
+    reps = np.where(np.frombuffer(sharp, dtype=np.uint8).astype(bool), 3, 1)
     if int(reps.sum()) > MAX_POINTS:
         d.add(
             spec.name_span,
@@ -366,12 +368,12 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if kind == "axis":  # ends within MIN_GAP of the axis lie on it
         xz[0, 0] = xz[-1, 0] = 0.0
     xz = np.repeat(xz, reps, axis=0)
-    tens = np.repeat(np.array([p.tension for p in pts], dtype=np.float64), reps)
+    tens = np.repeat(np.frombuffer(t, dtype=np.float64), reps)
     if kind != "closed":
         tens = tens[:-1]
     if not spec.through:
         return ProfileCurve(spec.name, kind, xz, tens, spec), kind
-    through = np.repeat(np.array([p.through for p in pts], dtype=bool), reps)
+    through = np.repeat(np.frombuffer(through, dtype=np.uint8).astype(bool), reps)
     sources = tuple(p for p, k in zip(pts, reps, strict=True) for _ in range(k))
     return ProfileCurve(spec.name, kind, xz, tens, spec, sources=sources, through=through), kind
 

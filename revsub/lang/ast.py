@@ -318,3 +318,143 @@ class ExportMany:
     path: str
     path_span: Span
     span: Span
+
+
+# -- runs of alike items, held compactly (issue 18) --------------------------------------------
+
+
+class Run:
+    """A run of ``len(run)`` consecutive alike items held compactly (e.g. a `PointRun`): it
+    stands for ``run.item(0) … run.item(len(run) - 1)``, each made only when asked for."""
+
+    __slots__ = ()
+
+    def __len__(self) -> int:
+        raise NotImplementedError
+
+    def item(self, i: int):
+        """The i-th item (0 ≤ i < len), made now."""
+        raise NotImplementedError
+
+    def __iter__(self):
+        return map(self.item, range(len(self)))
+
+
+class RunTuple(tuple):
+    """A tuple of items, some runs of them held compactly as `Run` chunks: to every reader it
+    is the tuple of the items (len, iteration, indexing, slicing, ==, hash and repr are the
+    expanded tuple's), while a reader that knows runs takes ``chunks`` (each an item, or a Run
+    it may read whole, as arrays) and never makes the run's items. Equal to a plain tuple of
+    the same items, so an AST or a spec with runs equals one without.
+
+    Its storage as a tuple is the chunks (what pickling and copying keep)."""
+
+    def __new__(cls, chunks):
+        self = super().__new__(cls, chunks)
+        ends, n = [], 0
+        for c in self.chunks:
+            n += len(c) if isinstance(c, Run) else 1
+            ends.append(n)
+        self._ends = ends  # the index after each chunk's last item
+        return self
+
+    @property
+    def chunks(self) -> tuple:
+        return tuple.__getitem__(self, slice(None))
+
+    def __len__(self) -> int:
+        return self._ends[-1] if self._ends else 0
+
+    def __bool__(self) -> bool:
+        return len(self) > 0
+
+    def __iter__(self):
+        for c in tuple.__iter__(self):
+            if isinstance(c, Run):
+                yield from c
+            else:
+                yield c
+
+    def __reversed__(self):
+        return (self[i] for i in range(len(self) - 1, -1, -1))
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return tuple(self[k] for k in range(*i.indices(len(self))))
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError("tuple index out of range")
+        from bisect import bisect_right
+
+        k = bisect_right(self._ends, i)
+        c = tuple.__getitem__(self, k)
+        if isinstance(c, Run):
+            return c.item(i - (self._ends[k - 1] if k else 0))
+        return c
+
+    def __contains__(self, x) -> bool:
+        return any(y is x or y == x for y in self)
+
+    def __eq__(self, other):
+        if not isinstance(other, tuple):
+            return NotImplemented
+        return len(self) == len(other) and all(a is b or a == b for a, b in zip(self, other))
+
+    def __ne__(self, other):
+        eq = self.__eq__(other)
+        return eq if eq is NotImplemented else not eq
+
+    def __hash__(self):
+        return hash(tuple(iter(self)))
+
+    def __repr__(self):
+        return repr(tuple(iter(self)))
+
+    def __reduce__(self):
+        return (RunTuple, (self.chunks,))
+
+
+def chunks(items: tuple) -> tuple:
+    """The chunks of a tuple of items: a RunTuple's (items and Runs), else the items."""
+    return items.chunks if type(items) is RunTuple else items
+
+
+class PointRun(Run):
+    """A run of consecutive points ``(X, Z)`` of a profile, each on one line, written with plain
+    numbers (at most a minus sign before each), no modifiers: the common body of point-heavy
+    files, read by the fast parser in one match. ``x``, ``z``: the coordinates as
+    ``array('d')`` (float64, what the Number nodes hold, minus signs applied); the text from
+    ``start`` to ``end`` (offsets into ``text``) holds exactly these points; ``starts`` the
+    offset where each line of the text starts (the parser's table). Each `item` is the
+    ``Point`` the fast parser would build for it (same nodes, same spans), made on demand."""
+
+    __slots__ = ("_offsets", "end", "start", "starts", "text", "x", "z")
+
+    def __init__(self, text: str, start: int, end: int, starts: list, x, z):
+        self.text, self.start, self.end, self.starts = text, start, end, starts
+        self.x, self.z = x, z
+        self._offsets = None
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def offsets(self) -> list[int]:
+        """The offset of each point's '(' in the text (counted in C, once)."""
+        if self._offsets is None:
+            from itertools import accumulate
+
+            # the run starts with '(' and no other character of it is one
+            pieces = self.text[self.start:self.end].split("(")[1:]
+            self._offsets = list(accumulate(map((1).__add__, map(len, pieces)),
+                                            initial=self.start))[:-1]
+        return self._offsets
+
+    def item(self, i: int) -> Point:
+        from .fastparse import run_point
+
+        return run_point(self, i)
+
+    def __repr__(self):
+        return f"PointRun({len(self)} points at offset {self.start})"

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import re
+from array import array
 from dataclasses import field
 from typing import Literal
 
@@ -124,11 +125,59 @@ class ProfileSpec:
     def chain(self) -> bool:
         """The profile has arcs, rounded corners or SVG items (version 2): it is built as a
         chain of pieces, not as one control polygon."""
-        return any(not isinstance(p, PointSpec) or p.round is not None for p in self.parts)
+        # a run's points are plain control points: never rounded
+        return any(not isinstance(p, PointSpec | PointSpecRun) or
+                   (type(p) is PointSpec and p.round is not None) for p in ast.chunks(self.parts))
 
     @property
     def through(self) -> bool:
-        return any(isinstance(p, PointSpec) and p.through for p in self.parts)
+        return any(isinstance(p, PointSpec) and p.through for p in ast.chunks(self.parts))
+
+
+class PointSpecRun(ast.Run):
+    """The PointSpecs of the points of an `ast.PointRun` (literal coordinates, no modifiers),
+    each with the default ``tension`` in effect there (written at ``tension_span``, None: the
+    default 1). Its items are the PointSpecs `_profile` makes for those points one by one."""
+
+    __slots__ = ("run", "tension", "tension_span")
+
+    def __init__(self, run: ast.PointRun, tension: float, tension_span: Span | None):
+        self.run, self.tension, self.tension_span = run, tension, tension_span
+
+    def __len__(self) -> int:
+        return len(self.run)
+
+    def item(self, i: int) -> PointSpec:
+        p = self.run.item(i)
+        return PointSpec(self.run.x[i], self.run.z[i], False, self.tension, p.span,
+                         self.tension_span, False, p.coords_span, _NONE, None, None, False,
+                         _NONE)
+
+    def __repr__(self):
+        return f"PointSpecRun({self.run!r}, tension {self.tension!r})"
+
+
+def point_columns(points: tuple) -> tuple[array, array, array, bytes, bytes]:
+    """The columns of a profile's points (a ProfileSpec's ``points``): x, z and tension as
+    ``array('d')`` (float64, n), sharp and through as ``bytes`` (n, 0 or 1); a run's read
+    whole, without making its PointSpecs (revsub.model takes them as numpy arrays)."""
+    x, z, t = array("d"), array("d"), array("d")
+    sharp, through = bytearray(), bytearray()
+    for c in ast.chunks(points):
+        if type(c) is PointSpecRun:
+            n = len(c)
+            x.extend(c.run.x)
+            z.extend(c.run.z)
+            t.extend(array("d", (c.tension,)) * n)
+            sharp.extend(bytes(n))
+            through.extend(bytes(n))
+        else:
+            x.append(c.x)
+            z.append(c.z)
+            t.append(c.tension)
+            sharp.append(c.sharp)
+            through.append(c.through)
+    return x, z, t, bytes(sharp), bytes(through)
 
 
 @record
@@ -378,9 +427,9 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
     for st in prog.statements:
         # uses first (a definition cannot refer to itself)
         if isinstance(st, ast.ProfileDef):  # item by item: most are points of numbers
-            for it in st.items:
-                if type(it) is ast.Point and not it.modifiers and _literal(it.x) and \
-                        _literal(it.z):
+            for it in ast.chunks(st.items):
+                if type(it) is ast.PointRun or (type(it) is ast.Point and not it.modifiers
+                                                and _literal(it.x) and _literal(it.z)):
                     continue
                 for e in _item_exprs(it):
                     for n in _names_in(e):
@@ -454,13 +503,14 @@ def check_items(prog: ast.Program, d: Diagnostics) -> None:
     for st in prog.statements:
         if not isinstance(st, ast.ProfileDef):
             continue
-        circles = [it for it in st.items if isinstance(it, ast.Circle)]
+        items = ast.chunks(st.items)  # a run of plain points has nothing to report
+        circles = [it for it in items if isinstance(it, ast.Circle)]
         if circles and len(st.items) > 1:
             d.add(circles[0].span, "a circle must be the only item of its profile")
-        geometric = ast.Point | ast.Circle | ast.Arc | ast.Through | ast.Svg
-        if not any(isinstance(it, geometric) for it in st.items):
+        geometric = ast.Point | ast.Circle | ast.Arc | ast.Through | ast.Svg | ast.PointRun
+        if not any(isinstance(it, geometric) for it in items):
             d.add(st.name_span, f"profile '{st.name}' has no points")
-        for it in st.items:
+        for it in items:
             if isinstance(it, ast.Point):
                 seen: dict[str, ast.Modifier] = {}
                 for m in it.modifiers:
@@ -764,7 +814,14 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
     parts: list = []
     circle = None
     ok = coords_ok = True
-    for it in st.items:
+    runs = False
+    for it in _profile_items(st.items):
+        if type(it) is ast.PointRun:  # the commonest case: literal points, their values read
+            spec = PointSpecRun(it, default, default_span)
+            points.append(spec)
+            parts.append(spec)
+            runs = True
+            continue
         if type(it) is ast.Point and not it.modifiers:  # the common case, taken first
             x, z = _literal_value(it.x), _literal_value(it.z)
             if x is not None and z is not None:  # as _point makes it
@@ -814,10 +871,22 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
                     st.name, st.closed, (), None, st.span, st.name_span, False, False
                 )
             circle = CircleSpec(cx, cz, r, n, it.span, causes)
+    wrap = ast.RunTuple if runs else tuple
     return ProfileSpec(
-        st.name, st.closed, tuple(points), circle, st.span, st.name_span, ok, coords_ok,
-        tuple(parts),
+        st.name, st.closed, wrap(points), circle, st.span, st.name_span, ok, coords_ok,
+        wrap(parts),
     )
+
+
+def _profile_items(items: tuple):
+    """A profile's items for `_profile`: its chunks, with a run that holds a number too large
+    for float64 (inf: the only value of a literal that is not finite) taken point by point,
+    so that each is reported as evaluation reports it."""
+    for c in ast.chunks(items):
+        if type(c) is ast.PointRun and (math.inf in c.x or math.inf in c.z):
+            yield from c
+        else:
+            yield c
 
 
 def _point(it, env: _Env, d: Diagnostics, default: float, default_span):

@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import re
+from array import array
 from bisect import bisect_right
 from itertools import accumulate
 
@@ -115,6 +116,17 @@ _SIMPLE_POINT = re.compile(
     rf"\([ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+,[ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+(\))"
     rf"(?:{_SKIP}([(}}]))?"
 )
+
+#: a run of points ``(x, z)``, each on one line, of numbers with at most a minus sign right before
+#: each (no space after it), no modifiers, only white space between them and each followed by
+#: '(' or '}' (where lark reduces a point without modifiers): read in one match, into a PointRun
+_RUN_POINT = rf"\([ \t]*+-?{_NUMBER}[ \t]*+,[ \t]*+-?{_NUMBER}[ \t]*+\)"
+_POINT_RUN = re.compile(rf"(?:{_RUN_POINT}[ \t\n]*+(?=[(}}]))++")
+#: the fewest points a PointRun holds: shorter runs are read point by point (small files keep
+#: their plain tuples of nodes)
+POINT_RUN_MIN = 32
+#: the punctuation of a run, made spaces: what is left is its numbers (with their signs)
+_RUN_BLANKS = str.maketrans("(),", "   ")
 
 #: a step of a sum: an operator (group 1), then a number (2) or a word (3) that is the whole
 #: operand (no '*', '/' or '^' follows it); and the same for a product (no '^' follows)
@@ -246,6 +258,7 @@ class _Parser:
         "lo",
         "match",
         "points",
+        "run_end",
         "source",
         "starts",
         "te",
@@ -264,6 +277,7 @@ class _Parser:
         self.k, self.ts, self.te, self.tv = "", 0, 0, ""
         self.depth = 0
         self.points = 0
+        self.run_end = -1  # the end of the last run of plain points not taken as a PointRun
         self.line, self.lo, self.hi = 1, 0, self.starts[1]
 
     # -- tokens
@@ -398,15 +412,23 @@ class _Parser:
         add = items.append
         simple = _SIMPLE_POINT.match
         text = self.text
+        runs = False
         while True:
             k = self.k
             if k == "(":
+                run = self.point_run()
+                if run is not None:
+                    add(run)
+                    runs = True
+                    continue
                 m = simple(text, self.ts)
                 add(self.simple_point(m) if m is not None else self.point())
             elif k == "}":
                 end = self.tspan()
                 self.advance()
-                return ast.ProfileDef(name, nsp, closed, tuple(items), _join(start, end))
+                return ast.ProfileDef(name, nsp, closed,
+                                      ast.RunTuple(items) if runs else tuple(items),
+                                      _join(start, end))
             elif k == "default":
                 dsp = self.tspan()
                 self.advance()
@@ -419,6 +441,30 @@ class _Parser:
                 add(getattr(self, self.tv)())
             else:
                 raise GiveUp
+
+    def point_run(self) -> ast.PointRun | None:
+        """The run of plain points (_POINT_RUN) from the current '(', as a PointRun; None when
+        it is shorter than POINT_RUN_MIN or would pass the point limit (then the points are
+        read one by one, which raise the limit's error at the point where lark does)."""
+        s = self.ts
+        if s < self.run_end:  # inside a run refused already: not matched again for each point
+            return None
+        m = _POINT_RUN.match(self.text, s)
+        if m is None:
+            return None
+        body = self.text[s:m.end()].rstrip()  # up to the last point's ')'
+        n = body.count("(")
+        if n < POINT_RUN_MIN or self.points + n > MAX_POINTS:
+            self.run_end = m.end()
+            return None
+        numbers = body.translate(_RUN_BLANKS).split()  # x0 z0 x1 z1 …: 2n numbers
+        run = ast.PointRun(self.text, s, s + len(body), self.starts,
+                           array("d", map(float, numbers[0::2])),
+                           array("d", map(float, numbers[1::2])))
+        self.points += n
+        self.te = run.end
+        self.advance()  # '(' or '}' (the run's lookahead)
+        return run
 
     def simple_point(self, m: re.Match) -> ast.Point:
         """The point matched by _SIMPLE_POINT (on one line), its modifiers if any."""
@@ -808,6 +854,33 @@ class _Parser:
             close = self.close_paren()
             return _Call(func, tuple(args), _join(fsp, close), fsp)
         raise GiveUp
+
+
+def run_point(run: ast.PointRun, i: int) -> ast.Point:
+    """Point i of a PointRun: the nodes `_Parser.simple_point` builds for it (the same
+    classes, values, texts and spans)."""
+    s = run.offsets()[i]
+    m = _SIMPLE_POINT.match(run.text, s)
+    (s, _), (ms, _), (xs, xe), (ns_, _), (zs, ze), (_, e) = m.regs[:6]
+    line = bisect_right(run.starts, s)
+    lo = run.starts[line - 1]
+    text = run.text
+    coords = _mk(line, s - lo + 1, line, e - lo + 1)
+    xt, zt = text[xs:xe], text[zs:ze]
+    x = _Number(float(xt), xt, _mk(line, xs - lo + 1, line, xe - lo + 1))
+    z = _Number(float(zt), zt, _mk(line, zs - lo + 1, line, ze - lo + 1))
+    if ms >= 0:
+        x = _Signed(1, x, _mk(line, ms - lo + 1, line, xe - lo + 1))
+    if ns_ >= 0:
+        z = _Signed(1, z, _mk(line, ns_ - lo + 1, line, ze - lo + 1))
+    p = _new(ast.Point)
+    a, b, c, d, e = _POINT_SET
+    a(p, x)
+    b(p, z)
+    c(p, ())
+    d(p, coords)
+    e(p, coords)
+    return p
 
 
 def _mk(line: int, col: int, end_line: int, end_col: int) -> Span:
