@@ -880,10 +880,11 @@ def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | Non
 
 def _profile_items(items: tuple):
     """A profile's items for `_profile`: its chunks, with a run that holds a number too large
-    for float64 (inf: the only value of a literal that is not finite) taken point by point,
-    so that each is reported as evaluation reports it."""
+    for float64 (±inf: the only literal values that are not finite) taken point by point, so
+    that each is reported as evaluation reports it."""
     for c in ast.chunks(items):
-        if type(c) is ast.PointRun and (math.inf in c.x or math.inf in c.z):
+        # a finite sum proves every term finite (a sum that overflows only costs the fast way)
+        if type(c) is ast.PointRun and not (math.isfinite(sum(c.x)) and math.isfinite(sum(c.z))):
             yield from c
         else:
             yield c
