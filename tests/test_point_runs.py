@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-from test_fuzz import SEEDS, mutated, programs
+from test_fuzz import mutated, programs
 
 from revsub.lang import ast, fastparse
 from revsub.lang.compile import PointSpecRun, compile_source, point_columns

@@ -400,7 +400,9 @@ class RunTuple(tuple):
     def __eq__(self, other):
         if not isinstance(other, tuple):
             return NotImplemented
-        return len(self) == len(other) and all(a is b or a == b for a, b in zip(self, other))
+        if len(self) != len(other):
+            return False
+        return all(a is b or a == b for a, b in zip(self, other, strict=True))
 
     def __ne__(self, other):
         eq = self.__eq__(other)
