@@ -152,6 +152,16 @@ BAD = [
     "(r, 2)",               # a name: unknown
     "(2e13, 5)",            # over MAX_COORDINATE
     "(3, 20.5)",            # crosses the polygon
+    # what the quick reading of a run leaves to the regular expression
+    "(1 + 2, 3)",
+    "(1,\n2.5)",
+    "(1, 2) 5",             # a syntax error
+    "(9007199254740993, 5)",
+    "(" + "1" * 400 + ", 2)",
+    "(1e+2, 3E-1)",
+    "(2, 3)(4, 5.5)",
+    "(3, 4) (5, 6",         # unclosed
+    "(3, 4) round 1",
 ]
 
 
@@ -249,3 +259,23 @@ def test_a_big_file_reads_as_runs():
     assert type(items) is ast.RunTuple and len(items) == 10_000
     assert [type(c) for c in items.chunks] == [ast.PointRun]
     assert items[-1].coords_span.line == 10_001
+
+
+def test_each_stretch_is_scanned_a_bounded_number_of_times(monkeypatch):
+    """A long stretch of run characters that is not one run (a point the quick reading leaves
+    to the regular expression, every few points) is not scanned again for each point."""
+    scanned = []
+    real = fastparse._RUN_CHARS
+
+    def counting(text, pos):
+        m = real(text, pos)
+        scanned.append(m.end() - pos)
+        return m
+
+    monkeypatch.setattr(fastparse, "_RUN_CHARS", counting)
+    for body in ["(1,2) (3,4) (- 5, 6) " * 3000, "(1,2) (3,4)\n(1.,2)\n" * 3000,
+                 "(1, 2) # c\n" * 3000, "(1, 2)\n" * 3000 + "(1,\n2)\n" + "(1, 2)\n" * 50]:
+        text = "profile p {" + body + "}"
+        scanned.clear()
+        parse_fast(Source("t.rsub", text))
+        assert sum(scanned) <= 3 * len(text)

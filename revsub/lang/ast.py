@@ -453,6 +453,14 @@ class PointRun(Run):
                                             initial=self.start))[:-1]
         return self._offsets
 
+    def offset(self, i: int) -> int:
+        """The offset of point i's '(' (the first and the last without counting the others)."""
+        if i == 0:
+            return self.start
+        if i == len(self) - 1 and self._offsets is None:
+            return self.text.rindex("(", self.start, self.end)
+        return self.offsets()[i]
+
     def item(self, i: int) -> Point:
         from .fastparse import run_point
 

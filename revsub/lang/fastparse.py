@@ -127,6 +127,15 @@ _POINT_RUN = re.compile(rf"(?:{_RUN_POINT}[ \t\n]*+(?=[(}}]))++")
 POINT_RUN_MIN = 32
 #: the punctuation of a run, made spaces: what is left is its numbers (with their signs)
 _RUN_BLANKS = str.maketrans("(),", "   ")
+#: the characters a run of plain points is made of, and the next character after white space
+_RUN_CHARS = re.compile(r"[-+0-9.eE(), \t\n]*+").match
+_NEXT = re.compile(r"[ \t\n]*+(.?)", re.S).match
+#: a run without its numbers and its spaces and tabs: "(,)" per point, newlines between them
+_RUN_SHAPE = str.maketrans("", "", "0123456789.eE+- \t")
+#: a run as the JSON list of its numbers: x0, z0, x1, z1 …
+_RUN_JSON = str.maketrans({"(": None, ")": ","})
+#: "-0" without a fraction or exponent: JSON's integer 0, which would lose its sign
+_NEGATIVE_ZERO = re.compile(r"-0[,) \t]").search
 
 #: a step of a sum: an operator (group 1), then a number (2) or a word (3) that is the whole
 #: operand (no '*', '/' or '^' follows it); and the same for a product (no '^' follows)
@@ -258,6 +267,7 @@ class _Parser:
         "lo",
         "match",
         "points",
+        "quick_end",
         "run_end",
         "source",
         "starts",
@@ -278,6 +288,7 @@ class _Parser:
         self.depth = 0
         self.points = 0
         self.run_end = -1  # the end of the last run of plain points not taken as a PointRun
+        self.quick_end = -1  # the end of the last stretch _quick_run could not take
         self.line, self.lo, self.hi = 1, 0, self.starts[1]
 
     # -- tokens
@@ -449,22 +460,38 @@ class _Parser:
         s = self.ts
         if s < self.run_end:  # inside a run refused already: not matched again for each point
             return None
-        m = _POINT_RUN.match(self.text, s)
-        if m is None:
-            return None
-        body = self.text[s:m.end()].rstrip()  # up to the last point's ')'
-        n = body.count("(")
-        if n < POINT_RUN_MIN or self.points + n > MAX_POINTS:
-            self.run_end = m.end()
-            return None
-        numbers = body.translate(_RUN_BLANKS).split()  # x0 z0 x1 z1 …: 2n numbers
-        run = ast.PointRun(self.text, s, s + len(body), self.starts,
-                           array("d", map(float, numbers[0::2])),
-                           array("d", map(float, numbers[1::2])))
+        text = self.text
+        body, xz = "", None
+        if s >= self.quick_end:
+            body = _quick_run(text, s)
+            if body and not self.takes(body):
+                return None
+            xz = _json_numbers(body) if body else None
+            if xz is None:  # the quick way is not tried again within this stretch
+                self.quick_end = _RUN_CHARS(text, s).end()
+        if xz is None:  # not all plain: the run the regular expression finds
+            m = _POINT_RUN.match(text, s)
+            if m is None:
+                return None
+            body = text[s:m.end()].rstrip()
+            if not self.takes(body):
+                return None
+            xz = array("d", map(float, body.translate(_RUN_BLANKS).split()))
+        n = len(xz) // 2
+        run = ast.PointRun(text, s, s + len(body), self.starts, xz[0::2], xz[1::2])
         self.points += n
         self.te = run.end
         self.advance()  # '(' or '}' (the run's lookahead)
         return run
+
+    def takes(self, body: str) -> bool:
+        """Whether the run of ``body`` (at the current token) is long enough for a PointRun
+        and within the point limit; if not, its points are read one by one."""
+        n = body.count("(")
+        if n < POINT_RUN_MIN or self.points + n > MAX_POINTS:
+            self.run_end = self.ts + len(body)
+            return False
+        return True
 
     def simple_point(self, m: re.Match) -> ast.Point:
         """The point matched by _SIMPLE_POINT (on one line), its modifiers if any."""
@@ -856,10 +883,42 @@ class _Parser:
         raise GiveUp
 
 
+def _quick_run(text: str, s: int) -> str:
+    """A run of points from offset s (a '('), found without a regular expression's step per
+    point: the longest stretch of the characters runs are made of, up to its last ')' whose
+    point is followed by '(' or '}', if it has the shape of a run — "(,)" per point once
+    its numbers, spaces and tabs are taken out, only newlines between them (so none within
+    a point). Its numbers are still to be checked (`_json_numbers`); empty if it has not
+    that shape."""
+    body = text[s:_RUN_CHARS(text, s).end()]
+    body = body[:body.rfind(")") + 1]
+    if body and _NEXT(text, s + len(body)).group(1) not in ("(", "}"):
+        body = body[:body.rfind("(")].rstrip()  # the last point is followed by more
+    if body and not body.translate(_RUN_SHAPE).replace("(,)", "").strip("\n"):
+        return body
+    return ""
+
+
+def _json_numbers(body: str) -> array | None:
+    """The numbers of a run of `_quick_run`'s shape, x0 z0 x1 z1 …, as ``array('d')``, if
+    every text between its punctuation is one JSON number (JSON's are a subset of the
+    language's, and int and float alike convert to the float64 float() makes of the text);
+    None if not (a sum, "1.", ".5", "007", "- 3", "-0" (JSON's int 0, without the sign), an
+    int past float64): then _POINT_RUN decides."""
+    if _NEGATIVE_ZERO(body):
+        return None
+    import json
+
+    try:
+        return array("d", json.loads("[" + body.translate(_RUN_JSON)[:-1] + "]"))
+    except (ValueError, OverflowError, TypeError):
+        return None
+
+
 def run_point(run: ast.PointRun, i: int) -> ast.Point:
     """Point i of a PointRun: the nodes `_Parser.simple_point` builds for it (the same
     classes, values, texts and spans)."""
-    s = run.offsets()[i]
+    s = run.offset(i)
     m = _SIMPLE_POINT.match(run.text, s)
     (s, _), (ms, _), (xs, xe), (ns_, _), (zs, ze), (_, e) = m.regs[:6]
     line = bisect_right(run.starts, s)
