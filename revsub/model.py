@@ -520,23 +520,34 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
     m = n if closed else n - 1
     if m < 2:
         return None
-    a, b = p[:m], p[(np.arange(m) + 1) % n]
-    # neighbours fold back: collinear and pointing against each other
-    j = np.arange(m - 1) if not closed else np.arange(m)
-    k = (j + 1) % m
-    u, v = b[j] - a[j], b[k] - a[k]
-    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-    dot = (u * v).sum(axis=1)
+    # segment i runs from a[i] to b[i]; coordinates as columns (1-D work is the fast kind)
+    a, b = p[:m], (np.concatenate([p[1:], p[:1]]) if closed else p[1:])
+    ax, az, bx, bz = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    # neighbours fold back: collinear and pointing against each other (segment j and
+    # k = j + 1, and for a closed polygon the last and the first)
+    dx, dz = bx - ax, bz - az
+    if closed:
+        ux, uz, vx, vz = dx, dz, np.roll(dx, -1), np.roll(dz, -1)
+    else:
+        ux, uz, vx, vz = dx[:-1], dz[:-1], dx[1:], dz[1:]
+    cross = ux * vz - uz * vx
+    dot = ux * vx + uz * vz
     fold = np.flatnonzero((cross == 0) & (dot < 0))
     if fold.size and m > 2:
         i = int(fold[0])
-        return (i, int(k[fold[0]]))
+        return (i, (i + 1) % m)
     if m < 3:
         return None
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    axis = int(np.argmax(hi.max(axis=0) - lo.min(axis=0)))
+    lox, hix = np.minimum(ax, bx), np.maximum(ax, bx)
+    loz, hiz = np.minimum(az, bz), np.maximum(az, bz)
+    # sweep along the longer extent (x on a tie)
+    axis = 0 if hix.max() - lox.min() >= hiz.max() - loz.min() else 1
+    lo = np.column_stack([lox, loz])
+    hi = np.column_stack([hix, hiz])
     order = np.argsort(lo[:, axis], kind="stable")
     slo, shi = lo[order, axis], hi[order, axis]
+    # the other axis, in sweep order, as contiguous columns (gathered once, not per pair)
+    olo, ohi = lo[order, 1 - axis], hi[order, 1 - axis]
     # for each segment (in sweep order), the later ones that start before it ends
     stop = np.searchsorted(slo, shi, side="right")
     counts = stop - np.arange(m) - 1
@@ -553,19 +564,19 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
     edges = np.unique(np.concatenate([[0], cuts, [m]]))
     for s, e in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
         c = np.maximum(counts[s:e], 0)
-        if not c.sum():
+        k = int(c.sum())
+        if not k:
             continue
+        # pairs (ii, jj) of sweep positions, jj > ii; they overlap along the sweep axis by
+        # construction (slo[ii] <= slo[jj] <= shi[ii]), so only the other axis is tested
         ii = np.repeat(starts[s:e], c)
-        offs = np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
-        jj = ii + 1 + offs
-        si, sj = order[ii], order[jj]
+        jj = ii + np.arange(1, k + 1) - np.repeat(np.cumsum(c) - c, c)
+        ov = (olo[ii] <= ohi[jj]) & (olo[jj] <= ohi[ii])
+        si, sj = order[ii[ov]], order[jj[ov]]
         # not neighbours
         gap = np.abs(si - sj)
         ok = (gap != 1) & ~(closed & (gap == m - 1))
         si, sj = si[ok], sj[ok]
-        # bounding boxes overlap in the other axis too
-        ov = np.all((lo[si] <= hi[sj]) & (lo[sj] <= hi[si]), axis=1)
-        si, sj = si[ov], sj[ov]
         if not si.size:
             continue
         A, B, C, D = a[si], b[si], a[sj], b[sj]

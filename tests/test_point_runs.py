@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from test_fuzz import mutated, programs
 
 from revsub.lang import ast, fastparse
@@ -162,6 +163,18 @@ BAD = [
     "(2, 3)(4, 5.5)",
     "(3, 4) (5, 6",         # unclosed
     "(3, 4) round 1",
+    "-(0, 10)",             # minus signs where no coordinate starts
+    "-(3, 10)",
+    "(3, 4)-(5, 6)",
+    "(3-, 4)",
+    "(--3, 4)",
+    "(3, 4-)",
+    "(1,2)1(3,4)",          # stray numbers between points
+    "(1,2)(3,4)5",
+    "(1,2)0(3,4)",
+    "(1,2)1.5(3,4)",
+    "(1, 2)e5(3, 4)",
+    "(1, 2)\t7\n(3, 4)",
 ]
 
 
@@ -279,3 +292,27 @@ def test_each_stretch_is_scanned_a_bounded_number_of_times(monkeypatch):
         scanned.clear()
         parse_fast(Source("t.rsub", text))
         assert sum(scanned) <= 3 * len(text)
+
+
+_pieces = st.lists(st.sampled_from(["(", ")", ",", " ", "\t", "\n", "-", "+", "0", "1", "7",
+                                    ".", "e", "E", "(1, 2)", "(-3,4.5)", "(0, -0)", "(1e3, 2)",
+                                    ") (", "}", "#", "sharp", "x"]), max_size=40).map("".join)
+
+
+@settings(max_examples=1500, deadline=None, suppress_health_check=list(HealthCheck))
+@given(_pieces)
+def test_any_text_of_run_characters(monkeypatch, text):
+    """Texts made mostly of the characters of runs, after a few plain points: the quick
+    reading of a run takes only what the regular expression and the point-by-point reading
+    take, with the same AST (or both give up, or raise the same error)."""
+    src = Source("t.rsub", "profile p {\n(0, 0) (1, 2) (3, 4) " + text + "\n}\n")
+    outcomes = []
+    for least in (1, NEVER):
+        monkeypatch.setattr(fastparse, "POINT_RUN_MIN", least)
+        try:
+            outcomes.append(parse_fast(src))
+        except GiveUp:
+            outcomes.append("gave up")
+        except RsubError as exc:
+            outcomes.append(str(exc))
+    assert outcomes[0] == outcomes[1]

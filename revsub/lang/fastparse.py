@@ -130,10 +130,12 @@ _RUN_BLANKS = str.maketrans("(),", "   ")
 #: the characters a run of plain points is made of, and the next character after white space
 _RUN_CHARS = re.compile(r"[-+0-9.eE(), \t\n]*+").match
 _NEXT = re.compile(r"[ \t\n]*+(.?)", re.S).match
-#: a run without its numbers and its spaces and tabs: "(,)" per point, newlines between them
-_RUN_SHAPE = str.maketrans("", "", "0123456789.eE+- \t")
-#: a run as the JSON list of its numbers: x0, z0, x1, z1 …
-_RUN_JSON = str.maketrans({"(": None, ")": ","})
+#: a run without its numbers' characters (their minus signs kept), spaces and tabs: "(,)" per
+#: point, each coordinate's "-" before its ",", ")", newlines between the points
+_RUN_SHAPE = str.maketrans("", "", "0123456789.eE+ \t")
+#: a run as the JSON list of its numbers: x0, z0, x1, z1 … ('(' made a space, so that nothing
+#: between two points can join the next point's first number: "(1, 2)1(3, 4)" is no list)
+_RUN_JSON = str.maketrans("()", " ,")
 #: "-0" without a fraction or exponent: JSON's integer 0, which would lose its sign
 _NEGATIVE_ZERO = re.compile(r"-0[,) \t]").search
 
@@ -887,16 +889,17 @@ def _quick_run(text: str, s: int) -> str:
     """A run of points from offset s (a '('), found without a regular expression's step per
     point: the longest stretch of the characters runs are made of, up to its last ')' whose
     point is followed by '(' or '}', if it has the shape of a run — "(,)" per point once
-    its numbers, spaces and tabs are taken out, only newlines between them (so none within
-    a point). Its numbers are still to be checked (`_json_numbers`); empty if it has not
-    that shape."""
+    its numbers' characters, spaces and tabs are taken out, a minus sign only first in a
+    coordinate ("(-," and ",-)"), only newlines between the points (so none within one).
+    Its numbers are still to be checked (`_json_numbers`); empty if it has not that shape."""
     body = text[s:_RUN_CHARS(text, s).end()]
     body = body[:body.rfind(")") + 1]
     if body and _NEXT(text, s + len(body)).group(1) not in ("(", "}"):
         body = body[:body.rfind("(")].rstrip()  # the last point is followed by more
-    if body and not body.translate(_RUN_SHAPE).replace("(,)", "").strip("\n"):
-        return body
-    return ""
+    if not body:
+        return ""
+    shape = body.translate(_RUN_SHAPE).replace("(-,", "(,").replace(",-)", ",)")
+    return "" if shape.replace("(,)", "").strip("\n") else body
 
 
 def _json_numbers(body: str) -> array | None:
@@ -910,9 +913,10 @@ def _json_numbers(body: str) -> array | None:
     import json
 
     try:
-        return array("d", json.loads("[" + body.translate(_RUN_JSON)[:-1] + "]"))
+        xz = array("d", json.loads("[" + body.translate(_RUN_JSON)[:-1] + "]"))
     except (ValueError, OverflowError, TypeError):
         return None
+    return xz if len(xz) == 2 * body.count("(") else None
 
 
 def run_point(run: ast.PointRun, i: int) -> ast.Point:
