@@ -7,10 +7,13 @@ For files of 1k, 10k and 100k control points, a 200 KB expression ``1+1+...`` an
 - lark as the fallback runs it now (the collector paused during the parse),
 - the fast path (`parse`, which decides all of these files itself),
 
-and whether the ASTs are equal (every node and span). Then ``revsub check`` of the 100k-point
-file and of the vase example in fresh processes, against ``python -c pass`` (and, with
-``--before DIR``, the same commands run from another checkout, e.g. one without the fast path).
-The machine may be shared: the CPU seconds (time.process_time) are the steadier figure.
+and whether the ASTs are equal (every node and span). Then the stages of ``revsub check`` of
+the 100k-point file in one process (parse, compile, model, mesh and checks, limit measures),
+and ``revsub check`` and ``revsub build`` (an STL) of it and of the vase example in fresh
+processes, against ``python -c pass`` and ``import numpy``, with issue 18's target for the
+100k-point check (and, with ``--before DIR``, the same commands run from another checkout,
+e.g. one without the fast path). The machine may be shared: the CPU seconds
+(time.process_time) are the steadier figure, and the load average is printed with them.
 
     PYTHONPATH=. .venv/bin/python benchmarks/parser_speed.py [--quick] [--before DIR]
 """
@@ -94,6 +97,38 @@ def in_fresh_process(args, runs, env, cwd):
     return min(walls), statistics.median(walls), min(cpus)
 
 
+#: issue 18: ``revsub check`` of a model of 100,000 control points, whole process
+CHECK_100K_TARGET = 0.6
+
+
+def stages(text: str, runs: int = 3) -> list[tuple[str, float]]:
+    """Best-of-``runs`` wall seconds of each stage of ``revsub check`` of ``text`` in this
+    process: parse, compile (parse included), load (compile and model), the mesh and its checks
+    (`Run.result`), the limit measures."""
+    from revsub.build import Options, Run, load
+    from revsub.lang.compile import compile_source
+
+    src = Source("points.rsub", text)
+    best: dict[str, float] = {}
+
+    def t(name, fn):
+        w = time.perf_counter()
+        out = fn()
+        best[name] = min(best.get(name, float("inf")), time.perf_counter() - w)
+        return out
+
+    for _ in range(runs):
+        t("parse", lambda: parse(src))
+        t("compile (with parse)", lambda: compile_source(src))
+        model = t("load (compile, model)", lambda: load(src, Options()))
+        run = Run(model, Options())
+        results = t("mesh and its checks",
+                    lambda run=run, model=model: [run.result(n) for n in model.shapes])
+        t("limit measures", lambda results=results: [r.shape.limit_measures for r in results])
+        del model, run, results
+    return list(best.items())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one run of each lark parse")
@@ -127,26 +162,37 @@ def main() -> None:
               f"{lc / fc:>5.1f}× {nc / fc:>5.1f}× | {'yes' if same else 'NO'}")
         del before, now, fast
 
-    print("\nin fresh processes: best and median wall seconds, best CPU seconds (of 7)")
+    print("\nrevsub check of 100k points in this process: best wall seconds (of 3) per stage")
+    for name, sec in stages(points_file(100_000)):
+        print(f"  {name:<26} {sec:7.3f}")
+
+    print(f"\nin fresh processes: best and median wall seconds, best CPU seconds (of 7); load "
+          f"average {os.getloadavg()[0]:.2f}")
     with tempfile.TemporaryDirectory() as tmp:
         big = Path(tmp) / "points100k.rsub"
         big.write_text(points_file(100_000))
         py, vase = sys.executable, str(ROOT / "examples" / "vase.rsub")
+        out = str(Path(tmp) / "out.stl")
         rows = [
             ("python -c pass", [py, "-c", "pass"]),
+            ("python -c 'import numpy'", [py, "-c", "import numpy"]),
             ("revsub --help", [py, "-m", "revsub", "--help"]),
             ("revsub check vase", [py, "-m", "revsub", "check", vase]),
             ("revsub check 100k points", [py, "-m", "revsub", "check", str(big)]),
+            ("revsub build 100k points", [py, "-m", "revsub", "build", str(big), "-o", out]),
         ]
         here = str(Path(parser.__file__).resolve().parents[2])
         trees = [("this", here)] + ([("before", args.before)] if args.before else [])
         for label, cmd in rows:
             for tree, path in trees:
                 env = dict(os.environ, PYTHONPATH=path)
-                runs = 3 if "100k" in label else 7
                 # run elsewhere: `python -m` would import the package of the current folder
-                best, med, cpu = in_fresh_process(cmd, runs, env, tmp)
-                print(f"  {label:<26} {tree:<7} {best:7.3f} {med:7.3f}   cpu {cpu:7.3f}")
+                best, med, cpu = in_fresh_process(cmd, 7, env, tmp)
+                target = (f"   target {CHECK_100K_TARGET:.1f}: "
+                          f"{'met' if best <= CHECK_100K_TARGET else 'NOT met'}"
+                          if label == "revsub check 100k points" else "")
+                print(f"  {label:<26} {tree:<7} {best:7.3f} {med:7.3f}   cpu {cpu:7.3f}"
+                      f"{target}")
 
 
 if __name__ == "__main__":
