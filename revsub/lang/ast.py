@@ -347,7 +347,9 @@ class RunTuple(tuple):
     it may read whole, as arrays) and never makes the run's items. Equal to a plain tuple of
     the same items, so an AST or a spec with runs equals one without.
 
-    Its storage as a tuple is the chunks (what pickling and copying keep)."""
+    Its storage as a tuple is the chunks (what pickling and copying keep, as a RunTuple): C
+    code that reads a tuple's storage directly instead of through these methods (``json``,
+    ``PySequence_Fast`` of any tuple) sees the chunks, so none is handed a RunTuple."""
 
     def __new__(cls, chunks):
         self = super().__new__(cls, chunks)
