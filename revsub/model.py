@@ -293,7 +293,8 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
         negative = True
     if not spec.coords_complete:
         return None, None
-    big = np.flatnonzero(np.abs(xz).max(axis=1) > MAX_COORDINATE)
+    # column by column: a reduction along rows of two is numpy's slow kind
+    big = np.flatnonzero((np.abs(xz[:, 0]) > MAX_COORDINATE) | (np.abs(xz[:, 1]) > MAX_COORDINATE))
     if big.size:
         p = pts[big[0]]
         d.add(p.coords_span, f"coordinates are limited to {MAX_COORDINATE:g} in magnitude "
@@ -312,7 +313,7 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
             return None, ("closed" if spec.closed else "axis" if pts[0].x == pts[-1].x == 0
                           else "open")
     # points closer to the axis than MIN_GAP of the profile's size count as on it
-    near = MIN_GAP * float(np.linalg.norm(xz.max(axis=0) - xz.min(axis=0)))
+    near = MIN_GAP * _size(xz)
     on_axis = xz[:, 0] <= near
     if spec.closed:
         kind = "closed"
@@ -388,7 +389,14 @@ def _near_note(x: float) -> str:
 def _size(xz) -> float:
     """The diagonal of the bounding box of the points (n, 2)."""
     a = np.asarray(xz, dtype=np.float64)
-    return float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
+    return float(np.linalg.norm(_extent(a)))
+
+
+def _extent(a: np.ndarray) -> np.ndarray:
+    """``a.max(axis=0) - a.min(axis=0)`` of points (n, 2) float64, (2,): the same values, from
+    one column at a time (faster than numpy's reduction over the rows of a C-order array)."""
+    x, z = a[:, 0], a[:, 1]
+    return np.array([x.max() - x.min(), z.max() - z.min()])
 
 
 def _distinct_count(pts, most: int) -> int:
@@ -405,7 +413,7 @@ def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
     """The profile is not too small, and distinct consecutive points are not too close.
     xz: the points (n, 2) float64."""
     a = np.asarray(xz, dtype=np.float64)
-    size = float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
+    size = float(np.linalg.norm(_extent(a)))
     if size < MIN_SIZE:
         d.add(spec.name_span, f"profile '{spec.name}' is {size:.3g} units across, below the "
                               f"smallest size revsub builds ({MIN_SIZE:g}); use other units",
