@@ -40,6 +40,7 @@ from .lang.compile import (
     ShapeSpec,
     SvgSpec,
     override_origins,
+    point_columns,
 )
 from .lang.evaluate import cos_deg, sin_deg
 from .lang.records import record, replace
@@ -276,9 +277,10 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if not pts:
         return None, None
     ok = spec.complete
-    # one array of the coordinates, then Python only at the points a check reports
-    xz = np.array([p.x for p in pts], dtype=np.float64)
-    xz = np.column_stack([xz, np.array([p.z for p in pts], dtype=np.float64)])
+    # one array of the coordinates (a run of literal points read whole, without its
+    # PointSpecs), then Python only at the points a check reports
+    x, z, t, sharp, through = point_columns(pts)
+    xz = np.column_stack([np.frombuffer(x, dtype=np.float64), np.frombuffer(z, dtype=np.float64)])
     negative = False
     for i in np.flatnonzero(xz[:, 0] < 0):
         p = pts[i]
@@ -291,7 +293,8 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
         negative = True
     if not spec.coords_complete:
         return None, None
-    big = np.flatnonzero(np.abs(xz).max(axis=1) > MAX_COORDINATE)
+    # column by column: a reduction along rows of two is numpy's slow kind
+    big = np.flatnonzero((np.abs(xz[:, 0]) > MAX_COORDINATE) | (np.abs(xz[:, 1]) > MAX_COORDINATE))
     if big.size:
         p = pts[big[0]]
         d.add(p.coords_span, f"coordinates are limited to {MAX_COORDINATE:g} in magnitude "
@@ -310,7 +313,7 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
             return None, ("closed" if spec.closed else "axis" if pts[0].x == pts[-1].x == 0
                           else "open")
     # points closer to the axis than MIN_GAP of the profile's size count as on it
-    near = MIN_GAP * float(np.linalg.norm(xz.max(axis=0) - xz.min(axis=0)))
+    near = MIN_GAP * _size(xz)
     on_axis = xz[:, 0] <= near
     if spec.closed:
         kind = "closed"
@@ -340,7 +343,7 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
         elif kind == "axis" and _distinct_count(pts, 3) < 3 and ok:
             d.add(spec.name_span, f"profile '{spec.name}' has no point off the axis")
             ok = False
-    reps = np.where(np.array([p.sharp for p in pts], dtype=bool), 3, 1)
+    reps = np.where(np.frombuffer(sharp, dtype=np.uint8).astype(bool), 3, 1)
     if int(reps.sum()) > MAX_POINTS:
         d.add(
             spec.name_span,
@@ -366,12 +369,12 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
     if kind == "axis":  # ends within MIN_GAP of the axis lie on it
         xz[0, 0] = xz[-1, 0] = 0.0
     xz = np.repeat(xz, reps, axis=0)
-    tens = np.repeat(np.array([p.tension for p in pts], dtype=np.float64), reps)
+    tens = np.repeat(np.frombuffer(t, dtype=np.float64), reps)
     if kind != "closed":
         tens = tens[:-1]
     if not spec.through:
         return ProfileCurve(spec.name, kind, xz, tens, spec), kind
-    through = np.repeat(np.array([p.through for p in pts], dtype=bool), reps)
+    through = np.repeat(np.frombuffer(through, dtype=np.uint8).astype(bool), reps)
     sources = tuple(p for p, k in zip(pts, reps, strict=True) for _ in range(k))
     return ProfileCurve(spec.name, kind, xz, tens, spec, sources=sources, through=through), kind
 
@@ -386,7 +389,14 @@ def _near_note(x: float) -> str:
 def _size(xz) -> float:
     """The diagonal of the bounding box of the points (n, 2)."""
     a = np.asarray(xz, dtype=np.float64)
-    return float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
+    return float(np.linalg.norm(_extent(a)))
+
+
+def _extent(a: np.ndarray) -> np.ndarray:
+    """``a.max(axis=0) - a.min(axis=0)`` of points (n, 2) float64, (2,): the same values, from
+    one column at a time (faster than numpy's reduction over the rows of a C-order array)."""
+    x, z = a[:, 0], a[:, 1]
+    return np.array([x.max() - x.min(), z.max() - z.min()])
 
 
 def _distinct_count(pts, most: int) -> int:
@@ -403,7 +413,7 @@ def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
     """The profile is not too small, and distinct consecutive points are not too close.
     xz: the points (n, 2) float64."""
     a = np.asarray(xz, dtype=np.float64)
-    size = float(np.linalg.norm(a.max(axis=0) - a.min(axis=0)))
+    size = float(np.linalg.norm(_extent(a)))
     if size < MIN_SIZE:
         d.add(spec.name_span, f"profile '{spec.name}' is {size:.3g} units across, below the "
                               f"smallest size revsub builds ({MIN_SIZE:g}); use other units",
@@ -518,23 +528,34 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
     m = n if closed else n - 1
     if m < 2:
         return None
-    a, b = p[:m], p[(np.arange(m) + 1) % n]
-    # neighbours fold back: collinear and pointing against each other
-    j = np.arange(m - 1) if not closed else np.arange(m)
-    k = (j + 1) % m
-    u, v = b[j] - a[j], b[k] - a[k]
-    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-    dot = (u * v).sum(axis=1)
+    # segment i runs from a[i] to b[i]; coordinates as columns (1-D work is the fast kind)
+    a, b = p[:m], (np.concatenate([p[1:], p[:1]]) if closed else p[1:])
+    ax, az, bx, bz = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    # neighbours fold back: collinear and pointing against each other (segment j and
+    # k = j + 1, and for a closed polygon the last and the first)
+    dx, dz = bx - ax, bz - az
+    if closed:
+        ux, uz, vx, vz = dx, dz, np.roll(dx, -1), np.roll(dz, -1)
+    else:
+        ux, uz, vx, vz = dx[:-1], dz[:-1], dx[1:], dz[1:]
+    cross = ux * vz - uz * vx
+    dot = ux * vx + uz * vz
     fold = np.flatnonzero((cross == 0) & (dot < 0))
     if fold.size and m > 2:
         i = int(fold[0])
-        return (i, int(k[fold[0]]))
+        return (i, (i + 1) % m)
     if m < 3:
         return None
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    axis = int(np.argmax(hi.max(axis=0) - lo.min(axis=0)))
+    lox, hix = np.minimum(ax, bx), np.maximum(ax, bx)
+    loz, hiz = np.minimum(az, bz), np.maximum(az, bz)
+    # sweep along the longer extent (x on a tie)
+    axis = 0 if hix.max() - lox.min() >= hiz.max() - loz.min() else 1
+    lo = np.column_stack([lox, loz])
+    hi = np.column_stack([hix, hiz])
     order = np.argsort(lo[:, axis], kind="stable")
     slo, shi = lo[order, axis], hi[order, axis]
+    # the other axis, in sweep order, as contiguous columns (gathered once, not per pair)
+    olo, ohi = lo[order, 1 - axis], hi[order, 1 - axis]
     # for each segment (in sweep order), the later ones that start before it ends
     stop = np.searchsorted(slo, shi, side="right")
     counts = stop - np.arange(m) - 1
@@ -551,19 +572,19 @@ def _first_crossing(p: np.ndarray, closed: bool, max_pairs: int = 20_000_000):
     edges = sorted_unique(np.concatenate([[0], cuts, [m]]))
     for s, e in zip(edges[:-1].tolist(), edges[1:].tolist(), strict=True):
         c = np.maximum(counts[s:e], 0)
-        if not c.sum():
+        k = int(c.sum())
+        if not k:
             continue
+        # pairs (ii, jj) of sweep positions, jj > ii; they overlap along the sweep axis by
+        # construction (slo[ii] <= slo[jj] <= shi[ii]), so only the other axis is tested
         ii = np.repeat(starts[s:e], c)
-        offs = np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
-        jj = ii + 1 + offs
-        si, sj = order[ii], order[jj]
+        jj = ii + np.arange(1, k + 1) - np.repeat(np.cumsum(c) - c, c)
+        ov = (olo[ii] <= ohi[jj]) & (olo[jj] <= ohi[ii])
+        si, sj = order[ii[ov]], order[jj[ov]]
         # not neighbours
         gap = np.abs(si - sj)
         ok = (gap != 1) & ~(closed & (gap == m - 1))
         si, sj = si[ok], sj[ok]
-        # bounding boxes overlap in the other axis too
-        ov = np.all((lo[si] <= hi[sj]) & (lo[sj] <= hi[si]), axis=1)
-        si, sj = si[ov], sj[ov]
         if not si.size:
             continue
         A, B, C, D = a[si], b[si], a[sj], b[sj]

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import gc
 import re
+from array import array
 from bisect import bisect_right
 from itertools import accumulate
 
@@ -114,6 +115,28 @@ _SIMPLE_POINT = re.compile(
     rf"\([ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+,[ \t]*+(?:(-)[ \t]*+)?({_NUMBER})[ \t]*+(\))"
     rf"(?:{_SKIP}([(}}]))?"
 )
+
+#: a run of points ``(x, z)``, each on one line, of numbers with at most a minus sign right before
+#: each (no space after it), no modifiers, only white space between them and each followed by
+#: '(' or '}' (where lark reduces a point without modifiers): read in one match, into a PointRun
+_RUN_POINT = rf"\([ \t]*+-?{_NUMBER}[ \t]*+,[ \t]*+-?{_NUMBER}[ \t]*+\)"
+_POINT_RUN = re.compile(rf"(?:{_RUN_POINT}[ \t\n]*+(?=[(}}]))++")
+#: the fewest points a PointRun holds: shorter runs are read point by point (small files keep
+#: their plain tuples of nodes)
+POINT_RUN_MIN = 32
+#: the punctuation of a run, made spaces: what is left is its numbers (with their signs)
+_RUN_BLANKS = str.maketrans("(),", "   ")
+#: the characters a run of plain points is made of, and the next character after white space
+_RUN_CHARS = re.compile(r"[-+0-9.eE(), \t\n]*+").match
+_NEXT = re.compile(r"[ \t\n]*+(.?)", re.S).match
+#: a run without its numbers' characters (their minus signs kept), spaces and tabs: "(,)" per
+#: point, each coordinate's "-" before its ",", ")", newlines between the points
+_RUN_SHAPE = str.maketrans("", "", "0123456789.eE+ \t")
+#: a run as the JSON list of its numbers: x0, z0, x1, z1 … ('(' made a space, so that nothing
+#: between two points can join the next point's first number: "(1, 2)1(3, 4)" is no list)
+_RUN_JSON = str.maketrans("()", " ,")
+#: "-0" without a fraction or exponent: JSON's integer 0, which would lose its sign
+_NEGATIVE_ZERO = re.compile(r"-0[,) \t]").search
 
 #: a step of a sum: an operator (group 1), then a number (2) or a word (3) that is the whole
 #: operand (no '*', '/' or '^' follows it); and the same for a product (no '^' follows)
@@ -245,6 +268,8 @@ class _Parser:
         "lo",
         "match",
         "points",
+        "quick_end",
+        "run_end",
         "source",
         "starts",
         "te",
@@ -263,6 +288,8 @@ class _Parser:
         self.k, self.ts, self.te, self.tv = "", 0, 0, ""
         self.depth = 0
         self.points = 0
+        self.run_end = -1  # the end of the last run of plain points not taken as a PointRun
+        self.quick_end = -1  # the end of the last stretch _quick_run could not take
         self.line, self.lo, self.hi = 1, 0, self.starts[1]
 
     # -- tokens
@@ -397,15 +424,23 @@ class _Parser:
         add = items.append
         simple = _SIMPLE_POINT.match
         text = self.text
+        runs = False
         while True:
             k = self.k
             if k == "(":
+                run = self.point_run()
+                if run is not None:
+                    add(run)
+                    runs = True
+                    continue
                 m = simple(text, self.ts)
                 add(self.simple_point(m) if m is not None else self.point())
             elif k == "}":
                 end = self.tspan()
                 self.advance()
-                return ast.ProfileDef(name, nsp, closed, tuple(items), _join(start, end))
+                return ast.ProfileDef(name, nsp, closed,
+                                      ast.RunTuple(items) if runs else tuple(items),
+                                      _join(start, end))
             elif k == "default":
                 dsp = self.tspan()
                 self.advance()
@@ -418,6 +453,46 @@ class _Parser:
                 add(getattr(self, self.tv)())
             else:
                 raise GiveUp
+
+    def point_run(self) -> ast.PointRun | None:
+        """The run of plain points (_POINT_RUN) from the current '(', as a PointRun; None when
+        it is shorter than POINT_RUN_MIN or would pass the point limit (then the points are
+        read one by one, which raise the limit's error at the point where lark does)."""
+        s = self.ts
+        if s < self.run_end:  # inside a run refused already: not matched again for each point
+            return None
+        text = self.text
+        body, xz = "", None
+        if s >= self.quick_end:
+            body = _quick_run(text, s)
+            if body and not self.takes(body):
+                return None
+            xz = _json_numbers(body) if body else None
+            if xz is None:  # the quick way is not tried again within this stretch
+                self.quick_end = _RUN_CHARS(text, s).end()
+        if xz is None:  # not all plain: the run the regular expression finds
+            m = _POINT_RUN.match(text, s)
+            if m is None:
+                return None
+            body = text[s:m.end()].rstrip()
+            if not self.takes(body):
+                return None
+            xz = array("d", map(float, body.translate(_RUN_BLANKS).split()))
+        n = len(xz) // 2
+        run = ast.PointRun(text, s, s + len(body), self.starts, xz[0::2], xz[1::2])
+        self.points += n
+        self.te = run.end
+        self.advance()  # '(' or '}' (the run's lookahead)
+        return run
+
+    def takes(self, body: str) -> bool:
+        """Whether the run of ``body`` (at the current token) is long enough for a PointRun
+        and within the point limit; if not, its points are read one by one."""
+        n = body.count("(")
+        if n < POINT_RUN_MIN or self.points + n > MAX_POINTS:
+            self.run_end = self.ts + len(body)
+            return False
+        return True
 
     def simple_point(self, m: re.Match) -> ast.Point:
         """The point matched by _SIMPLE_POINT (on one line), its modifiers if any."""
@@ -807,6 +882,67 @@ class _Parser:
             close = self.close_paren()
             return _Call(func, tuple(args), _join(fsp, close), fsp)
         raise GiveUp
+
+
+def _quick_run(text: str, s: int) -> str:
+    """A run of points from offset s (a '('), found without a regular expression's step per
+    point: the longest stretch of the characters runs are made of, up to its last ')' whose
+    point is followed by '(' or '}', if it has the shape of a run — "(,)" per point once
+    its numbers' characters, spaces and tabs are taken out, a minus sign only first in a
+    coordinate ("(-," and ",-)"), only newlines between the points (so none within one).
+    Its numbers are still to be checked (`_json_numbers`); empty if it has not that shape."""
+    body = text[s:_RUN_CHARS(text, s).end()]
+    body = body[:body.rfind(")") + 1]
+    if body and _NEXT(text, s + len(body)).group(1) not in ("(", "}"):
+        body = body[:body.rfind("(")].rstrip()  # the last point is followed by more
+    if not body:
+        return ""
+    shape = body.translate(_RUN_SHAPE).replace("(-,", "(,").replace(",-)", ",)")
+    return "" if shape.replace("(,)", "").strip("\n") else body
+
+
+def _json_numbers(body: str) -> array | None:
+    """The numbers of a run of `_quick_run`'s shape, x0 z0 x1 z1 …, as ``array('d')``, if
+    every text between its punctuation is one JSON number (JSON's are a subset of the
+    language's, and int and float alike convert to the float64 float() makes of the text);
+    None if not (a sum, "1.", ".5", "007", "- 3", "-0" (JSON's int 0, without the sign), an
+    int past float64): then _POINT_RUN decides."""
+    if _NEGATIVE_ZERO(body):
+        return None
+    import json
+
+    try:
+        xz = array("d", json.loads("[" + body.translate(_RUN_JSON)[:-1] + "]"))
+    except (ValueError, OverflowError, TypeError):
+        return None
+    return xz if len(xz) == 2 * body.count("(") else None
+
+
+def run_point(run: ast.PointRun, i: int) -> ast.Point:
+    """Point i of a PointRun: the nodes `_Parser.simple_point` builds for it (the same
+    classes, values, texts and spans)."""
+    s = run.offset(i)
+    m = _SIMPLE_POINT.match(run.text, s)
+    (s, _), (ms, _), (xs, xe), (ns_, _), (zs, ze), (_, e) = m.regs[:6]
+    line = bisect_right(run.starts, s)
+    lo = run.starts[line - 1]
+    text = run.text
+    coords = _mk(line, s - lo + 1, line, e - lo + 1)
+    xt, zt = text[xs:xe], text[zs:ze]
+    x = _Number(float(xt), xt, _mk(line, xs - lo + 1, line, xe - lo + 1))
+    z = _Number(float(zt), zt, _mk(line, zs - lo + 1, line, ze - lo + 1))
+    if ms >= 0:
+        x = _Signed(1, x, _mk(line, ms - lo + 1, line, xe - lo + 1))
+    if ns_ >= 0:
+        z = _Signed(1, z, _mk(line, ns_ - lo + 1, line, ze - lo + 1))
+    p = _new(ast.Point)
+    a, b, c, d, e = _POINT_SET
+    a(p, x)
+    b(p, z)
+    c(p, ())
+    d(p, coords)
+    e(p, coords)
+    return p
 
 
 def _mk(line: int, col: int, end_line: int, end_col: int) -> Span:
