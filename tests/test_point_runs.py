@@ -244,6 +244,27 @@ def test_a_run_is_its_points(monkeypatch):
         items[5]
     back = pickle.loads(pickle.dumps(fast))
     assert back == slow and type(back.statements[0].items) is ast.RunTuple
+    # every other operation of a tuple: the expanded tuple's
+    w = tuple(want)
+    assert items + (1,) == w + (1,) and (1,) + items == (1,) + w and items + items == w + w
+    assert items * 2 == w * 2 and 2 * items == 2 * w and items * 0 == ()
+    for x in (w[0], w[3], w[4]):
+        assert items.index(x) == w.index(x) and items.count(x) == w.count(x)
+    assert items.index(w[4], 1) == w.index(w[4], 1)
+    with pytest.raises(ValueError):
+        items.index(w[0], 1, 3)
+    assert list(items) == list(w) and tuple(items) == w and [*items] == [*w]
+    a, b, *rest = items
+    assert (a, b, *rest) == w
+    for other in (w, w[:4], w + (w[0],)):
+        for op in ("__lt__", "__le__", "__gt__", "__ge__"):
+            try:
+                expected = getattr(w, op)(other)
+            except TypeError:  # nodes are not ordered: the same error
+                with pytest.raises(TypeError):
+                    getattr(items, op)(other)
+            else:
+                assert getattr(items, op)(other) == expected
 
 
 def test_the_columns_of_a_run(monkeypatch):

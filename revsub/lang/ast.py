@@ -347,9 +347,12 @@ class RunTuple(tuple):
     it may read whole, as arrays) and never makes the run's items. Equal to a plain tuple of
     the same items, so an AST or a spec with runs equals one without.
 
-    Its storage as a tuple is the chunks (what pickling and copying keep, as a RunTuple): C
-    code that reads a tuple's storage directly instead of through these methods (``json``,
-    ``PySequence_Fast`` of any tuple) sees the chunks, so none is handed a RunTuple."""
+    Every operation of a tuple is the expanded tuple's here: the ones above, ``in``, ``+`` and
+    ``*``, ``index``, ``count`` and the orderings (``tests/test_point_runs.py`` holds each to a
+    plain tuple's); ``list()``, ``tuple()``, unpacking, ``json`` and numpy iterate it, because
+    CPython takes a tuple's storage directly only for an exact tuple. Its storage is the chunks
+    (what pickling and copying keep, as a RunTuple): C code that reads a subclass's storage
+    anyway (``"%s" % t``) would see them, so none is handed a RunTuple."""
 
     def __new__(cls, chunks):
         self = super().__new__(cls, chunks)
@@ -418,6 +421,42 @@ class RunTuple(tuple):
 
     def __reduce__(self):
         return (RunTuple, (self.chunks,))
+
+    def _items(self) -> tuple:
+        return tuple(iter(self))
+
+    def __add__(self, other):
+        if not isinstance(other, tuple):
+            return NotImplemented
+        return self._items() + tuple(other)
+
+    def __radd__(self, other):
+        if not isinstance(other, tuple):
+            return NotImplemented
+        return tuple(other) + self._items()
+
+    def __mul__(self, n):
+        return self._items() * n
+
+    __rmul__ = __mul__
+
+    def index(self, x, start=0, stop=None):
+        return self._items().index(x, start, len(self) if stop is None else stop)
+
+    def count(self, x) -> int:
+        return self._items().count(x)
+
+    def __lt__(self, other):
+        return self._items() < (other._items() if type(other) is RunTuple else other)
+
+    def __le__(self, other):
+        return self._items() <= (other._items() if type(other) is RunTuple else other)
+
+    def __gt__(self, other):
+        return self._items() > (other._items() if type(other) is RunTuple else other)
+
+    def __ge__(self, other):
+        return self._items() >= (other._items() if type(other) is RunTuple else other)
 
 
 def chunks(items: tuple) -> tuple:
