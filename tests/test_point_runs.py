@@ -246,7 +246,7 @@ def test_a_run_is_its_points(monkeypatch):
     assert back == slow and type(back.statements[0].items) is ast.RunTuple
     # every other operation of a tuple: the expanded tuple's
     w = tuple(want)
-    assert items + (1,) == w + (1,) and (1,) + items == (1,) + w and items + items == w + w
+    assert items + (1,) == w + (1,) and (1,) + items == (1,) + w and items + items == w + w  # noqa: RUF005  (concatenation is what is tested)
     assert items * 2 == w * 2 and 2 * items == 2 * w and items * 0 == ()
     for x in (w[0], w[3], w[4]):
         assert items.index(x) == w.index(x) and items.count(x) == w.count(x)
@@ -256,7 +256,7 @@ def test_a_run_is_its_points(monkeypatch):
     assert list(items) == list(w) and tuple(items) == w and [*items] == [*w]
     a, b, *rest = items
     assert (a, b, *rest) == w
-    for other in (w, w[:4], w + (w[0],)):
+    for other in (w, w[:4], (*w, w[0])):
         for op in ("__lt__", "__le__", "__gt__", "__ge__"):
             try:
                 expected = getattr(w, op)(other)
