@@ -44,18 +44,11 @@ def polygon_runs(points: np.ndarray, *, closed: bool) -> list[tuple[int, int]]:
         same = np.roll(same, -shift)
     else:
         shift = 0
-    runs = []
-    i, m = 0, same.shape[0]
-    while i < m:
-        if same[i]:
-            j = i
-            while j < m and same[j]:
-                j += 1
-            runs.append(((i + shift) % n if closed else i, j - i + 1))
-            i = j
-        else:
-            i += 1
-    return runs
+    # each stretch same[i:j] of True is the run of points i .. j (length j − i + 1)
+    edge = np.diff(np.concatenate([[0], same.view(np.int8), [0]]))
+    first, past = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1)
+    starts = (first + shift) % n if closed else first
+    return list(zip(starts.tolist(), (past - first + 1).tolist(), strict=True))
 
 
 def refine_runs(runs, n: int, levels: int, *, closed: bool, ends: str = "interpolate"):
