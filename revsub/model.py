@@ -1458,6 +1458,13 @@ def target_problem(path: str, shown: str, model_path: str | None, *,
         return f"unknown export format '{ext or shown}': use one of {', '.join(sorted(FORMATS))}"
     if not disk:
         return None
+    return replace_problem(path, shown)
+
+
+def replace_problem(path: str, shown: str) -> str | None:
+    """What forbids revsub to write ``path`` (``shown`` as the user wrote it) by replacing it,
+    or None: anything that exists but a regular file (a device, a FIFO, a folder), and a
+    read-only file. The rule of every file revsub writes (outputs, sweep manifests)."""
     try:
         st = os.stat(path)
     except FileNotFoundError:

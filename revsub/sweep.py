@@ -951,8 +951,7 @@ def run_command(args) -> int:
     everything = variants(sets, lists)
     mine = [v for v in everything if v.index % shard[1] == shard[0] - 1]
     manifest_path = args.manifest or default_manifest(template, args.file, shard)
-    if same_file(manifest_path, args.file):
-        raise UsageError(f"--manifest {manifest_path}: this would overwrite the model file")
+    _check_manifest(manifest_path, args)
     resume_rows = Manifest.read(manifest_path) if args.resume else []
     per, whole = _budgets(args)
     # collisions across the whole sweep (another shard's outputs included), then this shard
@@ -1043,8 +1042,26 @@ def _prepare_outputs(p: Plan, args, source, manifest_path: str) -> None:
         if problem is not None:
             raise UsageError(f"-o {args.output}: variant {t['index']}: {problem}")
     os.makedirs(os.path.dirname(os.path.abspath(manifest_path)), exist_ok=True)
-    if os.path.isdir(manifest_path):
-        raise UsageError(f"--manifest {manifest_path}: a folder, not a file")
+    _check_manifest(manifest_path, args)  # again: its folder may have been made just now
+
+
+def _check_manifest(path: str, args) -> None:
+    """The manifest is written as every output is: never over the model or the parameter-set
+    file, and only as a regular file revsub may replace (no device, FIFO, folder or read-only
+    file: `revsub.model.replace_problem`)."""
+    from .model import replace_problem
+
+    if same_file(path, args.file):
+        raise UsageError(f"--manifest {path}: this would overwrite the model file")
+    param_file = getattr(args, "param_file", None)
+    if param_file is not None and same_file(path, param_file):
+        raise UsageError(f"--manifest {path}: this would overwrite the parameter-set file "
+                         f"{param_file}")
+    if os.path.isdir(path):
+        raise UsageError(f"--manifest {path}: a folder, not a file")
+    problem = replace_problem(os.path.abspath(path), path)
+    if problem is not None:
+        raise UsageError(f"--manifest {path}: {problem}")
 
 
 def _cores() -> int:

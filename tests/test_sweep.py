@@ -9,6 +9,7 @@ import io
 import json
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -333,6 +334,29 @@ def test_resume_skips_what_is_done_and_redoes_what_is_not(model, tmp_path):
     model.write_text(MODEL.replace("segments 8", "segments 10"))
     status, out, _ = run(*args, "--resume", cwd=tmp_path)
     assert status == 0 and "5 built" in out and "kept" not in out
+
+
+def test_the_manifest_is_written_only_where_an_output_could_be(model, tmp_path):
+    """A FIFO, a read-only file, the parameter-set file and a folder are refused as the
+    manifest before any work, each left as it was (as `-o` refuses them)."""
+    sets = tmp_path / "sets.json"
+    sets_text = json.dumps({"fileFormatVersion": "1", "parameterSets": {"a": {"r": "12"}}})
+    sets.write_text(sets_text)
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    locked = tmp_path / "locked.csv"
+    locked.write_text("keep\n")
+    locked.chmod(0o444)
+    (tmp_path / "folder.csv").mkdir()
+    cases = [(fifo, [], "not a regular file"), (locked, [], "read-only"),
+             (sets, ["-p", sets], "parameter-set file"), (tmp_path / "folder.csv", [], "folder")]
+    for target, extra, words in cases:
+        status, _, err = run("sweep", model, "-o", "out/v-{r}.stl", "-D", "r=10,20",
+                             "--jobs", "1", "--manifest", target, *extra, cwd=tmp_path)
+        assert status == 2 and words in err and "--manifest" in err, (target, err)
+        assert not list((tmp_path / "out").glob("*.stl"))
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert locked.read_text() == "keep\n" and sets.read_text() == sets_text
 
 
 def test_resume_reads_a_manifest_cut_by_a_kill(model, tmp_path):
