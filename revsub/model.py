@@ -953,7 +953,10 @@ def _svg_nodes(part: SvgSpec, d: Diagnostics, closed: bool) -> list | None:
 
     root, problem = export_root(d.source, None) if d.source is not None else (os.getcwd(), None)
     path = None
-    if problem is None:
+    if problem is not None:  # an SVG file is read from the model's own folder (--out-dir or not)
+        problem = ("the model is not read from a regular file, so it has no folder to read "
+                   f"'{part.file}' from: save the model as a file beside its SVG files")
+    else:
         path, problem = confined_input(root, part.file)
     if problem is not None:
         d.add(part.file_span, problem, part.causes)

@@ -409,9 +409,11 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
                 return everything[k][name]
         return None
 
+    rejected: dict[str, set] = {k: set() for k in spaces}  # names refused where defined
+
     def use(name, span, space, what):
-        if name in defined[space]:
-            return
+        if name in defined[space] or name in rejected[space]:
+            return  # a refused definition has its error already: none at each use
         later = everything[space].get(name)
         if later is not None:
             d.add(span, f"{what} '{name}' is used before it is defined (line {later.span.line})")
@@ -462,6 +464,7 @@ def check_names(prog: ast.Program, d: Diagnostics) -> None:
             space = defined[_space(st)]
             if st.name in KEYWORDS or st.name in FUNCTIONS:
                 d.add(st.name_span, f"'{st.name}' is a reserved word and cannot be used as a name")
+                rejected[_space(st)].add(st.name)
             elif st.name in space:
                 first = space[st.name]
                 d.add(st.name_span, f"'{st.name}' is already defined (as {_what(first)} on line "
