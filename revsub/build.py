@@ -379,7 +379,9 @@ class Run:
                         occ = (self.brep(t.shape)[0] if len(shapes) == 1 else
                                occ_compound([self.brep(s.name)[0] for s in shapes]))
                         write_occ_step(tmp, occ, units=units, name=title,
-                                       file_name=os.path.basename(t.path), atomic=False)
+                                       file_name=os.path.basename(t.path), atomic=False,
+                                       part_names=[s.name for s in shapes]
+                                       if len(shapes) > 1 else None)
                         written.append(Written(t, shapes, 0))
                         continue
                     results = [self.result(s.name) for s in shapes]

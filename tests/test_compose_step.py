@@ -157,3 +157,47 @@ def test_the_plugins_take_the_mug_expression():
     s = rc.solid(path, solid="mug")
     assert _volume(s.wrapped) == pytest.approx(volume, rel=1e-7)
     assert s.label == "mug"
+
+
+def test_each_shape_of_a_step_compound_is_a_product_with_its_own_name(tmp_path):
+    """``export (A, B, C) "set.step"``: a CAD system's tree shows the compound named after the
+    three and each part by its own name (read back through OCC's XDE reader, each name with its
+    own solid's exact volume)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.STEPCAFControl import STEPCAFControl_Reader
+    from OCP.TCollection import TCollection_ExtendedString
+    from OCP.TDataStd import TDataStd_Name
+    from OCP.TDF import TDF_LabelSequence
+    from OCP.TDocStd import TDocStd_Document
+    from OCP.XCAFDoc import XCAFDoc_DocumentTool
+
+    text = (NAPKIN + 'profile tube closed { circle center (30, 0) radius 5 points 8 }\n'
+            'solid ring = revolve tube tolerance 0.001\nsolid far = ring move (0, 0, 40)\n'
+            'solid small = a scale 0.5 move (0, 0, -40)\n'
+            'export (a, far, small) "set.step"\n')
+    path = tmp_path / "m.rsub"
+    path.write_text(text)
+    m = load(Source.from_file(str(path)))
+    run = Run(m)
+    run.write(m.exports)
+    doc = TDocStd_Document(TCollection_ExtendedString("XmlOcaf"))
+    reader = STEPCAFControl_Reader()
+    reader.SetNameMode(True)
+    reader.ReadFile(str(tmp_path / "set.step"))
+    reader.Transfer(doc)
+    tool = XCAFDoc_DocumentTool.ShapeTool_s(doc.Main())
+    labels = TDF_LabelSequence()
+    tool.GetShapes(labels)
+    found = {}
+    for i in range(1, labels.Length() + 1):
+        label, name = labels.Value(i), TDataStd_Name()
+        assert label.FindAttribute(TDataStd_Name.GetID_s(), name)
+        props = GProp_GProps()
+        BRepGProp.VolumeProperties_s(tool.GetShape_s(label), props)
+        found[name.Get().ToExtString()] = props.Mass()
+    ball, ring = 4 / 3 * math.pi * 1000, 2 * math.pi**2 * 30 * 25
+    want = {"a, far, small": ball + ring + ball / 8, "a": ball, "far": ring, "small": ball / 8}
+    assert found.keys() == want.keys()
+    for k, v in want.items():
+        assert found[k] == pytest.approx(v, rel=1e-7), k

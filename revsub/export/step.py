@@ -71,10 +71,14 @@ def write_step(
 
 
 def write_occ_step(path: str, occ, *, units: str = "mm", name: str = "revsub",
-                   file_name: str | None = None, atomic: bool = True) -> None:
+                   file_name: str | None = None, atomic: bool = True,
+                   part_names: list[str] | None = None) -> None:
     """Write a TopoDS_Shape, whose lengths are in ``units``, to ``path`` (atomically, unless
     ``atomic`` is False: then ``path`` is a temporary file of the caller's); ``name`` becomes
-    the STEP product's name, ``file_name`` the name in the file's header (default: ``path``'s)."""
+    the STEP product's name, ``file_name`` the name in the file's header (default: ``path``'s).
+    ``part_names``: for a compound (``export (A, B, ...)``), the names of its shapes in order,
+    given to their own products (the translator makes the compound's product first, then one
+    per shape in the compound's order: ``tests/test_compose_step.py`` reads the names back)."""
     check_occ()
     from OCP.APIHeaderSection import APIHeaderSection_MakeHeader
     from OCP.IFSelect import IFSelect_ReturnStatus
@@ -99,7 +103,7 @@ def write_occ_step(path: str, occ, *, units: str = "mm", name: str = "revsub",
         if status != IFSelect_ReturnStatus.IFSelect_RetDone:
             raise StepError(f"OCC could not translate '{name}' to STEP ({status.name})")
         model = writer.Model()
-        _name_products(model, name)
+        _name_products(model, name, part_names or [])
         header = APIHeaderSection_MakeHeader(model)
         header.SetName(_text(file_name or os.path.basename(path)))
         header.SetOriginatingSystem(_text(f"revsub {__version__}"))
@@ -119,16 +123,18 @@ def _text(s: str):
     return TCollection_HAsciiString(s.encode("ascii", "replace").decode("ascii"))
 
 
-def _name_products(model, name: str) -> None:
+def _name_products(model, name: str, parts: list[str]) -> None:
     """Give the PRODUCT entities the shape's name (OCC's own is "Open CASCADE STEP translator
-    7.9 N", and its write.step.product.name static appends a counter)."""
+    7.9 N", and its write.step.product.name static appends a counter): the first ``name``,
+    the others ``parts`` in order when there is one per part, else ``name`` too."""
     from OCP.StepBasic import StepBasic_Product
 
-    for i in range(1, model.NbEntities() + 1):
-        entity = model.Value(i)
-        if isinstance(entity, StepBasic_Product):
-            entity.SetId(_text(name))
-            entity.SetName(_text(name))
+    products = [e for e in (model.Value(i) for i in range(1, model.NbEntities() + 1))
+                if isinstance(e, StepBasic_Product)]
+    names = [name, *parts] if len(products) == len(parts) + 1 else [name] * len(products)
+    for entity, label in zip(products, names, strict=True):
+        entity.SetId(_text(label))
+        entity.SetName(_text(label))
 
 
 def read_step(path: str, units: str = "mm"):
