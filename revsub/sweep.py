@@ -622,12 +622,12 @@ def plan(args, source, items: list[Variant], template: Template, per: dict, whol
             row.params = dict(model.description.params)
             shape = model.shapes[name]
             Run(model, options).plan([ExportTarget(name, full, fmt, None)])
-        except RsubError as exc:
-            row.status, row.message = "error", exc.render()
-            p.failed.append(row)
-            continue
-        except RevsubError as exc:
-            row.status, row.message = "error", str(exc)
+        except (RsubError, RevsubError) as exc:
+            # the model did not load with these values: its params are the ones given (the
+            # others, computed from them, are unknown: not the defaults' values)
+            row.params = dict(v.overrides)
+            row.status = "error"
+            row.message = exc.render() if isinstance(exc, RsubError) else str(exc)
             p.failed.append(row)
             continue
         row.key = variant_key(source.text, row.params, fmt, name, mesh_opts)

@@ -218,6 +218,9 @@ def test_a_failing_variant_is_reported_and_the_others_go_on(model, tmp_path):
     assert [r["status"] for r in rows] == ["ok", "error", "ok"]
     assert "-D r=45: 'r' must be from 5 to 40" in rows[1]["message"]
     assert rows[1]["sha256"] == "" and rows[1]["triangles"] == ""
+    # a variant that did not load: the values it was given, not the defaults' h = 2.5 · 20
+    assert json.loads(rows[1]["params"]) == {"r": 45.0}
+    assert json.loads(rows[0]["params"]) == {"r": 10.0, "h": 25.0, "k": 4.0}
 
 
 def test_a_geometry_failure_of_one_variant_is_reported_too(model, tmp_path):
