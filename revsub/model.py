@@ -146,7 +146,7 @@ class Shape:
         about 1e-12 relative (`revsub.kernel.profile.limit_measures`; a circle's formulas)."""
         from .kernel.profile import limit_measures
 
-        c = self.profile.spec.circle
+        c = self._exact_circle
         if c is not None:  # the exact sphere or torus
             if self.profile.kind == "axis":
                 return 4.0 / 3.0 * np.pi * c.radius**3, 4.0 * np.pi * c.radius**2
@@ -157,6 +157,19 @@ class Shape:
             return chain_measures(self.profile.pieces, closed=self.profile.kind == "closed",
                                   solid=self.profile.kind != "open")
         return limit_measures(self.profile.points, self.profile.tensions, **self._args())
+
+    @property
+    def _exact_circle(self):
+        """The ``circle`` item when the limit profile is that exact circle, else None: a
+        closed circle (a torus), or an axis circle mirrored and revolved through π
+        (``poles pi``). With ``poles interpolate`` the half N-gon ends in the interpolating
+        endpoint rule of section 2.3, whose limit is not a circle near the poles (the sphere
+        of radius 10 and 8 points reaches z = ±11.107), so its measures are the quadrature's
+        of the surface actually built."""
+        c = self.profile.spec.circle
+        if c is None or (self.profile.kind == "axis" and self.poles != "pi"):
+            return None
+        return c
 
     def limit_profile(self, levels: int) -> np.ndarray:
         """The exact limit profile curve at ``levels``, as the mesh samples it before any
@@ -1661,7 +1674,7 @@ class PartialShape(Shape):
     @cached_property
     def _region_area(self) -> float:
 
-        c = self.profile.spec.circle
+        c = self._exact_circle
         if c is not None:
             whole = np.pi * c.radius**2
             return whole / 2 if self.profile.kind == "axis" else whole
