@@ -656,6 +656,12 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
                 add(end.span, "with ends extend an end point only extends the polygon (the "
                               "surface does not reach it), so it cannot be sharp")
                 ok = False
+            elif end.through:  # section 2.3: the extended polygon's end is not interpolated
+                add(end.coords_span or end.span,
+                    "with ends extend an end point only extends the polygon (the surface does "
+                    "not reach it), so the curve cannot pass through it: use ends interpolate, "
+                    "or write the end point as a control point outside the through { }")
+                ok = False
     if prof is not None and kind == "open" and spec.ends == "extend" and prof.points.shape[0] < 4:
         add(spec.spans.get("ends", spec.span), "ends extend needs at least 4 control points")
         ok = False
@@ -1352,17 +1358,40 @@ def _resolve(prof: ProfileCurve, poles: str, d: Diagnostics, causes) -> ProfileC
         d.add(getattr(src, "coords_span", None) or src.span, str(exc),
               getattr(src, "causes", frozenset()) | causes)
 
+    def crosses(pts: np.ndarray, unknown: np.ndarray, sources, closed: bool) -> bool:
+        """A solved control point on or across the axis (x ≤ 0; an end of an open run may be
+        on it): reported at the through point it was solved for (the most negative one), in
+        words that do not depend on the shape, so every shape of the profile adds the same
+        diagnostic once — not the kernel's "x >= 0" at every shape's statement (every written
+        point has x ≥ 0; the solve moved it)."""
+        x = pts[:, 0]
+        bad = unknown & (x <= 0)
+        if not closed:  # an end solved onto the axis is a pole, not a crossing
+            bad[[0, -1]] &= x[[0, -1]] < 0
+        if not bad.any():
+            return False
+        i = int(np.flatnonzero(bad)[np.argmin(x[bad])])
+        src = sources[i] if i < len(sources) else prof.spec
+        d.add(getattr(src, "coords_span", None) or src.span,
+              "the solved control points would cross the axis: the curve through these "
+              "points needs a control point at x < 0 for this one (x is the distance from the "
+              "axis); move this point away from the axis or soften the bend at it",
+              getattr(src, "causes", frozenset()) | causes)
+        return True
+
     pi = poles == "pi"
     if prof.stretches is None:
         if prof.through is None:
             return prof
         axis = prof.kind == "axis"
+        closed = prof.kind == "closed"
         try:
-            pts = solve_through(prof.points, prof.tensions, prof.through,
-                                closed=prof.kind == "closed", mirror_first=axis and pi,
-                                mirror_last=axis and pi)
+            pts = solve_through(prof.points, prof.tensions, prof.through, closed=closed,
+                                mirror_first=axis and pi, mirror_last=axis and pi)
         except ThroughError as exc:
             fail(exc, prof.sources)
+            return None
+        if crosses(pts, prof.through, prof.sources, closed):
             return None
         return replace(prof, points=pts)
     from .kernel.chain import Piece
@@ -1380,6 +1409,8 @@ def _resolve(prof: ProfileCurve, poles: str, d: Diagnostics, causes) -> ProfileC
                                     mirror_first=mirror == "first", mirror_last=mirror == "last")
             except ThroughError as exc:
                 fail(exc, st.sources)
+                return None
+            if crosses(pts, st.through, st.sources, False):
                 return None
         pieces.append(Piece(pts, st.tensions, "interpolate", mirror))
     return replace(prof, pieces=tuple(pieces))

@@ -249,6 +249,54 @@ def test_an_unsolvable_through_system_is_a_located_error():
     assert "close to singular" in str(e.value) and "<t>:4:" in str(e.value)
 
 
+def test_interior_through_points_with_ends_extend_are_on_the_limit():
+    """ends extend keeps the vertex masks of every interior point, so through points between
+    the two end control points are on the limit as with ends interpolate."""
+    pts = [(24, 10), (18, 20), (22, 25)]
+    text = ("profile p { (20, 0) (22, 4) through { "
+            + " ".join(f"({x}, {z})" for x, z in pts) + " } (26, 30) }\n"
+            "surface s = revolve p ends extend levels 5")
+    prof = shape_of(text).mesh().profile
+    for p in pts:
+        assert np.hypot(*(prof - p).T).min() <= 1e-12 * 30, p
+
+
+@pytest.mark.parametrize("profile, column", [
+    ("through { (20,0) (24,10) (18,20) } (26,30)", 23),  # the first end
+    ("(20,0) through { (24,10) (18,20) (26,30) }", 46),  # the last end
+])
+def test_a_through_point_at_an_end_with_ends_extend_is_a_located_error(profile, column):
+    """Section 2.3: the end point of an extended polygon is not on the limit, so it cannot be
+    a through point (it used to be dropped silently, 10 mm from the surface)."""
+    text = f"profile p {{ {profile} }}\n"
+    with pytest.raises(RsubError) as e:
+        load(Source("<t>", text + "surface s = revolve p ends extend levels 3"))
+    msg = str(e.value)
+    assert "cannot pass through it" in msg and msg.count("error:") == 1, msg
+    assert f"<t>:1:{column}:" in msg, msg
+    # with ends interpolate the same profile passes through every point
+    prof = shape_of(text + "surface s = revolve p levels 3").mesh().profile
+    for p in ((20, 0), (24, 10), (18, 20), (26, 30)):
+        assert np.hypot(*(prof - p).T).min() <= 1e-12 * 30, p
+
+
+def test_a_through_solve_that_crosses_the_axis_is_one_error_at_the_through_point():
+    """Every written point has x >= 0, but the control point solved for (0.001, 5) is at
+    x < 0: one error at that through point (not the kernel's x >= 0 at every solid)."""
+    text = """profile p { (0,0) through { (10,0) (0.001, 5) (10,10) } (0,10) }
+    solid s = revolve p levels 3
+    solid t = revolve p levels 2 poles interpolate"""
+    with pytest.raises(RsubError) as e:
+        load(Source("<t>", text))
+    msg = str(e.value)
+    assert msg.count("error:") == 1 and "<t>:1:36:" in msg, msg
+    assert "would cross the axis" in msg and "x < 0" in msg
+    assert "profile points need x >= 0" not in msg
+    # the same through points farther from the axis solve fine
+    s = shape_of(text.replace("(0.001, 5)", "(6, 5)"))
+    assert s.profile.points[:, 0].min() >= 0
+
+
 def test_solve_through_against_a_dense_solve():
     rng = np.random.default_rng(7)
     n = 40
