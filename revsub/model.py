@@ -146,7 +146,7 @@ class Shape:
         about 1e-12 relative (`revsub.kernel.profile.limit_measures`; a circle's formulas)."""
         from .kernel.profile import limit_measures
 
-        c = self.profile.spec.circle
+        c = self._exact_circle
         if c is not None:  # the exact sphere or torus
             if self.profile.kind == "axis":
                 return 4.0 / 3.0 * np.pi * c.radius**3, 4.0 * np.pi * c.radius**2
@@ -157,6 +157,19 @@ class Shape:
             return chain_measures(self.profile.pieces, closed=self.profile.kind == "closed",
                                   solid=self.profile.kind != "open")
         return limit_measures(self.profile.points, self.profile.tensions, **self._args())
+
+    @property
+    def _exact_circle(self):
+        """The ``circle`` item when the limit profile is that exact circle, else None: a
+        closed circle (a torus), or an axis circle mirrored and revolved through π
+        (``poles pi``). With ``poles interpolate`` the half N-gon ends in the interpolating
+        endpoint rule of section 2.3, whose limit is not a circle near the poles (the sphere
+        of radius 10 and 8 points reaches z = ±11.107), so its measures are the quadrature's
+        of the surface actually built."""
+        c = self.profile.spec.circle
+        if c is None or (self.profile.kind == "axis" and self.poles != "pi"):
+            return None
+        return c
 
     def limit_profile(self, levels: int) -> np.ndarray:
         """The exact limit profile curve at ``levels``, as the mesh samples it before any
@@ -642,6 +655,12 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
             if end.sharp:
                 add(end.span, "with ends extend an end point only extends the polygon (the "
                               "surface does not reach it), so it cannot be sharp")
+                ok = False
+            elif end.through:  # section 2.3: the extended polygon's end is not interpolated
+                add(end.coords_span or end.span,
+                    "with ends extend an end point only extends the polygon (the surface does "
+                    "not reach it), so the curve cannot pass through it: use ends interpolate, "
+                    "or write the end point as a control point outside the through { }")
                 ok = False
     if prof is not None and kind == "open" and spec.ends == "extend" and prof.points.shape[0] < 4:
         add(spec.spans.get("ends", spec.span), "ends extend needs at least 4 control points")
@@ -1342,17 +1361,40 @@ def _resolve(prof: ProfileCurve, poles: str, d: Diagnostics, causes) -> ProfileC
         d.add(getattr(src, "coords_span", None) or src.span, str(exc),
               getattr(src, "causes", frozenset()) | causes)
 
+    def crosses(pts: np.ndarray, unknown: np.ndarray, sources, closed: bool) -> bool:
+        """A solved control point on or across the axis (x ≤ 0; an end of an open run may be
+        on it): reported at the through point it was solved for (the most negative one), in
+        words that do not depend on the shape, so every shape of the profile adds the same
+        diagnostic once — not the kernel's "x >= 0" at every shape's statement (every written
+        point has x ≥ 0; the solve moved it)."""
+        x = pts[:, 0]
+        bad = unknown & (x <= 0)
+        if not closed:  # an end solved onto the axis is a pole, not a crossing
+            bad[[0, -1]] &= x[[0, -1]] < 0
+        if not bad.any():
+            return False
+        i = int(np.flatnonzero(bad)[np.argmin(x[bad])])
+        src = sources[i] if i < len(sources) else prof.spec
+        d.add(getattr(src, "coords_span", None) or src.span,
+              "the solved control points would cross the axis: the curve through these "
+              "points needs a control point at x < 0 for this one (x is the distance from the "
+              "axis); move this point away from the axis or soften the bend at it",
+              getattr(src, "causes", frozenset()) | causes)
+        return True
+
     pi = poles == "pi"
     if prof.stretches is None:
         if prof.through is None:
             return prof
         axis = prof.kind == "axis"
+        closed = prof.kind == "closed"
         try:
-            pts = solve_through(prof.points, prof.tensions, prof.through,
-                                closed=prof.kind == "closed", mirror_first=axis and pi,
-                                mirror_last=axis and pi)
+            pts = solve_through(prof.points, prof.tensions, prof.through, closed=closed,
+                                mirror_first=axis and pi, mirror_last=axis and pi)
         except ThroughError as exc:
             fail(exc, prof.sources)
+            return None
+        if crosses(pts, prof.through, prof.sources, closed):
             return None
         return replace(prof, points=pts)
     from .kernel.chain import Piece
@@ -1370,6 +1412,8 @@ def _resolve(prof: ProfileCurve, poles: str, d: Diagnostics, causes) -> ProfileC
                                     mirror_first=mirror == "first", mirror_last=mirror == "last")
             except ThroughError as exc:
                 fail(exc, st.sources)
+                return None
+            if crosses(pts, st.through, st.sources, False):
                 return None
         pieces.append(Piece(pts, st.tensions, "interpolate", mirror))
     return replace(prof, pieces=tuple(pieces))
@@ -1671,7 +1715,7 @@ class PartialShape(Shape):
     @cached_property
     def _region_area(self) -> float:
 
-        c = self.profile.spec.circle
+        c = self._exact_circle
         if c is not None:
             whole = np.pi * c.radius**2
             return whole / 2 if self.profile.kind == "axis" else whole
