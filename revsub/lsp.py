@@ -323,11 +323,20 @@ def _shape_hover(an: Analysis, occ: Occurrence, decl: Occurrence | None) -> str:
     head = f"**{kind}** `{occ.name}`"
     if decl is None:
         return f"{head}: not defined"
+    st = decl.statement
+    composed = isinstance(st, ast.ComposeDef)
     shape = (getattr(an.model, "shapes", None) or {}).get(occ.name)
     if shape is None:
-        return f"{head} = revolve `{decl.statement.profile}`\n\n(counts: not known while " \
-               "the model has errors)"
+        what = "a shape expression" if composed else f"revolve `{st.profile}`"
+        return f"{head} = {what}\n\n(counts: not known while the model has errors)"
     vertices, triangles = shape.size  # topology only: no mesh is built
+    if composed:  # its bounding box needs the booleans: only what topology tells
+        leaves, booleans, _, _ = shape.counts
+        return (f"{head} = a shape expression of {leaves:,} revolved "
+                f"cop{'y' if leaves == 1 else 'ies'} and {booleans:,} boolean"
+                f"{'' if booleans == 1 else 's'}\n\n"
+                f"- at most {vertices:,} vertices, {triangles:,} triangles (the budget's "
+                "estimate)")
     pts = shape.profile.points
     r = float(abs(pts[:, 0]).max())
     z0, z1 = float(pts[:, 1].min()), float(pts[:, 1].max())

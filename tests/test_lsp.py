@@ -536,3 +536,15 @@ def test_shapes_named_in_shape_expressions_and_export_groups_are_references():
     assert uses == [(2, 7), (3, 11), (3, 15), (4, 9)]
     b = an.at(4, 12)
     assert an.declaration(b.space, b.name).span.line == 3
+
+
+def test_hover_over_a_shape_expression_tells_its_parts():
+    """A solid made by an expression has no profile: the hover says what it is made of (a
+    randomised test once met an AttributeError here), with the model valid or not."""
+    text = ("profile ball { circle center (0, 0) radius 10 points 8 }\n"
+            "solid a = revolve ball levels 2\n"
+            "solid apart = a & a move (25, 0, 0)\n")
+    shown, _ = hover_text(analyse(text), 3, 8)
+    assert "shape expression of 2 revolved copies and 1 boolean" in shown
+    shown, _ = hover_text(analyse(text + "solid bad = a + nothere\n"), 4, 8)
+    assert "shape expression" in shown and "not known while the model has errors" in shown
