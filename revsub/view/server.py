@@ -372,19 +372,29 @@ class Session:
 
 # -- the HTTP side ----------------------------------------------------------------------------
 
+def json_in_html(obj) -> str:
+    """JSON that cannot end the ``<script>`` element it sits in, whatever the model's names
+    (``<``, ``>`` and ``&`` as JSON escapes)."""
+    return (json.dumps(obj).replace("<", "\\u003c").replace(">", "\\u003e")
+            .replace("&", "\\u0026"))
+
+
 _IMPORTMAP = re.compile(r'<script type="importmap">(.*?)</script>', re.S)
 
 
-def _static_files() -> dict[str, tuple[bytes, str]]:
-    """Every file under static/ by its path (``vendor/three/three.module.js``): bytes and
-    content type. Read once: a request can only name one of these."""
+def _static_files() -> dict[str, tuple[bytes, str, str]]:
+    """Every file under static/ by its path (``vendor/three/three.module.js``): bytes, content
+    type and entity tag (a hash of the bytes). Read once: a request can only name one of
+    these."""
     files = {}
     for path in sorted(STATIC.rglob("*")):
         if path.is_file() and path.name != "index.html":
             rel = path.relative_to(STATIC).as_posix()
             ctype = {".js": "text/javascript", ".css": "text/css"}.get(path.suffix)
             ctype = ctype or mimetypes.guess_type(path.name)[0] or "text/plain"
-            files[rel] = (path.read_bytes(), f"{ctype}; charset=utf-8")
+            body = path.read_bytes()
+            etag = '"' + hashlib.sha256(body).hexdigest()[:32] + '"'
+            files[rel] = (body, f"{ctype}; charset=utf-8", etag)
     return files
 
 
@@ -472,12 +482,23 @@ class Viewer:
         page = page.replace("{{TOKEN}}", self.token)
         m = _IMPORTMAP.search(page)
         digest = base64.b64encode(hashlib.sha256(m.group(1).encode()).digest()).decode()
-        self.page = page.encode("utf-8")
+        self._page = page
         self.csp = ("default-src 'none'; "
                     f"script-src 'self' 'sha256-{digest}'; style-src 'self'; "
                     "img-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; "
                     "form-action 'none'; frame-ancestors 'none'")
         self._thread: threading.Thread | None = None
+
+    def page(self) -> bytes:
+        """The page with the model's current state in it (``#revsub-state``, read by early.js)
+        and, once there is a mesh, a preload of it: its download starts as the page arrives,
+        before any script runs."""
+        state = self.session.state()
+        mesh = state["mesh"]
+        preload = ("" if mesh is None else
+                   f'<link rel="preload" href="{mesh["url"]}" as="fetch" crossorigin>\n')
+        return (self._page.replace("{{PRELOAD}}", preload)
+                .replace("{{STATE}}", json_in_html(state)).encode("utf-8"))
 
     def start(self) -> Viewer:
         """Start the session and serve in a background thread."""
@@ -546,7 +567,8 @@ def _handler(viewer: Viewer):
             if not viewer.quiet:
                 sys.stderr.write(printable(format % args) + "\n")
 
-        def _headers(self, status: int, ctype: str, length: int | None = None) -> None:
+        def _headers(self, status: int, ctype: str, length: int | None = None,
+                     etag: str | None = None) -> None:
             self.send_response(status)
             self.send_header("Content-Type", ctype)
             if length is not None:
@@ -556,11 +578,19 @@ def _handler(viewer: Viewer):
             self.send_header("Cross-Origin-Resource-Policy", "same-origin")
             self.send_header("Referrer-Policy", "no-referrer")
             self.send_header("X-Frame-Options", "DENY")
-            self.send_header("Cache-Control", "no-store")
+            if etag is None:
+                self.send_header("Cache-Control", "no-store")
+            else:
+                # the static files (three.js: 2 MB): the browser may keep them, and asks each
+                # time whether they are still these (a 304 without a body when they are); a
+                # script it keeps also keeps its compiled code (V8's code cache), which a
+                # no-store response never does
+                self.send_header("Cache-Control", "no-cache")
+                self.send_header("ETag", etag)
             self.end_headers()
 
-        def _send(self, status: int, body: bytes, ctype: str) -> None:
-            self._headers(status, ctype, len(body))
+        def _send(self, status: int, body: bytes, ctype: str, etag: str | None = None) -> None:
+            self._headers(status, ctype, len(body), etag)
             if self.command != "HEAD":
                 self.wfile.write(body)
 
@@ -589,10 +619,14 @@ def _handler(viewer: Viewer):
             url = urlsplit(self.path)
             path = url.path
             if path in ("/", "/index.html"):
-                self._send(200, viewer.page, "text/html; charset=utf-8")
+                self._send(200, viewer.page(), "text/html; charset=utf-8")
             elif path.startswith("/static/") and path[len("/static/"):] in viewer.static:
-                body, ctype = viewer.static[path[len("/static/"):]]
-                self._send(200, body, ctype)
+                body, ctype, etag = viewer.static[path[len("/static/"):]]
+                asked = self.headers.get("If-None-Match", "")
+                if etag in (t.strip() for t in asked.split(",")):
+                    self._headers(HTTPStatus.NOT_MODIFIED, ctype, None, etag)
+                else:
+                    self._send(200, body, ctype, etag)
             elif path == "/api/state":
                 self._json(session.state())
             elif path == "/api/mesh":

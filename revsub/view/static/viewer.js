@@ -23,8 +23,9 @@ const probe = (window.__revsub = {
 // -- three.js ------------------------------------------------------------------------------
 const container = $('view');
 // Two kinds of frame (measured in headless Chromium's software renderer, docs/view.md): while the
-// view moves (orbit, pan, zoom, the section slider), one sample a pixel and Lambert shading; once
-// it has been still for SETTLE ms, one frame supersampled (SUPERSAMPLE² samples a pixel, which
+// view moves (orbit, pan, zoom, the section slider), one sample a pixel and Lambert shading (a
+// shader of our own, `fastMaterial`); once it has been still for SETTLE ms, one frame
+// supersampled (SUPERSAMPLE² samples a pixel, which
 // smooths the edges as the multisampling that the context leaves out would) with the shading of
 // MeshStandardMaterial. Multisampling every frame cost 2.7 times the frame rate at 100k triangles.
 const SETTLE = 150;
@@ -35,11 +36,17 @@ const PROXY_ABOVE = 150000;
 const PROXY_TRIANGLES = 50000;
 const SUPERSAMPLE = 2;
 const MAX_BUFFER = 4096; // pixels across the supersampled drawing buffer
-const renderer = new THREE.WebGLRenderer({ antialias: false, powerPreference: 'high-performance' });
+// early.js created the canvas and its WebGL context while three.js was still loading (a
+// software renderer takes 0.1 s, a fresh browser's first context 0.7 s, docs/view.md); the
+// notebook's page has no early.js and lets three.js make its own
+const early = window.__revsubEarly;
+const renderer = new THREE.WebGLRenderer(early && early.gl
+  ? { canvas: early.canvas, context: early.gl }
+  : { antialias: false, powerPreference: 'high-performance' });
 const displayRatio = Math.min(window.devicePixelRatio || 1, 2);
-renderer.setPixelRatio(displayRatio);
 renderer.localClippingEnabled = true;
 container.appendChild(renderer.domElement);
+probe.times.renderer = performance.now();
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(BACKGROUND);
 const camera = new THREE.PerspectiveCamera(35, 1, 0.1, 1000);
@@ -47,11 +54,54 @@ camera.up.set(0, 0, 1); // CAD: z is up
 camera.position.set(1, -1.4, 0.9);
 const controls = new OrbitControls(camera, renderer.domElement);
 controls.enableDamping = false;
-scene.add(new THREE.HemisphereLight(0xffffff, 0x7a8496, 1.1));
-const headlight = new THREE.DirectionalLight(0xffffff, 2.4);
-headlight.position.set(-0.5, 0.7, 0); // upper left of the viewer, shining along the view
+const SKY = 0xffffff, GROUND = 0x7a8496, HEMI = 1.1, HEAD = 2.4;
+const HEAD_AT = new THREE.Vector3(-0.5, 0.7, 0); // upper left of the viewer, shining along the view
+scene.add(new THREE.HemisphereLight(SKY, GROUND, HEMI));
+const headlight = new THREE.DirectionalLight(0xffffff, HEAD);
+headlight.position.copy(HEAD_AT);
 headlight.target.position.set(0, 0, -1);
 camera.add(headlight, headlight.target); // lit from the viewer's side wherever it orbits to
+
+// The material of the frames of a moving view (and so of the first picture): the diffuse light
+// of MeshLambertMaterial under these two lights, as a shader of a dozen lines. A software
+// renderer compiles each new shader at its first draw: three.js's Lambert shader (every light
+// kind, maps and fog in its code) cost 0.1-0.2 s more there than this one (docs/view.md). The
+// still frame keeps MeshStandardMaterial. Both lights are fixed in the view: the headlight
+// rides with the camera, the hemisphere's sky is world +y (HemisphereLight's default), turned
+// into view space before each frame.
+const skyDir = { value: new THREE.Vector3(0, 1, 0) };
+scene.onBeforeRender = (r, s, cam) => { skyDir.value.set(0, 1, 0).transformDirection(cam.matrixWorldInverse); };
+const headDir = HEAD_AT.clone().sub(new THREE.Vector3(0, 0, -1)).normalize(); // towards the light
+const FAST_VERTEX = `#include <clipping_planes_pars_vertex>
+varying vec3 vNormal;
+void main() {
+  vNormal = normalMatrix * normal;
+  vec4 mvPosition = modelViewMatrix * vec4(position, 1.0);
+  gl_Position = projectionMatrix * mvPosition;
+  #include <clipping_planes_vertex>
+}`;
+const FAST_FRAGMENT = `#include <clipping_planes_pars_fragment>
+uniform vec3 diffuse, sky, ground, head, skyDir, headDir;
+varying vec3 vNormal;
+void main() {
+  #include <clipping_planes_fragment>
+  vec3 n = normalize(vNormal) * (gl_FrontFacing ? 1.0 : -1.0);
+  vec3 irradiance = mix(ground, sky, 0.5 * dot(n, skyDir) + 0.5) + max(dot(n, headDir), 0.0) * head;
+  gl_FragColor = vec4(irradiance * diffuse * 0.3183098861837907, 1.0); // times 1/π (BRDF_Lambert)
+  #include <colorspace_fragment>
+}`;
+function fastMaterial(colour, side) {
+  return new THREE.ShaderMaterial({
+    uniforms: {
+      diffuse: { value: new THREE.Color(colour) },
+      sky: { value: new THREE.Color(SKY).multiplyScalar(HEMI) },
+      ground: { value: new THREE.Color(GROUND).multiplyScalar(HEMI) },
+      head: { value: new THREE.Color(0xffffff).multiplyScalar(HEAD) },
+      skyDir, headDir: { value: headDir },
+    },
+    vertexShader: FAST_VERTEX, fragmentShader: FAST_FRAGMENT, side, clipping: true, clippingPlanes: clipping,
+  });
+}
 scene.add(camera);
 const world = new THREE.Group();
 scene.add(world);
@@ -63,6 +113,7 @@ let renderPending = false;
 let moving = false; // the kind of the frames drawn now
 let wantMoving = false; // the kind of the next one
 let settleTimer = 0;
+let afterDraw = []; // called once the next frame drawn is on the screen
 function requestRender() {
   if (renderPending) return;
   renderPending = true;
@@ -71,8 +122,21 @@ function requestRender() {
     setMoving(wantMoving);
     renderer.render(scene, camera);
     probe.renders++;
+    if (afterDraw.length) {
+      const waiting = afterDraw;
+      afterDraw = [];
+      // the next animation frame starts once this one is handed to the compositor; reading
+      // one pixel back waits until the GPU (or SwiftShader) has drawn it
+      requestAnimationFrame(() => {
+        const gl = renderer.getContext();
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+        for (const done of waiting) done();
+      });
+    }
   });
 }
+// a promise of the moment the next frame drawn is on the screen
+const drawn = () => new Promise((done) => { afterDraw.push(done); requestRender(); });
 function stillRatio() {
   const w = Math.max(1, container.clientWidth), h = Math.max(1, container.clientHeight);
   return Math.max(displayRatio, Math.min(displayRatio * SUPERSAMPLE, MAX_BUFFER / Math.max(w, h)));
@@ -84,7 +148,7 @@ function setMoving(on, withProxies = true) {
   if (on === moving && withProxies === proxies) return;
   moving = on;
   proxies = withProxies;
-  renderer.setPixelRatio(on ? displayRatio : stillRatio());
+  resize();
   world.traverse((o) => {
     const u = o.userData;
     if (u.fine) o.material = on ? u.fast : u.fine;
@@ -98,14 +162,26 @@ function requestMovingRender() {
   requestRender();
 }
 controls.addEventListener('change', requestMovingRender);
-new ResizeObserver(() => {
+// The canvas takes its size now, before any frame (the observer's first call comes only after
+// the first animation frame, which would be drawn at the canvas's default 300×150 and then
+// again: a whole frame more before the first picture). A resize reallocates and clears the
+// drawing buffer, so it happens only when the size or the pixel ratio changed.
+let drawnSize = '';
+function resize() {
   const w = Math.max(1, container.clientWidth), h = Math.max(1, container.clientHeight);
-  renderer.setPixelRatio(moving ? displayRatio : stillRatio());
+  const ratio = moving ? displayRatio : stillRatio();
+  const key = `${w}x${h}@${ratio}`;
+  if (key === drawnSize) return false;
+  drawnSize = key;
+  renderer.setPixelRatio(ratio);
   renderer.setSize(w, h, false);
   camera.aspect = w / h;
   camera.updateProjectionMatrix();
-  requestRender();
-}).observe(container);
+  return true;
+}
+moving = true; // the first frame is a moving one (requestMovingRender): its size at once
+resize();
+new ResizeObserver(() => { if (resize()) requestRender(); }).observe(container);
 
 // -- the section cut -----------------------------------------------------------------------
 const plane = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
@@ -186,9 +262,8 @@ function buildWorld(mesh, buffer) {
       ? new THREE.MeshBasicMaterial({ color: 0xc0504d, side: THREE.BackSide, clippingPlanes: clipping })
       : new THREE.MeshStandardMaterial({ color: 0xe0c8a4, roughness: 0.6, side: THREE.BackSide, clippingPlanes: clipping });
     // the same colours, shaded without specular light, for the frames of a moving view
-    const fastFront = new THREE.MeshLambertMaterial({ color: colour, side: THREE.FrontSide, clippingPlanes: clipping });
-    const fastBack = s.kind === 'solid' ? back
-      : new THREE.MeshLambertMaterial({ color: 0xe0c8a4, side: THREE.BackSide, clippingPlanes: clipping });
+    const fastFront = fastMaterial(colour, THREE.FrontSide);
+    const fastBack = s.kind === 'solid' ? back : fastMaterial(0xe0c8a4, THREE.BackSide);
     materials.push(front, back, fastFront);
     if (fastBack !== back) materials.push(fastBack);
     const group = new THREE.Group();
@@ -454,8 +529,7 @@ async function apply(state) {
     shownMesh = state.mesh.revision;
     if (!fitted) { fitted = true; fit(); }
     requestMovingRender(); // a fast first picture of the new mesh, the fine one SETTLE ms later
-    // the picture of this revision is on the canvas after the next frame
-    await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+    await drawn(); // the picture of this revision is on the screen
     probe.times.drawn ??= performance.now();
     t.drawn = performance.now();
     probe.meshRevision = shownMesh;
@@ -496,9 +570,8 @@ if (embedded) {
 } else {
   // early.js asked for the first state and its mesh while three.js was loading: show them at
   // once unless the event stream's first state came first
-  const early = window.__revsubEarly;
   if (early) {
-    early.then((e) => {
+    early.first.then((e) => {
       if (!e || probe.stateRevision || latest) return;
       if (e.mesh) earlyMesh = e.mesh;
       probe.times.state ??= performance.now();
