@@ -77,6 +77,62 @@ def test_page_static_files_and_headers(tmp_path):
             assert "://" not in (STATIC / rel).read_text(encoding="utf-8"), rel
 
 
+def test_the_page_carries_its_first_state_and_preloads_its_mesh(tmp_path):
+    """The page holds the state as /api/state gives it (early.js reads it: no request before
+    the mesh's), and a preload of that state's mesh, which then downloads as the page
+    arrives; a model's text cannot end the script element it sits in."""
+    text = VASE.replace("param r = 20", 'param r = 20 "</script><b>&"')
+    with running(model_dir(tmp_path, text)) as v:
+        _, headers, page = get(v, "/")
+        assert headers["cache-control"] == "no-store"
+        html = page.decode()
+        m = re.search(r'<script type="application/json" id="revsub-state">(.*?)</script>', html,
+                      re.S)
+        assert m is not None and "</script><b>" not in m.group(1)
+        embedded = json.loads(m.group(1))
+        st = state(v)
+        assert embedded == st and "</script><b>&" in json.dumps(st)
+        url = st["mesh"]["url"]
+        assert f'<link rel="preload" href="{url}" as="fetch" crossorigin>' in html
+        # the preload names the mesh early.js asks for; it comes before any script
+        assert html.index(url) < html.index("<script src=")
+        assert get(v, url)[0] == 200
+
+
+def test_a_page_with_no_mesh_yet_preloads_nothing(tmp_path):
+    with running(model_dir(tmp_path, "solid s = revolve profile { oops }\n")) as v:
+        html = get(v, "/")[2].decode()
+        assert 'rel="preload"' not in html and "{{" not in html
+        m = re.search(r'id="revsub-state">(.*?)</script>', html, re.S)
+        assert json.loads(m.group(1))["mesh"] is None
+
+
+def test_static_files_are_revalidated_not_refetched(tmp_path):
+    """Static files may be kept by the browser (and with them V8's compiled code of three.js)
+    but are asked for each time: an ETag of their bytes, answered 304 without a body while
+    it matches. The page and the API are never kept."""
+    with running(model_dir(tmp_path)) as v:
+        etags = set()
+        for rel in ["viewer.js", "vendor/three/three.core.js"]:
+            status, headers, body = get(v, f"/static/{rel}")
+            assert status == 200 and headers["cache-control"] == "no-cache"
+            etag = headers["etag"]
+            assert etag.startswith('"') and etag.endswith('"')
+            etags.add(etag)
+            req = (f"GET /static/{rel} HTTP/1.1\r\nHost: 127.0.0.1:{v.port}\r\n"
+                   f"If-None-Match: {etag}\r\nConnection: close\r\n\r\n").encode()
+            status, headers, body = raw(v, req)
+            assert status == 304 and body == b"" and headers["etag"] == etag
+            assert "content-security-policy" in headers
+            stale = req.replace(etag.encode(), b'"0"')
+            status, _, body = raw(v, stale)
+            assert status == 200 and body == (STATIC / rel).read_bytes()
+        assert len(etags) == 2  # of the bytes: two files, two tags
+        for path in ["/api/state", f"/api/mesh?r={state(v)['mesh']['revision']}"]:
+            headers = get(v, path)[1]
+            assert headers["cache-control"] == "no-store" and "etag" not in headers, path
+
+
 def test_the_mesh_block_is_the_pipelines_mesh(tmp_path):
     path = model_dir(tmp_path)
     with running(path) as v:

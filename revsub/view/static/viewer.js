@@ -45,6 +45,10 @@ const renderer = new THREE.WebGLRenderer(early && early.gl
   : { antialias: false, powerPreference: 'high-performance' });
 const displayRatio = Math.min(window.devicePixelRatio || 1, 2);
 renderer.localClippingEnabled = true;
+// three.js would ask for every program's link status and logs as it first draws with it, each
+// a wait for the GPU's side (0.1-0.3 s of the first frame in a software renderer); the page's
+// shaders are fixed, and tests/test_view_browser.py sees what they draw
+renderer.debug.checkShaderErrors = false;
 container.appendChild(renderer.domElement);
 probe.times.renderer = performance.now();
 const scene = new THREE.Scene();
@@ -105,6 +109,31 @@ function fastMaterial(colour, side) {
 scene.add(camera);
 const world = new THREE.Group();
 scene.add(world);
+// the section's plane (`updateSection`): in every material's clipping planes while it cuts
+const plane = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
+const clipping = [];
+
+// The first picture's shader, compiled now and drawn once on a triangle of no area, while the
+// mesh is still being read and built: the GPU's side (another process) compiles it meanwhile,
+// and a software renderer builds its drawing code at that first draw, so the first real frame
+// finds both ready (0.1 s sooner here, docs/view.md). The material stays (never disposed), and with it
+// three.js's compiled program, which every shape's fast material of the same kind shares.
+function prewarm() {
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3));
+  g.setAttribute('normal', new THREE.BufferAttribute(new Float32Array([0, 0, 1, 0, 0, 1, 0, 0, 1]), 3));
+  g.setIndex(new THREE.BufferAttribute(new Uint32Array([0, 1, 2]), 1));
+  const mesh = new THREE.Mesh(g, fastMaterial(PALETTE[0], THREE.FrontSide));
+  mesh.frustumCulled = false;
+  const warmScene = new THREE.Scene();
+  warmScene.background = scene.background;
+  warmScene.add(mesh);
+  renderer.compile(warmScene, camera, scene); // asks for the compiling; waits for nothing
+  setTimeout(() => {
+    if (!shapes.length) renderer.render(warmScene, camera); // the canvas is blank until then
+    g.dispose();
+  }, 0);
+}
 
 // Frames are drawn only when something changed (nothing runs while the view is idle), at most
 // one per animation frame. The kind of frame changes inside the frame's own callback: a change
@@ -120,14 +149,24 @@ function requestRender() {
   requestAnimationFrame(() => {
     renderPending = false;
     setMoving(wantMoving);
+    const first = afterDraw.length > 0;
+    if (first) probe.times.frame ??= performance.now();
     renderer.render(scene, camera);
     probe.renders++;
-    if (afterDraw.length) {
+    if (!first && !moving && probe.times.drawn && probe.times.still === undefined) {
+      // the first fine frame (benchmarks): on the screen once the GPU has drawn it
+      const gl = renderer.getContext();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+      probe.times.still = performance.now();
+    }
+    if (first) {
+      probe.times.rendered ??= performance.now(); // three.js is done; the GPU may not be
       const waiting = afterDraw;
       afterDraw = [];
       // the next animation frame starts once this one is handed to the compositor; reading
       // one pixel back waits until the GPU (or SwiftShader) has drawn it
       requestAnimationFrame(() => {
+        probe.times.next ??= performance.now();
         const gl = renderer.getContext();
         gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
         for (const done of waiting) done();
@@ -181,11 +220,10 @@ function resize() {
 }
 moving = true; // the first frame is a moving one (requestMovingRender): its size at once
 resize();
+prewarm();
 new ResizeObserver(() => { if (resize()) requestRender(); }).observe(container);
 
 // -- the section cut -----------------------------------------------------------------------
-const plane = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
-const clipping = [];
 let materials = [];
 function updateSection(dragged = false) {
   const on = $('section').checked;
@@ -526,6 +564,7 @@ async function apply(state) {
     t.fetched = performance.now();
     buildWorld(state.mesh, buffer);
     t.built = performance.now();
+    probe.times.built ??= t.built;
     shownMesh = state.mesh.revision;
     if (!fitted) { fitted = true; fit(); }
     requestMovingRender(); // a fast first picture of the new mesh, the fine one SETTLE ms later
