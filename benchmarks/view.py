@@ -213,7 +213,7 @@ def orbit_fps(size: tuple[int, int], *, seconds: float = 3.0, repeats: int = 3) 
                 page.wait_for_function("() => window.__revsub && window.__revsub.meshRevision >= 1",
                                        timeout=300_000)
                 out["triangles"] = v.session.state()["mesh"]["shapes"][0]["triangles"]
-                out["proxy"] = page.evaluate("() => window.__revsub.proxies[0]")  # with the mesh
+                out["proxy"] = page.evaluate("() => window.__revsub.proxies[0]")
                 out["canvas"] = page.evaluate("() => { const c = document.querySelector('canvas');"
                                               " return [c.clientWidth, c.clientHeight]; }")
                 for mode in ("moving", "full", "still"):

@@ -277,6 +277,19 @@ function buildWorld(mesh, buffer) {
     geometry.setIndex(new THREE.BufferAttribute(v.indices, 1));
     if (!v.normals) geometry.computeVertexNormals();
     geometry.computeBoundingSphere();
+    let proxy = null;
+    if (s.triangles > PROXY_ABOVE) {
+      const normals = geometry.getAttribute('normal').array;
+      const coarse = clusterMesh(v.positions, normals, v.indices,
+        clusterCell(meshArea(v.positions, v.indices), PROXY_TRIANGLES), s.triangles / 2);
+      if (coarse) {
+        proxy = new THREE.BufferGeometry();
+        proxy.setAttribute('position', new THREE.BufferAttribute(coarse.positions, 3));
+        proxy.setAttribute('normal', new THREE.BufferAttribute(coarse.normals, 3));
+        proxy.setIndex(new THREE.BufferAttribute(coarse.indices, 1));
+        proxy.boundingSphere = geometry.boundingSphere.clone();
+      }
+    }
     const colour = PALETTE[i % PALETTE.length];
     const front = new THREE.MeshStandardMaterial({
       color: colour, roughness: 0.45, metalness: 0.05, side: THREE.FrontSide, clippingPlanes: clipping,
@@ -293,12 +306,11 @@ function buildWorld(mesh, buffer) {
     if (fastBack !== back) materials.push(fastBack);
     const group = new THREE.Group();
     group.position.set(s.center[0], s.center[1], s.center[2]); // float64 centre, float32 offsets
-    // the stand-in, if any, comes after the first picture (`coarsen`): until then the moving
-    // frames draw the full mesh
-    const frontMesh = new THREE.Mesh(geometry, moving ? fastFront : front);
-    frontMesh.userData = { fine: front, fast: fastFront, geometry, proxy: null };
-    const backMesh = new THREE.Mesh(geometry, moving ? fastBack : back);
-    Object.assign(backMesh.userData, { fine: back, fast: fastBack, geometry, proxy: null });
+    const shown = moving && proxies && proxy ? proxy : geometry;
+    const frontMesh = new THREE.Mesh(shown, moving ? fastFront : front);
+    frontMesh.userData = { fine: front, fast: fastFront, geometry, proxy };
+    const backMesh = new THREE.Mesh(shown, moving ? fastBack : back);
+    Object.assign(backMesh.userData, { fine: back, fast: fastBack, geometry, proxy });
     // a closed solid's back faces are never seen unless it is cut: not drawn until then (it
     // halves the work of every frame)
     backMesh.userData.onlyWhenCut = s.kind === 'solid';
@@ -318,39 +330,11 @@ function buildWorld(mesh, buffer) {
     }
     group.visible = !hidden.has(s.name);
     world.add(group);
-    shapes.push({ name: s.name, group, cage, info: s, proxy: 0, v, meshes: [frontMesh, backMesh] });
+    shapes.push({ name: s.name, group, cage, info: s, proxy: proxy ? proxy.index.count / 3 : 0 });
   });
-  probe.proxies = null; // until `coarsen` has run
+  probe.proxies = shapes.map((x) => x.proxy); // triangles of each stand-in (0: none)
   showShapeList(mesh);
   updateSection();
-}
-
-// The coarse stand-ins of the shapes of more than PROXY_ABOVE triangles, made once the first
-// picture of these shapes is on the screen (vertex clustering of a 220k-triangle shape takes
-// 0.1-0.3 s here: the first picture does not wait for it, docs/view.md).
-function coarsen() {
-  for (const x of shapes) {
-    if (x.info.triangles <= PROXY_ABOVE || x.v === null) continue;
-    const { v } = x;
-    x.v = null; // the arrays stay with the geometry
-    const geometry = x.meshes[0].userData.geometry;
-    const normals = geometry.getAttribute('normal').array;
-    const coarse = clusterMesh(v.positions, normals, v.indices,
-      clusterCell(meshArea(v.positions, v.indices), PROXY_TRIANGLES), x.info.triangles / 2);
-    if (!coarse) continue;
-    const proxy = new THREE.BufferGeometry();
-    proxy.setAttribute('position', new THREE.BufferAttribute(coarse.positions, 3));
-    proxy.setAttribute('normal', new THREE.BufferAttribute(coarse.normals, 3));
-    proxy.setIndex(new THREE.BufferAttribute(coarse.indices, 1));
-    proxy.boundingSphere = geometry.boundingSphere.clone();
-    for (const m of x.meshes) {
-      m.userData.proxy = proxy;
-      if (moving && proxies) m.geometry = proxy;
-    }
-    x.proxy = proxy.index.count / 3;
-  }
-  for (const x of shapes) x.v = null;
-  probe.proxies = shapes.map((x) => x.proxy); // triangles of each stand-in (0: none)
 }
 
 function showShapeList(mesh) {
@@ -588,7 +572,6 @@ async function apply(state) {
     probe.times.drawn ??= performance.now();
     t.drawn = performance.now();
     probe.meshRevision = shownMesh;
-    coarsen(); // the stand-ins, in the same task: a reader of meshRevision sees them too
   }
 }
 
