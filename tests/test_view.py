@@ -107,32 +107,6 @@ def test_a_page_with_no_mesh_yet_preloads_nothing(tmp_path):
         assert json.loads(m.group(1))["mesh"] is None
 
 
-def test_static_files_are_revalidated_not_refetched(tmp_path):
-    """Static files may be kept by the browser (and with them V8's compiled code of three.js)
-    but are asked for each time: an ETag of their bytes, answered 304 without a body while
-    it matches. The page and the API are never kept."""
-    with running(model_dir(tmp_path)) as v:
-        etags = set()
-        for rel in ["viewer.js", "vendor/three/three.core.js"]:
-            status, headers, body = get(v, f"/static/{rel}")
-            assert status == 200 and headers["cache-control"] == "no-cache"
-            etag = headers["etag"]
-            assert etag.startswith('"') and etag.endswith('"')
-            etags.add(etag)
-            req = (f"GET /static/{rel} HTTP/1.1\r\nHost: 127.0.0.1:{v.port}\r\n"
-                   f"If-None-Match: {etag}\r\nConnection: close\r\n\r\n").encode()
-            status, headers, body = raw(v, req)
-            assert status == 304 and body == b"" and headers["etag"] == etag
-            assert "content-security-policy" in headers
-            stale = req.replace(etag.encode(), b'"0"')
-            status, _, body = raw(v, stale)
-            assert status == 200 and body == (STATIC / rel).read_bytes()
-        assert len(etags) == 2  # of the bytes: two files, two tags
-        for path in ["/api/state", f"/api/mesh?r={state(v)['mesh']['revision']}"]:
-            headers = get(v, path)[1]
-            assert headers["cache-control"] == "no-store" and "etag" not in headers, path
-
-
 def test_the_mesh_block_is_the_pipelines_mesh(tmp_path):
     path = model_dir(tmp_path)
     with running(path) as v:

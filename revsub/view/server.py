@@ -382,19 +382,16 @@ def json_in_html(obj) -> str:
 _IMPORTMAP = re.compile(r'<script type="importmap">(.*?)</script>', re.S)
 
 
-def _static_files() -> dict[str, tuple[bytes, str, str]]:
-    """Every file under static/ by its path (``vendor/three/three.module.js``): bytes, content
-    type and entity tag (a hash of the bytes). Read once: a request can only name one of
-    these."""
+def _static_files() -> dict[str, tuple[bytes, str]]:
+    """Every file under static/ by its path (``vendor/three/three.module.js``): bytes and
+    content type. Read once: a request can only name one of these."""
     files = {}
     for path in sorted(STATIC.rglob("*")):
         if path.is_file() and path.name != "index.html":
             rel = path.relative_to(STATIC).as_posix()
             ctype = {".js": "text/javascript", ".css": "text/css"}.get(path.suffix)
             ctype = ctype or mimetypes.guess_type(path.name)[0] or "text/plain"
-            body = path.read_bytes()
-            etag = '"' + hashlib.sha256(body).hexdigest()[:32] + '"'
-            files[rel] = (body, f"{ctype}; charset=utf-8", etag)
+            files[rel] = (path.read_bytes(), f"{ctype}; charset=utf-8")
     return files
 
 
@@ -567,8 +564,7 @@ def _handler(viewer: Viewer):
             if not viewer.quiet:
                 sys.stderr.write(printable(format % args) + "\n")
 
-        def _headers(self, status: int, ctype: str, length: int | None = None,
-                     etag: str | None = None) -> None:
+        def _headers(self, status: int, ctype: str, length: int | None = None) -> None:
             self.send_response(status)
             self.send_header("Content-Type", ctype)
             if length is not None:
@@ -578,19 +574,11 @@ def _handler(viewer: Viewer):
             self.send_header("Cross-Origin-Resource-Policy", "same-origin")
             self.send_header("Referrer-Policy", "no-referrer")
             self.send_header("X-Frame-Options", "DENY")
-            if etag is None:
-                self.send_header("Cache-Control", "no-store")
-            else:
-                # the static files (three.js: 2 MB): the browser may keep them, and asks each
-                # time whether they are still these (a 304 without a body when they are); a
-                # script it keeps also keeps its compiled code (V8's code cache), which a
-                # no-store response never does
-                self.send_header("Cache-Control", "no-cache")
-                self.send_header("ETag", etag)
+            self.send_header("Cache-Control", "no-store")
             self.end_headers()
 
-        def _send(self, status: int, body: bytes, ctype: str, etag: str | None = None) -> None:
-            self._headers(status, ctype, len(body), etag)
+        def _send(self, status: int, body: bytes, ctype: str) -> None:
+            self._headers(status, ctype, len(body))
             if self.command != "HEAD":
                 self.wfile.write(body)
 
@@ -621,12 +609,8 @@ def _handler(viewer: Viewer):
             if path in ("/", "/index.html"):
                 self._send(200, viewer.page(), "text/html; charset=utf-8")
             elif path.startswith("/static/") and path[len("/static/"):] in viewer.static:
-                body, ctype, etag = viewer.static[path[len("/static/"):]]
-                asked = self.headers.get("If-None-Match", "")
-                if etag in (t.strip() for t in asked.split(",")):
-                    self._headers(HTTPStatus.NOT_MODIFIED, ctype, None, etag)
-                else:
-                    self._send(200, body, ctype, etag)
+                body, ctype = viewer.static[path[len("/static/"):]]
+                self._send(200, body, ctype)
             elif path == "/api/state":
                 self._json(session.state())
             elif path == "/api/mesh":
