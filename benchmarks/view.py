@@ -19,8 +19,9 @@ before it navigates (a new window's own user interface, Chromium's work and not 
 would otherwise take the CPU in the middle: 1.5 s of it here). Three ways: ``cold``, a browser
 started for that load (its first WebGL context, nothing cached); ``new``, a running browser
 and a new profile (nothing cached: what a new tab of a running browser, the usual case, pays
-the first time); ``again``, the same browser and profile (three.js from the browser's cache,
-revalidated, with its compiled code). Medians (worst) of ``--loads`` each, and the medians of
+the first time); ``again``, the same browser and profile once more (the server sends every
+response no-store, so nothing comes from the HTTP cache; what the browser keeps in memory for
+the site may help). Medians (worst) of ``--loads`` each, and the medians of
 the page's own marks for ``new`` (``--marks``).
 
     python benchmarks/view.py [--saves N] [--loads N] [--marks] [--no-browser]

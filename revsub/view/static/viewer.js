@@ -69,7 +69,7 @@ camera.add(headlight, headlight.target); // lit from the viewer's side wherever 
 // The material of the frames of a moving view (and so of the first picture): the diffuse light
 // of MeshLambertMaterial under these two lights, as a shader of a dozen lines. A software
 // renderer compiles each new shader at its first draw: three.js's Lambert shader (every light
-// kind, maps and fog in its code) cost 0.1-0.2 s more there than this one (docs/view.md). The
+// kind, maps and fog in its code) cost 0.19 s more there than this one at load average 6. The
 // still frame keeps MeshStandardMaterial. Both lights are fixed in the view: the headlight
 // rides with the camera, the hemisphere's sky is world +y (HemisphereLight's default), turned
 // into view space before each frame.
@@ -116,8 +116,9 @@ const clipping = [];
 // The first picture's shader, compiled now and drawn once on a triangle of no area, while the
 // mesh is still being read and built: the GPU's side (another process) compiles it meanwhile,
 // and a software renderer builds its drawing code at that first draw, so the first real frame
-// finds both ready (0.1 s sooner here, docs/view.md). The material stays (never disposed), and with it
-// three.js's compiled program, which every shape's fast material of the same kind shares.
+// finds both ready (from the frame asked for to the frame drawn 0.07-0.13 s sooner here). The
+// material stays (never disposed), and with it three.js's compiled program, which every
+// shape's fast material of the same kind shares.
 function prewarm() {
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3));
