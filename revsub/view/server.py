@@ -372,6 +372,13 @@ class Session:
 
 # -- the HTTP side ----------------------------------------------------------------------------
 
+def json_in_html(obj) -> str:
+    """JSON that cannot end the ``<script>`` element it sits in, whatever the model's names
+    (``<``, ``>`` and ``&`` as JSON escapes)."""
+    return (json.dumps(obj).replace("<", "\\u003c").replace(">", "\\u003e")
+            .replace("&", "\\u0026"))
+
+
 _IMPORTMAP = re.compile(r'<script type="importmap">(.*?)</script>', re.S)
 
 
@@ -472,12 +479,23 @@ class Viewer:
         page = page.replace("{{TOKEN}}", self.token)
         m = _IMPORTMAP.search(page)
         digest = base64.b64encode(hashlib.sha256(m.group(1).encode()).digest()).decode()
-        self.page = page.encode("utf-8")
+        self._page = page
         self.csp = ("default-src 'none'; "
                     f"script-src 'self' 'sha256-{digest}'; style-src 'self'; "
                     "img-src 'self' data: blob:; connect-src 'self'; base-uri 'none'; "
                     "form-action 'none'; frame-ancestors 'none'")
         self._thread: threading.Thread | None = None
+
+    def page(self) -> bytes:
+        """The page with the model's current state in it (``#revsub-state``, read by early.js)
+        and, once there is a mesh, a preload of it: its download starts as the page arrives,
+        before any script runs."""
+        state = self.session.state()
+        mesh = state["mesh"]
+        preload = ("" if mesh is None else
+                   f'<link rel="preload" href="{mesh["url"]}" as="fetch" crossorigin>\n')
+        return (self._page.replace("{{PRELOAD}}", preload)
+                .replace("{{STATE}}", json_in_html(state)).encode("utf-8"))
 
     def start(self) -> Viewer:
         """Start the session and serve in a background thread."""
@@ -589,7 +607,7 @@ def _handler(viewer: Viewer):
             url = urlsplit(self.path)
             path = url.path
             if path in ("/", "/index.html"):
-                self._send(200, viewer.page, "text/html; charset=utf-8")
+                self._send(200, viewer.page(), "text/html; charset=utf-8")
             elif path.startswith("/static/") and path[len("/static/"):] in viewer.static:
                 body, ctype = viewer.static[path[len("/static/"):]]
                 self._send(200, body, ctype)
