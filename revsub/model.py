@@ -1743,10 +1743,15 @@ class ShellShape(Shape):
         return m.profile, m.profile_normals, m.ring.shape[0]
 
     @cached_property
+    def _corner_sides(self) -> tuple[np.ndarray, np.ndarray]:
+        return _corner_sides(self._base[0], self.profile)
+
+    @cached_property
     def corners(self) -> np.ndarray:
         """(T,) bool: the profile samples that are sharp corners (the limit passes through a
-        run of three or more equal control points there), the ends of an open profile not."""
-        return _corner_mask(self._base[0], self.profile)
+        run of three or more equal control points there, or a chain's join where its sides are
+        not tangent), the ends of an open profile not."""
+        return self._corner_sides[0]
 
     @cached_property
     def rims(self) -> list:
@@ -1765,7 +1770,7 @@ class ShellShape(Shape):
 
         samples, normals, R = self._base
         return shell_profile(samples, normals, self.corners, self.shell, kind=self.profile.kind,
-                             rim=self.rim, arc_step=2 * np.pi / R)
+                             rim=self.rim, arc_step=2 * np.pi / R, sides=self._corner_sides[1])
 
     @cached_property
     def size(self) -> tuple[int, int]:
@@ -1806,10 +1811,10 @@ class ShellShape(Shape):
             four = Shape(self.name, self.kind, self.profile, 4, k, self.poles, self.ends,
                          self.limit, self.spec)
             m = four.mesh()
-            corners = _corner_mask(m.profile, self.profile)
+            corners, sides = _corner_sides(m.profile, self.profile)
             items = shell_profile(m.profile, m.profile_normals, corners, self.shell,
                                   kind=self.profile.kind, rim=self.rim,
-                                  arc_step=2 * np.pi / (4 * 2**k))
+                                  arc_step=2 * np.pi / (4 * 2**k), sides=sides)
             pts, _, closed, _, _ = items[0]
             out.append(polygon_measures(pts, closed=closed))
         (v0, a0), (v1, a1) = out
@@ -1840,25 +1845,98 @@ class ShellShape(Shape):
                          outer.profile, ring)
 
 
-def _corner_mask(samples: np.ndarray, profile: ProfileCurve) -> np.ndarray:
-    """(T,) bool: which profile samples (T, 2) are the sharp corners of ``profile``, the
-    points of runs of three or more equal control points (the limit passes through them)."""
-    if profile.pieces is not None:  # a chain: its joins and its pieces' own corners
-        from .kernel.chain import chain_samples
+def _unit_or_nan(v: np.ndarray) -> np.ndarray:
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else np.full(2, np.nan)
 
-        s0, _, idx = chain_samples(profile.pieces, 0, closed=profile.kind == "closed")
-        corner_pts = [s0[i] for i in idx]
+
+def _run_sides(pts: np.ndarray, i: int, closed: bool):
+    """The unit directions (2,) along the control polygon ``pts`` (n, 2) into and out of the
+    run of equal points through index i: the limit of a free stretch leaves a sharp corner
+    (three or more equal points) along its polygon's edge (`revsub.kernel.chain`), exactly.
+    NaN where the polygon has no other point on that side."""
+    n = pts.shape[0]
+    c = pts[i]
+    out = []
+    for step in (-1, 1):
+        j, other = i, None
+        for _ in range(n - 1):
+            j += step
+            if not closed and not 0 <= j < n:
+                break
+            if np.any(pts[j % n] != c):
+                other = pts[j % n]
+                break
+        d = np.full(2, np.nan) if other is None else _unit_or_nan(
+            c - other if step < 0 else other - c)
+        out.append(d)
+    return out[0], out[1]
+
+
+def _piece_end_tangents(pc) -> tuple[np.ndarray, np.ndarray]:
+    """The exact unit tangents (2,) of a chain piece's limit at its start and at its end,
+    along the piece: an arc's from its circle, a free piece's along its first and last
+    polygon edges (its ends are sharp)."""
+    if pc.arc is not None:
+        _, _, _, a0, a1 = pc.arc
+        sgn = 1.0 if a1 > a0 else -1.0
+        return (sgn * np.array([-math.sin(a0), math.cos(a0)]),
+                sgn * np.array([-math.sin(a1), math.cos(a1)]))
+    pts = np.asarray(pc.points, dtype=np.float64)
+    return _run_sides(pts, 0, False)[1], _run_sides(pts, pts.shape[0] - 1, False)[0]
+
+
+#: the largest angle (radians) between a join's two sides that is no corner: leaving it out
+#: of the corners moves its offset point by at most |T| times this, within 1e-12 of the size
+TANGENT_JOIN = 1e-12
+
+
+def _corner_sides(samples: np.ndarray, profile: ProfileCurve):
+    """Which profile samples (T, 2) are the sharp corners of ``profile`` and the exact unit
+    tangents of their two sides: (corners (T,) bool, sides (T, 2, 2) float64, (incoming,
+    outgoing) along the profile's order, NaN away from the corners). The corners are the
+    points of runs of three or more equal control points (the limit passes through them) and
+    a chain's joins, less the joins (and runs) whose two sides are tangent (a fillet's tangent
+    points: the offset of the one normal there is the offset of both sides); an open
+    profile's ends are none."""
+    found = []  # (point (2,), incoming (2,), outgoing (2,))
+    closed = profile.kind == "closed"
+    if profile.pieces is not None:  # a chain: its joins and its pieces' own corners
+        pieces = profile.pieces
+        ends = [_piece_end_tangents(pc) for pc in pieces]
+        for i, pc in enumerate(pieces):
+            if i or closed:  # the join of the previous piece's end with this one's start
+                start = (pc.ends[0] if pc.ends is not None else
+                         np.asarray(pc.points, dtype=np.float64)[0] if pc.arc is None else
+                         (pc.arc[0] + pc.arc[2] * math.cos(pc.arc[3]),
+                          pc.arc[1] + pc.arc[2] * math.sin(pc.arc[3])))
+                found.append((np.asarray(start, dtype=np.float64), ends[i - 1][1], ends[i][0]))
+            if pc.arc is None:
+                found += _run_corners(np.asarray(pc.points, dtype=np.float64), False)
     else:
-        pts = profile.points
-        same = np.all(pts[1:] == pts[:-1], axis=1)
-        corner_pts = [pts[i] for i in range(1, pts.shape[0] - 1) if same[i - 1] and same[i]]
+        found = _run_corners(profile.points, closed)
     out = np.zeros(samples.shape[0], dtype=bool)
+    sides = np.full((samples.shape[0], 2, 2), np.nan)
     size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
-    for c in corner_pts:
-        out |= np.linalg.norm(samples - c, axis=1) <= 1e-12 * size
+    for c, t_in, t_out in found:
+        if (np.all(np.isfinite(t_in)) and np.all(np.isfinite(t_out))
+                and abs(t_in[0] * t_out[1] - t_in[1] * t_out[0]) <= TANGENT_JOIN
+                and float(np.dot(t_in, t_out)) > 0):
+            continue  # tangent: no corner
+        at = np.linalg.norm(samples - c, axis=1) <= 1e-12 * size
+        out |= at
+        sides[at] = (t_in, t_out)
     if profile.kind == "open":
         out[0] = out[-1] = False
-    return out
+    return out, sides
+
+
+def _run_corners(pts: np.ndarray, closed: bool) -> list:
+    """The sharp corners of a control polygon (n, 2), the middle points of its runs of three
+    or more equal points (not wrapping round), with their sides (`_run_sides`)."""
+    same = np.all(pts[1:] == pts[:-1], axis=1)
+    return [(pts[i], *_run_sides(pts, i, closed)) for i in range(1, pts.shape[0] - 1)
+            if same[i - 1] and same[i]]
 
 
 def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:

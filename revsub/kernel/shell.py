@@ -8,8 +8,11 @@ limit curve's (as `revsub.kernel.revolve` gives them).
 
 At a sharp corner the two sides' offsets are joined as the exact offset of a corner is: away
 from the turn by the arc of radius |T| around the corner; on the side of the turn by cutting
-both offset sides where they meet. Each side's one-sided normal at the corner is taken from its
-chord next to the corner, which is exact for straight spans.
+both offset sides where they meet. Each side's one-sided normal at the corner is the exact one
+the caller gives (``sides``: the limit curve's one-sided tangents), else taken from its chord
+next to the corner, which is exact for straight spans only. A join where the two sides are
+tangent (a fillet's tangent points) is no corner: its normal is both sides' and its offset
+point is the offset of both, so the caller leaves it out of ``corners``.
 
 Pure numpy: points (n, 2) float64 of (x, z), unit normals and tangents (n, 2) float64.
 """
@@ -17,9 +20,6 @@ Pure numpy: points (n, 2) float64 of (x, z), unit normals and tangents (n, 2) fl
 from __future__ import annotations
 
 import numpy as np
-
-#: the most offset segments searched on each side of a corner for the cut
-CUT_WINDOW = 512
 
 
 def _rot(v: np.ndarray) -> np.ndarray:
@@ -53,17 +53,9 @@ def left_normals(samples: np.ndarray, normals: np.ndarray) -> np.ndarray:
     return normals if agree >= 0 else -normals
 
 
-def _cut(pts: list, tans: list, c: int, corner) -> None:
-    """Cut the offset polyline ``pts`` (with its tangents ``tans``) where its side up to index
-    ``c`` (the incoming side's last point) meets its side from ``c + 1``: the points between
-    are replaced by the meeting point, a corner of the offset (its tangent the bisector)."""
-    p = np.asarray(pts)
-    j0 = max(0, c - CUT_WINDOW)
-    k1 = min(p.shape[0] - 1, c + 1 + CUT_WINDOW)
-    A, B = p[j0:c], p[j0 + 1 : c + 1]  # incoming segments j → j + 1
-    C, D = p[c + 1 : k1], p[c + 2 : k1 + 1]  # outgoing segments k → k + 1
-    if not A.shape[0] or not C.shape[0]:
-        raise ShellError("the wall cannot be cut at this corner", corner)
+def _crossings(A, B, C, D):
+    """Where segments A[j] → B[j] (a, 2) meet segments C[k] → D[k] (b, 2): (j (h,), k (h,),
+    t (h,)) int, int, float64, the meeting point A[j] + t (B[j] − A[j])."""
     r = (B - A)[:, None, :]
     s = (D - C)[None, :, :]
     q = C[None, :, :] - A[:, None, :]
@@ -72,26 +64,66 @@ def _cut(pts: list, tans: list, c: int, corner) -> None:
         t = (q[..., 0] * s[..., 1] - q[..., 1] * s[..., 0]) / den
         u = (q[..., 0] * r[..., 1] - q[..., 1] * r[..., 0]) / den
     hit = (den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-    if not hit.any():
-        raise ShellError("the two sides of the wall do not meet at this corner", corner)
     jj, kk = np.nonzero(hit)
-    best = np.lexsort((kk, -jj))[0]  # the meeting nearest the corner: the last j, first k
-    j, k = int(jj[best]), int(kk[best])
-    meet = A[j] + t[j, k] * (B[j] - A[j])
-    first, last = j0 + j + 1, c + 1 + k  # points first..last become the meeting point
-    bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
-    pts[first : last + 1] = [meet]
-    tans[first : last + 1] = [bisector]
+    return jj, kk, t[jj, kk]
 
 
-def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: float):
+def _cut(p: np.ndarray, tans: np.ndarray, mark: np.ndarray, c: int, corner):
+    """Cut the offset polyline ``p`` (m, 2) (unit tangents ``tans`` (m, 2), cut marks ``mark``
+    (m,) int) where its side up to index ``c`` (the incoming side's last point) meets its side
+    from ``c + 1``: the points between are replaced by the meeting point, a corner of the
+    offset (its tangent the bisector, no mark). Returns the new (p, tans, mark).
+
+    The meeting nearest the corner along the incoming side is taken (the last incoming
+    segment that meets the outgoing side, at its first outgoing segment). The whole of both
+    sides is searched, whatever the sampling: the limit samples crowd towards a sharp corner,
+    so a fixed count of segments reaches a shorter distance at each finer level. Incoming
+    segments are taken in blocks from the corner back, each against the outgoing segments
+    whose boxes overlap the block's, so the work stays near linear."""
+    m = p.shape[0]
+    if c < 1 or c + 2 > m - 1:
+        raise ShellError("the wall cannot be cut at this corner", corner)
+    C, D = p[c + 1 : m - 1], p[c + 2 : m]  # outgoing segments k → k + 1
+    lo_o, hi_o = np.minimum(C, D), np.maximum(C, D)
+    block = 256
+    hi_j = c  # incoming segments j → j + 1 for j in [lo_j, hi_j)
+    while hi_j > 0:
+        lo_j = max(0, hi_j - block)
+        A, B = p[lo_j:hi_j], p[lo_j + 1 : hi_j + 1]
+        lo_b = np.minimum(A, B).min(axis=0)
+        hi_b = np.maximum(A, B).max(axis=0)
+        near = np.flatnonzero(np.all((hi_o >= lo_b) & (lo_o <= hi_b), axis=1))
+        if near.size:
+            jj, kk, tt = _crossings(A, B, C[near], D[near])
+            if jj.size:
+                best = np.lexsort((kk, -jj))[0]  # the last j, its first k
+                j, k = int(jj[best]), int(near[kk[best]])
+                meet = A[j] + tt[best] * (B[j] - A[j])
+                first, last = lo_j + j + 1, c + 1 + k  # points first..last become the meeting
+                bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
+                keep = np.r_[0:first, last + 1 : m]
+                at = first
+                p = np.insert(p[keep], at, meet, axis=0)
+                tans = np.insert(tans[keep], at, bisector, axis=0)
+                mark = np.insert(mark[keep], at, -1)
+                return p, tans, mark
+        hi_j = lo_j
+    raise ShellError("the two sides of the wall do not meet at this corner", corner)
+
+
+def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: float,
+                 sides=None):
     """The offset of a sampled curve by T along its left unit normals, corners joined.
 
     samples (n, 2), left (n, 2) unit normals to the left of travel, corners (n,) bool (sharp
-    corners, where ``left`` is the bisector, the normal of neither side), closed: periodic (it
-    must not start at a corner). arc_step: the largest angle (radians) between points of a
-    corner's arc. Returns (points (m, 2), unit tangents (m, 2) along the travel direction).
-    Raises ShellError where the sides of a corner do not meet."""
+    corners, where ``left`` is the bisector, the normal of neither side), closed: periodic.
+    arc_step: the largest angle (radians) between points of a corner's arc. sides: None or
+    (n, 2, 2) float64, at each corner the unit tangents (incoming, outgoing) of its two sides
+    along the travel, exact (the limit curve's one-sided tangents); None takes each side's
+    tangent from its chord next to the corner, exact for straight spans only (so does a corner
+    whose row of ``sides`` is not finite). Returns (points
+    (m, 2), unit tangents (m, 2) along the travel direction). Raises ShellError where the
+    sides of a corner do not meet."""
     n = samples.shape[0]
     pts: list = []
     tans: list = []
@@ -103,8 +135,11 @@ def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: fl
             pts.append(s + T * left[i])
             tans.append(travel[i])
             continue
-        t_in = _unit(s - samples[(i - 1) % n])
-        t_out = _unit(samples[(i + 1) % n] - s)
+        if sides is not None and np.all(np.isfinite(sides[i])):
+            t_in, t_out = sides[i, 0], sides[i, 1]
+        else:
+            t_in = _unit(s - samples[(i - 1) % n])
+            t_out = _unit(samples[(i + 1) % n] - s)
         l_in, l_out = _rot(t_in), _rot(t_out)
         turn = t_in[0] * t_out[1] - t_in[1] * t_out[0]  # > 0: the curve turns left
         if turn * T > 0:  # the wall is inside the turn: its two sides are cut where they meet
@@ -121,9 +156,22 @@ def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: fl
             d = np.array([np.cos(a), np.sin(a)])
             pts.append(s + T * d)
             tans.append(_unit(np.sign(T) * np.sign(da) * _rot(d)))
-    for c, corner in reversed(cuts):
-        _cut(pts, tans, c, corner)
-    return _weld(np.asarray(pts), np.asarray(tans), closed)
+    p, t = np.asarray(pts, dtype=np.float64), np.asarray(tans, dtype=np.float64)
+    mark = np.full(p.shape[0], -1)
+    for q, (c, _) in enumerate(cuts):
+        mark[c] = q
+    for q in reversed(range(len(cuts))):
+        corner = cuts[q][1]
+        at = np.flatnonzero(mark == q)
+        if not at.size:  # another corner's cut took this one away: the wall folds there
+            raise ShellError("the two sides of the wall do not meet at this corner", corner)
+        c = int(at[0])
+        if closed:  # the corner in the middle, each side half of the loop
+            shift = c - p.shape[0] // 2
+            p, t, mark = (np.roll(a, -shift, axis=0) for a in (p, t, mark))
+            c -= shift
+        p, t, mark = _cut(p, t, mark, c, corner)
+    return _weld(p, t, closed)
 
 
 def _weld(p: np.ndarray, t: np.ndarray, closed: bool):
@@ -147,22 +195,31 @@ def _half_circle(a: np.ndarray, b: np.ndarray, bulge: np.ndarray, arc_step: floa
     return pts, tan
 
 
-def _rotate_start(samples, normals, corners):
-    """A closed curve turned to start at a sample that is no corner (offset_curve's rule)."""
+def _rotate_start(samples, normals, corners, sides):
+    """A closed curve turned to start at a sample that is no corner."""
     free = np.flatnonzero(~corners)
     if not free.size:
         raise ShellError("a closed profile made only of corners cannot be offset", samples[0])
     k = int(free[0])
-    return np.roll(samples, -k, axis=0), np.roll(normals, -k, axis=0), np.roll(corners, -k)
+    return (np.roll(samples, -k, axis=0), np.roll(normals, -k, axis=0), np.roll(corners, -k),
+            None if sides is None else np.roll(sides, -k, axis=0))
+
+
+def _reverse(sides):
+    """One-sided tangents (n, 2, 2) of the curve read backwards: sample order, the two sides
+    and the directions all reversed."""
+    return None if sides is None else -sides[::-1, ::-1]
 
 
 def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
-                  arc_step: float):
+                  arc_step: float, sides=None):
     """The profile samples of a wall of thickness T, to be revolved on the surface's ring.
 
     samples (n, 2) float64 the welded limit profile samples, normals (n, 2) their unit normals
     (outward, as `revsub.kernel.RevolvedMesh.profile_normals`), corners (n,) bool the sharp
-    corners; kind "open" | "axis" | "closed"; rim "flat" | "round".
+    corners (not the tangent joins); kind "open" | "axis" | "closed"; rim "flat" | "round";
+    sides None or (n, 2, 2) float64: at each corner the exact unit tangents (incoming,
+    outgoing) of its two sides, in the order of ``samples`` (see `offset_curve`).
 
     - open: one closed wall: the profile read from its end on the axis (else from its first
       point), offset by T to the left of travel (a negative T: to the right), the two joined at
@@ -180,20 +237,22 @@ def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
                              "positive", samples[0])
         closed = kind == "closed"
         if closed:
-            samples, normals, corners = _rotate_start(samples, normals, corners)
+            samples, normals, corners, sides = _rotate_start(samples, normals, corners, sides)
         left = left_normals(samples, normals)
         inward = -T if np.array_equal(left, normals) else T
         pts, tan = offset_curve(samples, left, corners, inward, closed=closed,
-                                arc_step=arc_step)
+                                arc_step=arc_step, sides=sides)
         if kind == "axis":
             pts[0, 0] = pts[-1, 0] = 0.0  # a pole's normal is the axis: its offset stays on it
         return [(pts, tan, closed, kind == "axis", kind == "axis")]
     if samples[-1, 0] == 0.0 and samples[0, 0] != 0.0:  # read from the end on the axis
         samples, normals, corners = samples[::-1], normals[::-1], corners[::-1]
+        sides = _reverse(sides)
     pole = samples[0, 0] == 0.0
     left = left_normals(samples, normals)
     travel = _unrot(left)
-    off, off_t = offset_curve(samples, left, corners, T, closed=False, arc_step=arc_step)
+    off, off_t = offset_curve(samples, left, corners, T, closed=False, arc_step=arc_step,
+                              sides=sides)
     if pole:
         off[0, 0] = 0.0
     parts_p, parts_t = [samples], [travel]
