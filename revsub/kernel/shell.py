@@ -305,6 +305,13 @@ def curvature_problem(dense, corners, T: float, *, kind: str):
     norm = np.linalg.norm(ab, axis=1) * np.linalg.norm(bc, axis=1) * np.linalg.norm(ac, axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         kappa = np.where(norm > 0, 2.0 * cross / norm, 0.0)  # > 0: turning left
+        # the rounding of the samples moves each by up to δ, the cross product by up to
+        # 2δ(|ab| + |bc|): where the samples crowd (towards a sharp end or corner) that is
+        # all of a straight span's three-point curvature, so only what is left above it counts
+        delta = 4 * np.finfo(np.float64).eps * np.abs(b).max(axis=1)
+        noise = np.where(norm > 0, 4.0 * delta * (np.linalg.norm(ab, axis=1)
+                                                  + np.linalg.norm(bc, axis=1)) / norm, 0.0)
+        kappa = np.sign(kappa) * np.maximum(np.abs(kappa) - noise, 0.0)
     slack = 1e-9  # a thickness equal to a radius (to rounding) folds the wall into a point
     bad = (T * kappa >= 1.0 - slack) & ~mid
     left = _rot(_unit(ac))
