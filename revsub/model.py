@@ -1933,10 +1933,18 @@ def _corner_sides(samples: np.ndarray, profile: ProfileCurve):
 
 def _run_corners(pts: np.ndarray, closed: bool) -> list:
     """The sharp corners of a control polygon (n, 2), the middle points of its runs of three
-    or more equal points (not wrapping round), with their sides (`_run_sides`)."""
+    or more equal points (not wrapping round), with their sides (`_run_sides`). Open: a run
+    at an end is that end (a chain piece's join, an open profile's end), no corner."""
     same = np.all(pts[1:] == pts[:-1], axis=1)
-    return [(pts[i], *_run_sides(pts, i, closed)) for i in range(1, pts.shape[0] - 1)
-            if same[i - 1] and same[i]]
+    n = pts.shape[0]
+    out = []
+    for i in range(1, n - 1):
+        if not (same[i - 1] and same[i]):
+            continue
+        if not closed and (np.all(same[:i]) or np.all(same[i:])):
+            continue
+        out.append((pts[i], *_run_sides(pts, i, closed)))
+    return out
 
 
 def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:

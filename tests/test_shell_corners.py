@@ -269,3 +269,30 @@ def test_straight_spans_have_no_curvature_where_their_samples_crowd():
     mask = np.zeros(dense.shape[0], dtype=bool)
     problem = curvature_problem(dense, mask, 10.0, kind=q.kind)
     assert problem is not None and problem[1] == pytest.approx(10.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("T", [0.5, 1.0, 2.0])
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_a_half_disc_cut_where_its_arc_meets_its_flat_side(tmp_path, T, clockwise):
+    # the closed half disc right of x = 20 (radius 5): its joins are corners inside the turn,
+    # the cavity the circular segment of radius 5 − T right of x = 20 + T, cut where the
+    # offset line meets the offset circle, exactly (not on a chord of the circle)
+    items = ("(20,-5) sharp arc center (20,0) radius 5 from -90 to 90 (20,5) sharp"
+             if not clockwise else
+             "(20,5) sharp arc center (20,0) radius 5 from 90 to -90 (20,-5) sharp")
+    text = closed_model(items, T)
+    rho, d = 5 - T, T
+    half = math.pi * 25 / 2
+    m_out = half * (20 + 4 * 5 / (3 * math.pi))
+    seg = rho * rho * math.acos(d / rho) - d * math.sqrt(rho * rho - d * d)
+    m_in = 20 * seg + 2 / 3 * (rho * rho - d * d) ** 1.5  # ∫ x dA of the circular segment
+    row = checked(tmp_path, text)
+    assert row["limit_volume"] == pytest.approx(2 * math.pi * (m_out - m_in), rel=1e-9)
+    assert row["watertight"] and row["genus"] == 1
+    (cavity, _, _, _, _), = load(Source("m.rsub", text)).shapes["b"]._items
+    zc = math.sqrt(rho * rho - d * d)
+    inner = [("seg", (20 + T, -zc), (20 + T, zc)),
+             ("arc", (20, 0), rho, -math.asin(zc / rho), math.asin(zc / rho))]
+    assert distance_to(inner, cavity).max() <= 1e-12 * 10
+    for z in (zc, -zc):  # the two cuts, exactly
+        assert np.linalg.norm(cavity - [20 + T, z], axis=1).min() <= 1e-12 * 10

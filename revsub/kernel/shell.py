@@ -68,6 +68,86 @@ def _crossings(A, B, C, D):
     return jj, kk, t[jj, kk]
 
 
+def _fit(p: np.ndarray, a: int, side: tuple[int, int]):
+    """The line or circle through the offset points (m, 2) of one side (indices side[0] ..
+    side[1]) around its segment a → a + 1: ("line", point (2,), direction (2,)), ("circle",
+    centre (2,), radius), or None where the points are too close to tell. Three consecutive
+    exact offset points of an arc lie on its offset circle and of a straight span on its
+    offset line, so their meeting is exact there."""
+    lo, hi = side
+    i = a - 1 if a - 1 >= lo else a
+    if i + 2 > hi:
+        return "line", p[a], p[a + 1] - p[a]
+    q0, q1, q2 = p[i], p[i + 1], p[i + 2]
+    u, v = q1 - q0, q2 - q1
+    cross = u[0] * v[1] - u[1] * v[0]
+    # rounding moves each point by up to δ and the cross product by up to 2δ(|u| + |v|):
+    # below that the points are straight; a circle not far above it is not told by them
+    noise = 8 * np.finfo(np.float64).eps * float(np.abs(p[i : i + 3]).max()) * (
+        float(np.linalg.norm(u)) + float(np.linalg.norm(v)))
+    if abs(cross) <= noise:
+        return "line", p[a], p[a + 1] - p[a]
+    if abs(cross) < 1e6 * noise:
+        return None
+    w = q2 - q0  # the circumcentre, from q0: |u|² (w⊥) − |w|² (u⊥) over 2 (u × w)
+    uw = u[0] * w[1] - u[1] * w[0]
+    uu, ww = float(u @ u), float(w @ w)
+    centre = q0 + np.array([w[1] * uu - u[1] * ww, u[0] * ww - w[0] * uu]) / (2 * uw)
+    return "circle", centre, float(np.linalg.norm(q1 - centre))
+
+
+def _meetings(f, g) -> list:
+    """The meeting points (2,) of two lines or circles (`_fit`)."""
+    if f[0] == "circle" and g[0] == "line":
+        f, g = g, f
+    if f[0] == "line" and g[0] == "line":
+        (_, p, d), (_, q, e) = f, g
+        den = d[0] * e[1] - d[1] * e[0]
+        if den == 0:
+            return []
+        r = q - p
+        return [p + (r[0] * e[1] - r[1] * e[0]) / den * d]
+    if f[0] == "line":  # |p + t d − c|² = R²
+        (_, p, d), (_, c, R) = f, g
+        r = p - c
+        aa, bb, cc = float(d @ d), 2 * float(d @ r), float(r @ r) - R * R
+        disc = bb * bb - 4 * aa * cc
+        if disc < 0:
+            return []
+        sq = np.sqrt(disc)
+        return [p + ((-bb - sq) / (2 * aa)) * d, p + ((-bb + sq) / (2 * aa)) * d]
+    (_, c0, r0), (_, c1, r1) = f, g
+    dv = c1 - c0
+    dist = float(np.linalg.norm(dv))
+    if dist == 0:
+        return []
+    x = (dist * dist + r0 * r0 - r1 * r1) / (2 * dist)
+    h2 = r0 * r0 - x * x
+    if h2 < 0:
+        return []
+    h = np.sqrt(h2)
+    base, perp = c0 + x * dv / dist, np.array([-dv[1], dv[0]]) / dist
+    return [base - h * perp, base + h * perp]
+
+
+def _refine(p, a: int, side_a, b: int, side_b, meet: np.ndarray) -> np.ndarray:
+    """The meeting of the offset polylines' segments a → a + 1 and b → b + 1, ``meet`` (2,),
+    moved onto the meeting of the two sides' exact offsets where those are lines or circles
+    (`_fit`): a chord of a curved side meets the other side off its offset by the chord's
+    sagitta. Kept where no meeting of the fits is within a segment of ``meet``."""
+    reach = 0.5 * max(float(np.linalg.norm(p[a + 1] - p[a])),
+                      float(np.linalg.norm(p[b + 1] - p[b])))
+    f, g = _fit(p, a, side_a), _fit(p, b, side_b)
+    if f is None or g is None or (f[0] == "line" and g[0] == "line"):
+        return meet  # the chords' meeting is the lines' (to rounding)
+    best = None
+    for q in _meetings(f, g):
+        d = float(np.linalg.norm(q - meet))
+        if d <= reach and (best is None or d < best[0]):
+            best = (d, q)
+    return meet if best is None else best[1]
+
+
 def _cut(p: np.ndarray, tans: np.ndarray, mark: np.ndarray, c: int, corner):
     """Cut the offset polyline ``p`` (m, 2) (unit tangents ``tans`` (m, 2), cut marks ``mark``
     (m,) int) where its side up to index ``c`` (the incoming side's last point) meets its side
@@ -99,6 +179,7 @@ def _cut(p: np.ndarray, tans: np.ndarray, mark: np.ndarray, c: int, corner):
                 best = np.lexsort((kk, -jj))[0]  # the last j, its first k
                 j, k = int(jj[best]), int(near[kk[best]])
                 meet = A[j] + tt[best] * (B[j] - A[j])
+                meet = _refine(p, lo_j + j, (0, c), c + 1 + k, (c + 1, m - 1), meet)
                 first, last = lo_j + j + 1, c + 1 + k  # points first..last become the meeting
                 bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
                 keep = np.r_[0:first, last + 1 : m]
