@@ -296,3 +296,37 @@ def test_a_half_disc_cut_where_its_arc_meets_its_flat_side(tmp_path, T, clockwis
     assert distance_to(inner, cavity).max() <= 1e-12 * 10
     for z in (zc, -zc):  # the two cuts, exactly
         assert np.linalg.norm(cavity - [20 + T, z], axis=1).min() <= 1e-12 * 10
+
+
+def test_a_zigzag_wall_of_many_corners_by_its_pieces(tmp_path):
+    # sixty sharp points, alternately turning left (the wall inside the turn: the two offset
+    # bands overlap in a kite, cut) and right (outside: a sector of radius T round the
+    # corner); the cross-section's moment is the bands' plus the sectors' less the kites'
+    pts = np.array([(20 + (i % 2) * 2, 2 * i) for i in range(60)], dtype=float)
+    T = 0.3
+    text = ("profile p { " + " ".join(f"({x:g},{z:g}) sharp" for x, z in pts) + " }\n"
+            f"solid s = revolve p shell {T} levels 3\n")
+
+    def left(v):
+        return np.array([-v[1], v[0]])
+
+    tang = np.diff(pts, axis=0)
+    tang /= np.linalg.norm(tang, axis=1)[:, None]
+    moment = 0.0
+    for i, t in enumerate(tang):
+        a, b = pts[i], pts[i + 1]
+        moment += polygon_moments([a, b, b + T * left(t), a + T * left(t)])[1]
+    for i in range(1, len(pts) - 1):
+        t_in, t_out, c = tang[i - 1], tang[i], pts[i]
+        l_in, l_out = left(t_in), left(t_out)
+        ang = math.acos(float(np.clip(t_in @ t_out, -1, 1)))
+        if t_in[0] * t_out[1] - t_in[1] * t_out[0] > 0:
+            meet = c + T * (l_in + l_out) / (1 + l_in @ l_out)
+            moment -= polygon_moments([c, c + T * l_in, meet, c + T * l_out])[1]
+        else:
+            bis = (l_in + l_out) / np.linalg.norm(l_in + l_out)
+            centroid = c[0] + 4 * T * math.sin(ang / 2) / (3 * ang) * bis[0]
+            moment += 0.5 * T * T * ang * centroid
+    row = checked(tmp_path, text)
+    assert row["limit_volume"] == pytest.approx(2 * math.pi * moment, rel=1e-9)
+    assert row["watertight"] and row["bodies"] == 1
