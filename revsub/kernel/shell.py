@@ -8,8 +8,11 @@ limit curve's (as `revsub.kernel.revolve` gives them).
 
 At a sharp corner the two sides' offsets are joined as the exact offset of a corner is: away
 from the turn by the arc of radius |T| around the corner; on the side of the turn by cutting
-both offset sides where they meet. Each side's one-sided normal at the corner is taken from its
-chord next to the corner, which is exact for straight spans.
+both offset sides where they meet. Each side's one-sided normal at the corner is the exact one
+the caller gives (``sides``: the limit curve's one-sided tangents), else taken from its chord
+next to the corner, which is exact for straight spans only. A join where the two sides are
+tangent (a fillet's tangent points) is no corner: its normal is both sides' and its offset
+point is the offset of both, so the caller leaves it out of ``corners``.
 
 Pure numpy: points (n, 2) float64 of (x, z), unit normals and tangents (n, 2) float64.
 """
@@ -17,9 +20,6 @@ Pure numpy: points (n, 2) float64 of (x, z), unit normals and tangents (n, 2) fl
 from __future__ import annotations
 
 import numpy as np
-
-#: the most offset segments searched on each side of a corner for the cut
-CUT_WINDOW = 512
 
 
 def _rot(v: np.ndarray) -> np.ndarray:
@@ -53,17 +53,9 @@ def left_normals(samples: np.ndarray, normals: np.ndarray) -> np.ndarray:
     return normals if agree >= 0 else -normals
 
 
-def _cut(pts: list, tans: list, c: int, corner) -> None:
-    """Cut the offset polyline ``pts`` (with its tangents ``tans``) where its side up to index
-    ``c`` (the incoming side's last point) meets its side from ``c + 1``: the points between
-    are replaced by the meeting point, a corner of the offset (its tangent the bisector)."""
-    p = np.asarray(pts)
-    j0 = max(0, c - CUT_WINDOW)
-    k1 = min(p.shape[0] - 1, c + 1 + CUT_WINDOW)
-    A, B = p[j0:c], p[j0 + 1 : c + 1]  # incoming segments j → j + 1
-    C, D = p[c + 1 : k1], p[c + 2 : k1 + 1]  # outgoing segments k → k + 1
-    if not A.shape[0] or not C.shape[0]:
-        raise ShellError("the wall cannot be cut at this corner", corner)
+def _crossings(A, B, C, D):
+    """Where segments A[j] → B[j] (a, 2) meet segments C[k] → D[k] (b, 2): (j (h,), k (h,),
+    t (h,)) int, int, float64, the meeting point A[j] + t (B[j] − A[j])."""
     r = (B - A)[:, None, :]
     s = (D - C)[None, :, :]
     q = C[None, :, :] - A[:, None, :]
@@ -72,26 +64,147 @@ def _cut(pts: list, tans: list, c: int, corner) -> None:
         t = (q[..., 0] * s[..., 1] - q[..., 1] * s[..., 0]) / den
         u = (q[..., 0] * r[..., 1] - q[..., 1] * r[..., 0]) / den
     hit = (den != 0) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-    if not hit.any():
-        raise ShellError("the two sides of the wall do not meet at this corner", corner)
     jj, kk = np.nonzero(hit)
-    best = np.lexsort((kk, -jj))[0]  # the meeting nearest the corner: the last j, first k
-    j, k = int(jj[best]), int(kk[best])
-    meet = A[j] + t[j, k] * (B[j] - A[j])
-    first, last = j0 + j + 1, c + 1 + k  # points first..last become the meeting point
-    bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
-    pts[first : last + 1] = [meet]
-    tans[first : last + 1] = [bisector]
+    return jj, kk, t[jj, kk]
 
 
-def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: float):
+def _fit(p: np.ndarray, a: int, side: tuple[int, int]):
+    """The line or circle through the offset points (m, 2) of one side (indices side[0] ..
+    side[1]) around its segment a → a + 1: ("line", point (2,), direction (2,)), ("circle",
+    centre (2,), radius), or None where the points are too close to tell. Three consecutive
+    exact offset points of an arc lie on its offset circle and of a straight span on its
+    offset line, so their meeting is exact there."""
+    lo, hi = side
+    i = a - 1 if a - 1 >= lo else a
+    if i + 2 > hi:
+        return "line", p[a], p[a + 1] - p[a]
+    q0, q1, q2 = p[i], p[i + 1], p[i + 2]
+    u, v = q1 - q0, q2 - q1
+    cross = u[0] * v[1] - u[1] * v[0]
+    # rounding moves each point by up to δ and the cross product by up to 2δ(|u| + |v|):
+    # below that the points are straight; a circle not far above it is not told by them
+    noise = 8 * np.finfo(np.float64).eps * float(np.abs(p[i : i + 3]).max()) * (
+        float(np.linalg.norm(u)) + float(np.linalg.norm(v)))
+    if abs(cross) <= noise:
+        return "line", p[a], p[a + 1] - p[a]
+    if abs(cross) < 1e6 * noise:
+        return None
+    w = q2 - q0  # the circumcentre, from q0: |u|² (w⊥) − |w|² (u⊥) over 2 (u × w)
+    uw = u[0] * w[1] - u[1] * w[0]
+    uu, ww = float(u @ u), float(w @ w)
+    centre = q0 + np.array([w[1] * uu - u[1] * ww, u[0] * ww - w[0] * uu]) / (2 * uw)
+    return "circle", centre, float(np.linalg.norm(q1 - centre))
+
+
+def _meetings(f, g) -> list:
+    """The meeting points (2,) of two lines or circles (`_fit`)."""
+    if f[0] == "circle" and g[0] == "line":
+        f, g = g, f
+    if f[0] == "line" and g[0] == "line":
+        (_, p, d), (_, q, e) = f, g
+        den = d[0] * e[1] - d[1] * e[0]
+        if den == 0:
+            return []
+        r = q - p
+        return [p + (r[0] * e[1] - r[1] * e[0]) / den * d]
+    if f[0] == "line":  # |p + t d − c|² = R²
+        (_, p, d), (_, c, R) = f, g
+        r = p - c
+        aa, bb, cc = float(d @ d), 2 * float(d @ r), float(r @ r) - R * R
+        disc = bb * bb - 4 * aa * cc
+        if disc < 0:
+            return []
+        sq = np.sqrt(disc)
+        return [p + ((-bb - sq) / (2 * aa)) * d, p + ((-bb + sq) / (2 * aa)) * d]
+    (_, c0, r0), (_, c1, r1) = f, g
+    dv = c1 - c0
+    dist = float(np.linalg.norm(dv))
+    if dist == 0:
+        return []
+    x = (dist * dist + r0 * r0 - r1 * r1) / (2 * dist)
+    h2 = r0 * r0 - x * x
+    if h2 < 0:
+        return []
+    h = np.sqrt(h2)
+    base, perp = c0 + x * dv / dist, np.array([-dv[1], dv[0]]) / dist
+    return [base - h * perp, base + h * perp]
+
+
+def _refine(p, a: int, side_a, b: int, side_b, meet: np.ndarray) -> np.ndarray:
+    """The meeting of the offset polylines' segments a → a + 1 and b → b + 1, ``meet`` (2,),
+    moved onto the meeting of the two sides' exact offsets where those are lines or circles
+    (`_fit`): a chord of a curved side meets the other side off its offset by the chord's
+    sagitta. Kept where no meeting of the fits is within a segment of ``meet``."""
+    reach = 0.5 * max(float(np.linalg.norm(p[a + 1] - p[a])),
+                      float(np.linalg.norm(p[b + 1] - p[b])))
+    f, g = _fit(p, a, side_a), _fit(p, b, side_b)
+    if f is None or g is None or (f[0] == "line" and g[0] == "line"):
+        return meet  # the chords' meeting is the lines' (to rounding)
+    best = None
+    for q in _meetings(f, g):
+        d = float(np.linalg.norm(q - meet))
+        if d <= reach and (best is None or d < best[0]):
+            best = (d, q)
+    return meet if best is None else best[1]
+
+
+def _cut(p: np.ndarray, tans: np.ndarray, mark: np.ndarray, c: int, corner):
+    """Cut the offset polyline ``p`` (m, 2) (unit tangents ``tans`` (m, 2), cut marks ``mark``
+    (m,) int) where its side up to index ``c`` (the incoming side's last point) meets its side
+    from ``c + 1``: the points between are replaced by the meeting point, a corner of the
+    offset (its tangent the bisector, no mark). Returns the new (p, tans, mark).
+
+    The meeting nearest the corner along the incoming side is taken (the last incoming
+    segment that meets the outgoing side, at its first outgoing segment). The whole of both
+    sides is searched, whatever the sampling: the limit samples crowd towards a sharp corner,
+    so a fixed count of segments reaches a shorter distance at each finer level. Incoming
+    segments are taken in blocks from the corner back, each against the outgoing segments
+    whose boxes overlap the block's, so the work stays near linear."""
+    m = p.shape[0]
+    if c < 1 or c + 2 > m - 1:
+        raise ShellError("the wall cannot be cut at this corner", corner)
+    C, D = p[c + 1 : m - 1], p[c + 2 : m]  # outgoing segments k → k + 1
+    lo_o, hi_o = np.minimum(C, D), np.maximum(C, D)
+    block = 256
+    hi_j = c  # incoming segments j → j + 1 for j in [lo_j, hi_j)
+    while hi_j > 0:
+        lo_j = max(0, hi_j - block)
+        A, B = p[lo_j:hi_j], p[lo_j + 1 : hi_j + 1]
+        lo_b = np.minimum(A, B).min(axis=0)
+        hi_b = np.maximum(A, B).max(axis=0)
+        near = np.flatnonzero(np.all((hi_o >= lo_b) & (lo_o <= hi_b), axis=1))
+        if near.size:
+            jj, kk, tt = _crossings(A, B, C[near], D[near])
+            if jj.size:
+                best = np.lexsort((kk, -jj))[0]  # the last j, its first k
+                j, k = int(jj[best]), int(near[kk[best]])
+                meet = A[j] + tt[best] * (B[j] - A[j])
+                meet = _refine(p, lo_j + j, (0, c), c + 1 + k, (c + 1, m - 1), meet)
+                first, last = lo_j + j + 1, c + 1 + k  # points first..last become the meeting
+                bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
+                keep = np.r_[0:first, last + 1 : m]
+                at = first
+                p = np.insert(p[keep], at, meet, axis=0)
+                tans = np.insert(tans[keep], at, bisector, axis=0)
+                mark = np.insert(mark[keep], at, -1)
+                return p, tans, mark
+        hi_j = lo_j
+    raise ShellError("the two sides of the wall do not meet at this corner", corner)
+
+
+def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: float,
+                 sides=None):
     """The offset of a sampled curve by T along its left unit normals, corners joined.
 
     samples (n, 2), left (n, 2) unit normals to the left of travel, corners (n,) bool (sharp
-    corners, where ``left`` is the bisector, the normal of neither side), closed: periodic (it
-    must not start at a corner). arc_step: the largest angle (radians) between points of a
-    corner's arc. Returns (points (m, 2), unit tangents (m, 2) along the travel direction).
-    Raises ShellError where the sides of a corner do not meet."""
+    corners, where ``left`` is the bisector, the normal of neither side), closed: periodic.
+    arc_step: the largest angle (radians) between points of a corner's arc. sides: None or
+    (n, 2, 2) float64, at each corner the unit tangents (incoming, outgoing) of its two sides
+    along the travel, exact (the limit curve's one-sided tangents); None takes each side's
+    tangent from its chord next to the corner, exact for straight spans only (so does a corner
+    whose row of ``sides`` is not finite). Returns (points
+    (m, 2), unit tangents (m, 2) along the travel direction). Raises ShellError where the
+    sides of a corner do not meet."""
     n = samples.shape[0]
     pts: list = []
     tans: list = []
@@ -103,8 +216,11 @@ def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: fl
             pts.append(s + T * left[i])
             tans.append(travel[i])
             continue
-        t_in = _unit(s - samples[(i - 1) % n])
-        t_out = _unit(samples[(i + 1) % n] - s)
+        if sides is not None and np.all(np.isfinite(sides[i])):
+            t_in, t_out = sides[i, 0], sides[i, 1]
+        else:
+            t_in = _unit(s - samples[(i - 1) % n])
+            t_out = _unit(samples[(i + 1) % n] - s)
         l_in, l_out = _rot(t_in), _rot(t_out)
         turn = t_in[0] * t_out[1] - t_in[1] * t_out[0]  # > 0: the curve turns left
         if turn * T > 0:  # the wall is inside the turn: its two sides are cut where they meet
@@ -121,9 +237,22 @@ def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: fl
             d = np.array([np.cos(a), np.sin(a)])
             pts.append(s + T * d)
             tans.append(_unit(np.sign(T) * np.sign(da) * _rot(d)))
-    for c, corner in reversed(cuts):
-        _cut(pts, tans, c, corner)
-    return _weld(np.asarray(pts), np.asarray(tans), closed)
+    p, t = np.asarray(pts, dtype=np.float64), np.asarray(tans, dtype=np.float64)
+    mark = np.full(p.shape[0], -1)
+    for q, (c, _) in enumerate(cuts):
+        mark[c] = q
+    for q in reversed(range(len(cuts))):
+        corner = cuts[q][1]
+        at = np.flatnonzero(mark == q)
+        if not at.size:  # another corner's cut took this one away: the wall folds there
+            raise ShellError("the two sides of the wall do not meet at this corner", corner)
+        c = int(at[0])
+        if closed:  # the corner in the middle, each side half of the loop
+            shift = c - p.shape[0] // 2
+            p, t, mark = (np.roll(a, -shift, axis=0) for a in (p, t, mark))
+            c -= shift
+        p, t, mark = _cut(p, t, mark, c, corner)
+    return _weld(p, t, closed)
 
 
 def _weld(p: np.ndarray, t: np.ndarray, closed: bool):
@@ -147,22 +276,31 @@ def _half_circle(a: np.ndarray, b: np.ndarray, bulge: np.ndarray, arc_step: floa
     return pts, tan
 
 
-def _rotate_start(samples, normals, corners):
-    """A closed curve turned to start at a sample that is no corner (offset_curve's rule)."""
+def _rotate_start(samples, normals, corners, sides):
+    """A closed curve turned to start at a sample that is no corner."""
     free = np.flatnonzero(~corners)
     if not free.size:
         raise ShellError("a closed profile made only of corners cannot be offset", samples[0])
     k = int(free[0])
-    return np.roll(samples, -k, axis=0), np.roll(normals, -k, axis=0), np.roll(corners, -k)
+    return (np.roll(samples, -k, axis=0), np.roll(normals, -k, axis=0), np.roll(corners, -k),
+            None if sides is None else np.roll(sides, -k, axis=0))
+
+
+def _reverse(sides):
+    """One-sided tangents (n, 2, 2) of the curve read backwards: sample order, the two sides
+    and the directions all reversed."""
+    return None if sides is None else -sides[::-1, ::-1]
 
 
 def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
-                  arc_step: float):
+                  arc_step: float, sides=None):
     """The profile samples of a wall of thickness T, to be revolved on the surface's ring.
 
     samples (n, 2) float64 the welded limit profile samples, normals (n, 2) their unit normals
     (outward, as `revsub.kernel.RevolvedMesh.profile_normals`), corners (n,) bool the sharp
-    corners; kind "open" | "axis" | "closed"; rim "flat" | "round".
+    corners (not the tangent joins); kind "open" | "axis" | "closed"; rim "flat" | "round";
+    sides None or (n, 2, 2) float64: at each corner the exact unit tangents (incoming,
+    outgoing) of its two sides, in the order of ``samples`` (see `offset_curve`).
 
     - open: one closed wall: the profile read from its end on the axis (else from its first
       point), offset by T to the left of travel (a negative T: to the right), the two joined at
@@ -180,20 +318,22 @@ def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
                              "positive", samples[0])
         closed = kind == "closed"
         if closed:
-            samples, normals, corners = _rotate_start(samples, normals, corners)
+            samples, normals, corners, sides = _rotate_start(samples, normals, corners, sides)
         left = left_normals(samples, normals)
         inward = -T if np.array_equal(left, normals) else T
         pts, tan = offset_curve(samples, left, corners, inward, closed=closed,
-                                arc_step=arc_step)
+                                arc_step=arc_step, sides=sides)
         if kind == "axis":
             pts[0, 0] = pts[-1, 0] = 0.0  # a pole's normal is the axis: its offset stays on it
         return [(pts, tan, closed, kind == "axis", kind == "axis")]
     if samples[-1, 0] == 0.0 and samples[0, 0] != 0.0:  # read from the end on the axis
         samples, normals, corners = samples[::-1], normals[::-1], corners[::-1]
+        sides = _reverse(sides)
     pole = samples[0, 0] == 0.0
     left = left_normals(samples, normals)
     travel = _unrot(left)
-    off, off_t = offset_curve(samples, left, corners, T, closed=False, arc_step=arc_step)
+    off, off_t = offset_curve(samples, left, corners, T, closed=False, arc_step=arc_step,
+                              sides=sides)
     if pole:
         off[0, 0] = 0.0
     parts_p, parts_t = [samples], [travel]
@@ -246,6 +386,13 @@ def curvature_problem(dense, corners, T: float, *, kind: str):
     norm = np.linalg.norm(ab, axis=1) * np.linalg.norm(bc, axis=1) * np.linalg.norm(ac, axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         kappa = np.where(norm > 0, 2.0 * cross / norm, 0.0)  # > 0: turning left
+        # the rounding of the samples moves each by up to δ, the cross product by up to
+        # 2δ(|ab| + |bc|): where the samples crowd (towards a sharp end or corner) that is
+        # all of a straight span's three-point curvature, so only what is left above it counts
+        delta = 4 * np.finfo(np.float64).eps * np.abs(b).max(axis=1)
+        noise = np.where(norm > 0, 4.0 * delta * (np.linalg.norm(ab, axis=1)
+                                                  + np.linalg.norm(bc, axis=1)) / norm, 0.0)
+        kappa = np.sign(kappa) * np.maximum(np.abs(kappa) - noise, 0.0)
     slack = 1e-9  # a thickness equal to a radius (to rounding) folds the wall into a point
     bad = (T * kappa >= 1.0 - slack) & ~mid
     left = _rot(_unit(ac))
