@@ -2043,21 +2043,22 @@ def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
         kind = ("the radius of curvature of the profile" if what == "profile" else
                 "the distance to the axis along the offset (the radius of curvature around "
                 "the axis)")
-        d.add(span, f"shell {_fmt(abs(T))} is too thick: {kind} on the offset side is "
+        d.add(span, f"shell {_fmt(T)} is too thick: {kind} on the offset side is "
                     f"{_fmt(radius)} at ({_fmt(where[0])}, {_fmt(where[1])}){at}, and the "
                     "wall would fold there: use a thickness below it", shape.spec.causes)
         return False
     try:
         items = shape._items
     except ShellError as exc:
-        d.add(span, f"shell {_fmt(abs(T))}: {exc} ({_fmt(exc.where[0])}, {_fmt(exc.where[1])})",
-              shape.spec.causes)
+        at = "" if exc.where is None else \
+            f" at the profile point ({_fmt(exc.where[0])}, {_fmt(exc.where[1])})"
+        d.add(span, f"shell {_fmt(T)}: {exc}{at}", shape.spec.causes)
         return False
     for pts, _, _closed, _first, _last in items:
         crossing = _first_crossing(pts, True)  # an axis wall is closed along the axis
         if crossing is not None:
             where = _crossing_point(pts, *crossing)
-            d.add(span, f"shell {_fmt(abs(T))}: the wall crosses itself near "
+            d.add(span, f"shell {_fmt(T)}: the wall crosses itself near "
                         f"({_fmt(where[0])}, {_fmt(where[1])}): use a thinner wall",
                   shape.spec.causes)
             return False

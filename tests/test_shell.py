@@ -343,3 +343,19 @@ solid b = revolve bowl shell {T} tolerance 0.001
 
     occ, _ = run.brep("b")
     assert _volume(occ) == pytest.approx(exact, rel=1e-7)
+
+
+def test_a_negative_wall_of_a_solid_is_named_as_written(tmp_path):
+    """The message echoes the thickness written (-1, not 1) and names no profile point: the
+    problem is the sign, not a place."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "m.rsub"
+    path.write_text("profile b { circle center (0, 0) radius 10 points 8 }\n"
+                    "solid s = revolve b shell -1\n")
+    out = subprocess.run([sys.executable, "-m", "revsub", "check", str(path)],
+                         capture_output=True, text=True)
+    assert out.returncode == 2
+    assert "m.rsub:2:27: error: shell -1: the wall of a solid is offset inward: its " \
+           "thickness must be positive\n" in out.stderr

@@ -37,11 +37,12 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 class ShellError(ValueError):
-    """A wall that cannot be made; ``where`` (x, z) is the profile point it is about."""
+    """A wall that cannot be made; ``where`` (x, z) is the profile point it is about (None
+    when it is about no point)."""
 
     def __init__(self, message: str, where):
         super().__init__(message)
-        self.where = (float(where[0]), float(where[1]))
+        self.where = None if where is None else (float(where[0]), float(where[1]))
 
 
 def left_normals(samples: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -315,7 +316,7 @@ def shell_profile(samples, normals, corners, T: float, *, kind: str, rim: str,
     if kind in ("axis", "closed"):
         if not T > 0:
             raise ShellError("the wall of a solid is offset inward: its thickness must be "
-                             "positive", samples[0])
+                             "positive", None)
         closed = kind == "closed"
         if closed:
             samples, normals, corners, sides = _rotate_start(samples, normals, corners, sides)
