@@ -434,8 +434,10 @@ def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
         return False
     n = a.shape[0]
     step = (np.roll(a, -1, axis=0) - a) if spec.closed else (a[1:] - a[:-1])
-    gaps = np.sqrt(step[:, 0] * step[:, 0] + step[:, 1] * step[:, 1])
-    close = np.flatnonzero((gaps > 0) & (gaps < MIN_GAP * size))
+    # distinct: any coordinate differs (a gap of 1e-184 squares to 0, and hypot keeps it)
+    gaps = np.hypot(step[:, 0], step[:, 1])
+    distinct = (step[:, 0] != 0) | (step[:, 1] != 0)
+    close = np.flatnonzero(distinct & (gaps < MIN_GAP * size))
     if close.size:  # the first pair, as the walk along the profile meets it
         i = int(close[0])
         j = (i + 1) % n
@@ -1229,7 +1231,7 @@ def _chain_profile(spec: ProfileSpec, d: Diagnostics):
         return None, kind
     gaps = np.hypot(*np.diff(np.vstack([poly, poly[:1]]) if spec.closed else poly, axis=0).T)
     for i, g in enumerate(gaps):
-        if 0 < g < MIN_GAP * size:
+        if 0 < g < MIN_GAP * size:  # hypot: no gap underflows to 0
             src = srcs[(i + 1) % len(srcs)]
             d.add(src.span, f"two points of this profile are {g:.3g} apart, closer than "
                   f"{MIN_GAP:g} of the profile's size: make them the same point or move them "
