@@ -547,14 +547,7 @@ class _Parser:
         self.points += 1
         if self.points > MAX_POINTS:
             raise point_limit_error(self.source, coords)
-        p = new(ast.Point)
-        a, b, c, d, e = _POINT_SET
-        a(p, x)
-        b(p, z)
-        c(p, ())
-        d(p, coords)
-        e(p, coords)
-        return p
+        return _plain_point(x, z, coords)
 
     # -- version-2 items (their words are names to the scanner: contextual keywords)
     def word(self, w: str) -> Span:
@@ -935,6 +928,12 @@ def run_point(run: ast.PointRun, i: int) -> ast.Point:
         x = _Signed(1, x, _mk(line, ms - lo + 1, line, xe - lo + 1))
     if ns_ >= 0:
         z = _Signed(1, z, _mk(line, ns_ - lo + 1, line, ze - lo + 1))
+    return _plain_point(x, z, coords)
+
+
+def _plain_point(x, z, coords: Span) -> ast.Point:
+    """``ast.Point(x, z, (), coords, coords)`` (a point with no modifiers), its slots set
+    directly."""
     p = _new(ast.Point)
     a, b, c, d, e = _POINT_SET
     a(p, x)
