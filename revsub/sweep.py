@@ -284,19 +284,23 @@ _STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2")
 class _Guard:
     """Holds an interrupt back while a finished variant's output and its row are recorded, so
     no file is left without its row. With ``path`` (an output this block may write), an
-    interrupt still unwinds the block until that file is renamed into place. ``hit``: an
-    interrupt was held; the caller acts on it after the block. Only the main thread can set
+    interrupt still unwinds the block until that file is renamed into place. ``hits``: the
+    interrupts held (``hit``: any); the caller acts on them. Only the main thread can set
     handlers; elsewhere this does nothing."""
 
     def __init__(self, path: str | None = None):
         self.target = None if path is None else (path, _identity(path))
-        self.hit = False
+        self.hits = 0
         self._saved: dict = {}
+
+    @property
+    def hit(self) -> bool:
+        return self.hits > 0
 
     def _handler(self, signum, frame) -> None:
         if _stoppable(self.target):
             raise KeyboardInterrupt
-        self.hit = True
+        self.hits += 1
 
     def __enter__(self) -> _Guard:
         import threading
@@ -730,69 +734,67 @@ def _mp_context():
     return mp.get_context("spawn")
 
 
+#: seconds the pool's loop waits for a variant before it looks at the interrupts held
+POLL_SECONDS = 0.1
+
+
 def _run_pool(tasks, text, jobs: int, on_done, progress: _Progress) -> None:
+    """The tasks on a local process pool. The parent takes no interrupt as an exception while
+    the pool runs (one raised inside concurrent.futures' ``wait`` can leave a future's lock
+    held, and the pool's shutdown then waits forever): a `_Guard` counts them and the loop acts
+    on the count. The first lets the variants in progress finish, the second stops them; a
+    finished variant's row is always recorded with its file."""
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context(),
                                initializer=_worker_init)
     pending = {}
     todo = iter(tasks)
-    interrupted = False
-    try:
-        while True:
-            try:
-                # at most 2 tasks a worker queued (an interrupt then has little to cancel);
-                # a submitted task is in `pending` before an interrupt acts
-                with _Guard() as guard:
-                    while not interrupted and len(pending) < 2 * jobs:
-                        t = next(todo, None)
-                        if t is None:
-                            break
-                        pending[pool.submit(build_variant, t, text)] = t
-                if guard.hit:
-                    raise KeyboardInterrupt
+    seen = 0  # interrupts acted on
+    with _Guard() as guard:
+        try:
+            while True:
+                if guard.hits > seen:
+                    seen = guard.hits
+                    if seen > 1:
+                        raise KeyboardInterrupt  # the second: stop the variants in progress
+                    running = [f for f in pending if not f.cancel()]
+                    for f in list(pending):
+                        if f.cancelled():
+                            del pending[f]
+                    progress.write(f"revsub: interrupted: finishing the {len(running)} "
+                                   "variant(s) in progress (Ctrl-C again stops them)")
+                # at most 2 tasks a worker queued: an interrupt then has little to cancel
+                while not seen and len(pending) < 2 * jobs:
+                    t = next(todo, None)
+                    if t is None:
+                        break
+                    pending[pool.submit(build_variant, t, text)] = t
                 if not pending:
                     break
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                done, _ = wait(pending, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
                 for f in done:
-                    # a finished variant's file is in place: its row is recorded before an
-                    # interrupt acts (the future leaves `pending` only with its row)
-                    with _Guard() as guard:
-                        try:
-                            row, _ = f.result()
-                        except KeyboardInterrupt:
-                            row = None  # stopped by a second Ctrl-C: no file, no row
-                        except Exception as exc:  # the worker died (killed, out of memory)
-                            row = {"status": "internal", "seconds": 0.0,
-                                   "message": f"the worker stopped: {exc}"}
-                        if row is not None:
-                            on_done(pending[f], row, None)
-                        del pending[f]
-                    if guard.hit:
-                        raise KeyboardInterrupt
-            except KeyboardInterrupt:
-                if interrupted:
-                    raise
-                interrupted = True
-                running = [f for f in pending if not f.cancel()]
-                for f in list(pending):
-                    if f.cancelled():
-                        del pending[f]
-                progress.write(f"revsub: interrupted: finishing the {len(running)} variant(s) "
-                               "in progress (Ctrl-C again stops them)")
-        if interrupted:
-            raise KeyboardInterrupt
-    except BaseException:
-        with _Guard():
+                    t = pending.pop(f)
+                    try:
+                        row, _ = f.result()
+                    except KeyboardInterrupt:
+                        continue  # stopped by a second Ctrl-C: no file, no row
+                    except Exception as exc:  # the worker died (killed, out of memory)
+                        row = {"status": "internal", "seconds": 0.0,
+                               "message": f"the worker stopped: {exc}"}
+                    on_done(t, row, None)
+            if seen:
+                raise KeyboardInterrupt
+        except BaseException:
             _stop_workers(pool)
             pool.shutdown(wait=True, cancel_futures=True)
             # a variant that finished before its worker was stopped has its file: record it
             for f, t in pending.items():
                 if f.done() and not f.cancelled() and f.exception() is None:
                     on_done(t, f.result()[0], None)
-        raise
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _stop_workers(pool) -> None:
