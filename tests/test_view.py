@@ -352,6 +352,36 @@ def _start_cli(path: Path, *args):
                             env={**env, "PYTHONPATH": str(ROOT)})
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="tgkill is Linux's")
+def test_ctrl_c_handed_to_another_thread_still_stops_it(tmp_path):
+    """The kernel may hand a process's SIGINT to any of its threads; Python then runs the
+    handler when the main thread next runs. Sent to each thread but the main one in turn, it
+    must still stop the command at once (a main thread asleep for an hour did not: a fresh
+    clone's make test met it)."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    tgkill = 234 if os.uname().machine == "x86_64" else 131  # SYS_tgkill (x86-64, arm64)
+    for which in range(3):
+        (tmp_path / str(which)).mkdir()
+        p = _start_cli(model_dir(tmp_path / str(which)), "--no-browser")
+        try:
+            assert "at http://127.0.0.1:" in p.stdout.readline()
+            time.sleep(0.5)  # the server, builder and watcher threads are running
+            others = sorted(int(t) for t in os.listdir(f"/proc/{p.pid}/task") if int(t) != p.pid)
+            assert others, "the command runs threads besides the main one"
+            tid = others[which % len(others)]
+            t = time.perf_counter()
+            assert libc.syscall(tgkill, p.pid, tid, signal.SIGINT) == 0, ctypes.get_errno()
+            _, err = p.communicate(timeout=10)
+            assert p.returncode == 0 and "Traceback" not in err, err
+            assert time.perf_counter() - t < 3.0
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
 def test_the_command_serves_prints_the_url_and_stops_on_ctrl_c(tmp_path):
     path = model_dir(tmp_path)
     p = _start_cli(path)  # no display here: it says so rather than start a text browser

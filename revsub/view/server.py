@@ -749,7 +749,10 @@ def serve(path: str, *, solid: str | None = None, options: Options | None = None
             if not _open_browser(viewer.url):
                 print(f"revsub view: no browser to open here; open {viewer.url}", flush=True)
         while True:
-            time.sleep(3600)
+            # short sleeps: a signal the kernel hands to another of the process's threads only
+            # reaches Python's handler when this thread next runs, so a long sleep could hold a
+            # Ctrl-C back for its whole length
+            time.sleep(0.25)
     except KeyboardInterrupt:
         pass
     finally:
