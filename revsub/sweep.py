@@ -864,18 +864,29 @@ def _run_dask(tasks, text, client, on_done) -> None:
             t["bytes"], t["path"] = True, None
         futures = client.map(build_variant, tasks, text=shared, pure=False)
         index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
-        for f in as_completed(futures):
-            t = index[f.key]
-            try:
-                row, data = f.result()
-            except Exception as exc:  # the worker died or could not run revsub
-                row, data = {"status": "internal", "seconds": 0.0,
-                             "message": f"the Dask task failed: {exc}"}, None
-            # an interrupt stops the file's write until it is in place, then waits for its row
-            with _Guard(t["output"] if data is not None else None) as guard:
-                on_done(t, row, data)
-            if guard.hit:
-                raise KeyboardInterrupt
+        done = as_completed(futures)
+        # as in `_run_pool`: no interrupt is raised inside Dask's client (its locks, its
+        # event loop's thread); the loop looks at the interrupts held between batches
+        with _Guard() as waiting:
+            while not done.is_empty():
+                if waiting.hit:
+                    raise KeyboardInterrupt
+                batch = done.next_batch(block=False)
+                if not batch:
+                    time.sleep(POLL_SECONDS)
+                for f in batch:
+                    t = index[f.key]
+                    try:
+                        row, data = f.result()
+                    except Exception as exc:  # the worker died or could not run revsub
+                        row, data = {"status": "internal", "seconds": 0.0,
+                                     "message": f"the Dask task failed: {exc}"}, None
+                    # an interrupt stops the file's write until it is in place, then waits
+                    # for its row
+                    with _Guard(t["output"] if data is not None else None) as guard:
+                        on_done(t, row, data)
+                    if guard.hit:
+                        raise KeyboardInterrupt
     finally:
         with contextlib.suppress(Exception):
             client.cancel(futures)

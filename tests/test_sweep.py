@@ -479,6 +479,37 @@ def test_dask_reports_failures_per_variant_too(model, tmp_path):
     assert [r["status"] for r in rows_of(tmp_path / "out/vase.manifest.csv")] == ["ok", "error"]
 
 
+def test_an_interrupt_of_a_dask_sweep_keeps_every_written_output_and_its_row(model, tmp_path):
+    """SIGTERM while a Dask cluster builds: the sweep stops promptly (the loop looks at the
+    interrupt between batches, none is raised inside Dask's client), and every file written
+    has its row."""
+    distributed = pytest.importorskip("distributed", reason="the [distributed] extra")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        p = subprocess.Popen([sys.executable, "-m", "revsub", "sweep", str(model), "-o",
+                              "out/v-{r}.obj", "-D", "r=5:0.25:40", "--scheduler",
+                              cluster.scheduler_address], cwd=tmp_path,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             env={**os.environ, "PYTHONPATH": str(ROOT)})
+        manifest = tmp_path / "out/vase.manifest.csv"
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if manifest.exists() and manifest.read_text().count("\n") >= 3:
+                break
+            time.sleep(0.02)
+        p.send_signal(signal.SIGTERM)
+        t = time.monotonic()
+        _, err = p.communicate(timeout=30)
+        assert time.monotonic() - t < 10
+    assert p.returncode in (130, -signal.SIGTERM), err
+    assert b"Traceback" not in err
+    rows = rows_of(manifest)
+    files = sorted(x.name for x in (tmp_path / "out").glob("*.obj"))
+    assert 2 <= len(rows) < 141
+    assert sorted(Path(r["output"]).name for r in rows) == files
+    assert no_partial_files(tmp_path)
+
+
 def test_an_unreachable_scheduler_is_a_clear_error_within_10_seconds(model, tmp_path):
     import socket
 
