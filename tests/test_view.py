@@ -345,9 +345,16 @@ def test_param_rows_carry_ranges_where_the_compiler_gives_them():
     assert param_rows(SimpleNamespace(params={"r": 1.0})) == [{"name": "r", "value": 1.0}]
 
 
+#: ``revsub view`` as a user's terminal starts it: with Ctrl-C's usual handler even where the
+#: tests themselves run with SIGINT ignored (a shell's background job: ``make test &``), which
+#: the command would rightly inherit and keep
+_VIEW = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+         "sys.argv[0] = 'revsub'; runpy.run_module('revsub', run_name='__main__')")
+
+
 def _start_cli(path: Path, *args):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    return subprocess.Popen([sys.executable, "-m", "revsub", "view", str(path), *args],
+    return subprocess.Popen([sys.executable, "-c", _VIEW, "view", str(path), *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**env, "PYTHONPATH": str(ROOT)})
 
