@@ -374,9 +374,15 @@ def test_ctrl_c_handed_to_another_thread_still_stops_it(tmp_path):
         p = _start_cli(model_dir(tmp_path / str(which)), "--no-browser")
         try:
             assert "at http://127.0.0.1:" in p.stdout.readline()
-            time.sleep(0.5)  # the server, builder and watcher threads are running
-            others = sorted(int(t) for t in os.listdir(f"/proc/{p.pid}/task") if int(t) != p.pid)
-            assert others, "the command runs threads besides the main one"
+            deadline = time.monotonic() + 30  # the server, builder and watcher threads start
+            while True:
+                others = sorted(int(t) for t in os.listdir(f"/proc/{p.pid}/task")
+                                if int(t) != p.pid)
+                if len(others) >= 3 or time.monotonic() > deadline:
+                    break
+                time.sleep(0.05)
+            assert len(others) >= 3, f"the command runs its threads: {others}"
+            time.sleep(0.2)  # and they have reached their loops
             tid = others[which % len(others)]
             t = time.perf_counter()
             assert libc.syscall(tgkill, p.pid, tid, signal.SIGINT) == 0, ctypes.get_errno()
