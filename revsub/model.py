@@ -1974,13 +1974,20 @@ def _corner_sides(samples: np.ndarray, profile: ProfileCurve):
     out = np.zeros(samples.shape[0], dtype=bool)
     sides = np.full((samples.shape[0], 2, 2), np.nan)
     size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
+    tol = 1e-12 * size
+    # the samples at each corner, among those whose x is within tol of its x (sorted once:
+    # a profile of thousands of sharp points is not a scan of every sample per corner)
+    order = np.argsort(samples[:, 0], kind="stable")
+    xs = samples[order, 0]
     for c, t_in, t_out in found:
         if (np.all(np.isfinite(t_in)) and np.all(np.isfinite(t_out))
                 and abs(t_in[0] * t_out[1] - t_in[1] * t_out[0]) <= TANGENT_JOIN
                 and float(np.dot(t_in, t_out)) > 0):
             continue  # tangent: no corner
-        at = np.linalg.norm(samples - c, axis=1) <= 1e-12 * size
-        out |= at
+        near = order[np.searchsorted(xs, c[0] - 2 * tol, "left"):
+                     np.searchsorted(xs, c[0] + 2 * tol, "right")]
+        at = near[np.linalg.norm(samples[near] - c, axis=1) <= tol]
+        out[at] = True
         sides[at] = (t_in, t_out)
     if profile.kind == "open":
         out[0] = out[-1] = False
@@ -1992,15 +1999,13 @@ def _run_corners(pts: np.ndarray, closed: bool) -> list:
     or more equal points (not wrapping round), with their sides (`_run_sides`). Open: a run
     at an end is that end (a chain piece's join, an open profile's end), no corner."""
     same = np.all(pts[1:] == pts[:-1], axis=1)
-    n = pts.shape[0]
-    out = []
-    for i in range(1, n - 1):
-        if not (same[i - 1] and same[i]):
-            continue
-        if not closed and (np.all(same[:i]) or np.all(same[i:])):
-            continue
-        out.append((pts[i], *_run_sides(pts, i, closed)))
-    return out
+    middles = np.flatnonzero(same[:-1] & same[1:]) + 1  # i with same[i - 1] and same[i]
+    if not closed:  # not in a run that reaches an end (same[:i] or same[i:] all equal)
+        differ = np.flatnonzero(~same)
+        if not differ.size:
+            return []
+        middles = middles[(middles > differ[0]) & (middles <= differ[-1])]
+    return [(pts[i], *_run_sides(pts, i, closed)) for i in middles.tolist()]
 
 
 def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
