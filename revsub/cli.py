@@ -27,7 +27,7 @@ import os
 import sys
 
 from . import __version__
-from .errors import UsageError
+from .errors import STOP_SIGNALS, UsageError
 from .lang.vocabulary import (
     MAX_BYTES,
     MAX_FILES,
@@ -339,10 +339,6 @@ def _where(exc: OSError) -> str:
     return "writing the output"
 
 
-#: the signals revsub unwinds like Ctrl-C
-_STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2")
-
-
 def _terminate_as_interrupt() -> None:
     """SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 and SIGUSR2 (a killed job, a closed terminal, a stray
     signal) unwind like Ctrl-C, so a write in progress removes its temporary files and leaves
@@ -352,7 +348,7 @@ def _terminate_as_interrupt() -> None:
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    for sig in _STOP_SIGNALS:
+    for sig in STOP_SIGNALS[1:]:  # SIGINT is Python's KeyboardInterrupt already
         if hasattr(signal, sig):
             try:
                 signal.signal(getattr(signal, sig), handler)
@@ -363,7 +359,7 @@ def _terminate_as_interrupt() -> None:
 def _default_signals() -> None:
     import signal
 
-    for sig in ("SIGINT", *_STOP_SIGNALS):
+    for sig in STOP_SIGNALS:
         if hasattr(signal, sig):
             try:
                 signal.signal(getattr(signal, sig), signal.SIG_DFL)

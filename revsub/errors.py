@@ -12,6 +12,11 @@ This module imports nothing, so every layer can use it.
 
 from __future__ import annotations
 
+#: the signals revsub unwinds like Ctrl-C (a killed job, a closed terminal, a stray signal):
+#: the command line turns them into KeyboardInterrupt, so writes in progress remove their
+#: temporary files, and a sweep holds them back while it records a finished variant
+STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2")
+
 
 class RevsubError(Exception):
     """Base of every error revsub raises on purpose."""

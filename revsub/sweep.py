@@ -47,7 +47,7 @@ import time
 from dataclasses import dataclass, field
 from decimal import Decimal, InvalidOperation
 
-from .errors import EnvironmentFailure, RevsubError, UsageError
+from .errors import STOP_SIGNALS, EnvironmentFailure, RevsubError, UsageError
 from .lang.vocabulary import SWEEP_MAX_BYTES, SWEEP_MAX_FILES, SWEEP_MAX_TRIANGLES
 
 #: most variants of one sweep (before the budgets of files and bytes are even looked at): a
@@ -277,10 +277,6 @@ def _stoppable(target) -> bool:
     return target is not None and (target[0] is None or _identity(target[0]) == target[1])
 
 
-#: the signals that stop a sweep (as `revsub.cli` turns them into KeyboardInterrupt)
-_STOP_SIGNALS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2")
-
-
 class _Guard:
     """Holds an interrupt back while a finished variant's output and its row are recorded, so
     no file is left without its row. With ``path`` (an output this block may write), an
@@ -306,7 +302,7 @@ class _Guard:
         import threading
 
         if threading.current_thread() is threading.main_thread():
-            for name in _STOP_SIGNALS:
+            for name in STOP_SIGNALS:
                 sig = getattr(signal, name, None)
                 # an ignored signal stays ignored; one whose handler is not Python's is left
                 if sig is not None and signal.getsignal(sig) not in (signal.SIG_IGN, None):
@@ -1055,7 +1051,6 @@ def _prepare_outputs(p: Plan, args, source, manifest_path: str) -> None:
         if problem is not None:
             raise UsageError(f"-o {args.output}: variant {t['index']}: {problem}")
     os.makedirs(os.path.dirname(os.path.abspath(manifest_path)), exist_ok=True)
-    _check_manifest(manifest_path, args)  # again: its folder may have been made just now
 
 
 def _check_manifest(path: str, args) -> None:
