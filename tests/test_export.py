@@ -305,6 +305,28 @@ def test_layout_checks_find_degenerate_and_float32_breaking_triangles():
     assert found["non-finite"][2] is False
 
 
+@pytest.mark.parametrize("R, nb", [(3, 5000), (4, 2100), (24, 700), (90, 30), (91, 30),
+                                   (128, 70), (300, 9)])
+def test_layout_checks_equal_the_general_ones_for_narrow_and_wide_rings(R, nb):
+    """The grid pass reads narrow rings column by column and wide ones row by row (the
+    threshold about R = 90): both equal the general passes, on closed and open layouts of
+    both windings and row counts over several of its blocks."""
+    from test_revolve import layout_mesh
+
+    from revsub.solid import float32_collapse
+
+    for closed, first, last in ((True, False, False), (False, True, True),
+                                (False, False, True), (False, False, False)):
+        for sign in (1.0, -1.0):
+            rm = layout_mesh(R, nb, closed, first, last, sign)
+            fast, general = fast_and_general(rm)
+            a = measure(fast)
+            same_report(a, measure(general))
+            assert a.triangles == 2 * R * (nb if closed else nb - 1) + R * (first + last)
+            assert float32_collapse(fast) == float32_collapse(general)
+            assert stl_bytes(fast) == stl_bytes(general)
+
+
 def test_writer_thread_keeps_order_and_hands_errors_back():
     from revsub.export.mesh import _WriterThread
 

@@ -204,6 +204,21 @@ class RevolvedMesh:
             G[:, nb] = G[:, 0]
         return G
 
+    @cached_property
+    def corner_grid_columns(self) -> np.ndarray:
+        """`corner_grid` with its two grid axes swapped: (3, R + 1, n_rows + 1) float64,
+        ``G[:, j, i]`` corner 0 of body quad (i, j). Passes over narrow rings of many rows
+        read it: numpy's inner loops then run along the rows, not along R points."""
+        R, nb, lo = self.ring.shape[0], self.rows, int(self.first_pole)
+        body = self.vertices[lo : lo + nb * R].reshape(nb, R, 3)
+        n_rows = nb if self.closed_profile else nb - 1
+        G = np.empty((3, R + 1, n_rows + 1))
+        G[:, :R, :nb] = body.transpose(2, 1, 0)
+        G[:, R, :nb] = G[:, 0, :nb]
+        if self.closed_profile:
+            G[:, :, nb] = G[:, :, 0]
+        return G
+
     @property
     def quad_triangle_corners(self) -> tuple[tuple[tuple[int, int], ...], ...]:
         """The (row, column) offsets in `corner_grid` of the corners of the two triangles of

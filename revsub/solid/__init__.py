@@ -126,9 +126,26 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
         return out
     c = 0.5 * (lo + hi)
     step = max(float(np.abs(lo).max()), float(np.abs(hi).max())) * 2.0**-23
-    G = rm.corner_grid
-    n_rows, R = G.shape[1] - 1, G.shape[2] - 1
+    R = rm.ring.shape[0]
+    # area and volume are summed per block of k rows (the blocks' sums added in order, first
+    # triangles then second of each block: the same floats for every mesh of a layout); the
+    # arithmetic runs over passes of K blocks at once (fewer numpy calls, measured ~15% less)
+    k = max(1, (1 << 11) // R)
+    K = max(1, (1 << 13) // (k * R))
+    # numpy's inner loops run along the last axis: along the R points of a ring when rings
+    # are wide, along the rows of a pass when they are narrow (a 100,000-point profile of 4
+    # segments: loops of 2,048 rows, not of 4 points; measured 3x faster)
+    by_columns = K * k > R
+    G = rm.corner_grid_columns if by_columns else rm.corner_grid
+    n_rows = G.shape[2 if by_columns else 1] - 1
     P = t.shape[0] - 2 * n_rows * R  # the pole fans come first
+
+    def cells(x, i, kk, dr=0, dc=0):
+        """rows i + dr .. i + dr + kk, columns dc .. dc + R of a grid-shaped array x."""
+        if by_columns:
+            return x[:, dc : dc + R, i + dr : i + dr + kk]
+        return x[:, i + dr : i + dr + kk, dc : dc + R]
+
     area = vol = 0.0
     zero = 0
     shortest2 = np.inf
@@ -142,18 +159,17 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
     # every edge of the body's triangles is one of their first two edges, but for the ring
     # edges of one end row (row n_rows for one winding, row 0 for the other): those here
     for row in (0, n_rows):
-        ring = G[:, row, 1:] - G[:, row, :-1]
+        ring = G[:, 1:, row] - G[:, :-1, row] if by_columns else G[:, row, 1:] - G[:, row, :-1]
         shortest2 = min(shortest2, float(np.einsum("ij,ij->j", ring, ring).min()))
     # the unit normals as the STL writer computes them (`_unit_normals`), float32, kept for it
     normals = np.empty((2, n_rows * R, 3), dtype=np.float32)
-    # area and volume are summed per block of k rows (the blocks' sums added in order, first
-    # triangles then second of each block: the same floats for every mesh of a layout); the
-    # arithmetic runs over passes of K blocks at once (fewer numpy calls, measured ~15% less)
-    k = max(1, (1 << 11) // R)
-    K = max(1, (1 << 13) // (k * R))
     # scratch rows padded off powers of two (planes 2^n bytes apart share cache sets)
-    buf = np.empty((6, 3, K * k, R + 3))[..., :R]
-    sq = np.empty((5, K * k, R + 3))[..., :R]
+    if by_columns:
+        buf = np.empty((6, 3, R, K * k + 3))[..., : K * k]
+        sq = np.empty((5, R, K * k + 3))[..., : K * k]
+    else:
+        buf = np.empty((6, 3, K * k, R + 3))[..., :R]
+        sq = np.empty((5, K * k, R + 3))[..., :R]
     cc = c[:, None, None]
     root3 = 3.0**0.5
     (a0, _, d0), (a1, d1, _) = rm.quad_triangle_corners
@@ -163,11 +179,15 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
     assert a0 == a1 and d0 == d1
     for i in range(0, n_rows, K * k):
         kk = min(K * k, n_rows - i)
-        eb, ed, ec, n, ac, tmp = (x[:, :kk] for x in buf)
-        nn, lb, ld, lc, bound = (x[:kk] for x in sq)
+        if by_columns:
+            eb, ed, ec, n, ac, tmp = (x[..., :kk] for x in buf)
+            nn, lb, ld, lc, bound = (x[..., :kk] for x in sq)
+        else:
+            eb, ed, ec, n, ac, tmp = (x[:, :kk] for x in buf)
+            nn, lb, ld, lc, bound = (x[:kk] for x in sq)
         parts = ([], [])  # per triangle kind: (area, 6·volume) of each block of k rows
         for tri, corners in enumerate(rm.quad_triangle_corners):
-            a, b, d = (G[:, i + dr : i + dr + kk, dc : dc + R] for dr, dc in corners)
+            a, b, d = (cells(G, i, kk, dr, dc) for dr, dc in corners)
             if tri == 0:
                 e1, e2, l1, l2 = eb, ed, lb, ld
                 np.subtract(b, a, out=e1)
@@ -181,12 +201,18 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
             smallest = float(nn.min())
             np.sqrt(nn, out=bound)
             for j in range(0, kk, k):
-                parts[tri].append((0.5 * float(bound[j : j + k].sum()),
-                                   float(np.vdot(ac[:, j : j + k], n[:, j : j + k]))))
+                if by_columns:
+                    parts[tri].append((0.5 * float(bound[:, j : j + k].sum()),
+                                       float(np.vdot(ac[..., j : j + k], n[..., j : j + k]))))
+                else:
+                    parts[tri].append((0.5 * float(bound[j : j + k].sum()),
+                                       float(np.vdot(ac[:, j : j + k], n[:, j : j + k]))))
             if smallest == 0:
                 zero += int(np.count_nonzero(nn == 0))
                 bound[bound == 0] = 1.0
             nb = normals[tri, i * R : (i + kk) * R].reshape(kk, R, 3)
+            if by_columns:
+                nb = nb.transpose(1, 0, 2)
             for x in range(3):
                 nb[..., x] = np.divide(n[x], bound, out=tmp[x])
             if tri == 0:
@@ -213,7 +239,10 @@ def _grid_pass(mesh: TriMesh, rm: RevolvedMesh) -> dict:
             np.multiply(tmp[0], tmp[0], out=bound)
             weak = np.flatnonzero(nn <= bound)
             if weak.size:
-                row, col = np.divmod(weak, R)
+                if by_columns:
+                    col, row = np.divmod(weak, kk)
+                else:
+                    row, col = np.divmod(weak, R)
                 suspects.append(P + tri * n_rows * R + (i + row) * R + col)
         for (ar0, vo0), (ar1, vo1) in zip(*parts, strict=True):
             area += ar0
