@@ -118,6 +118,38 @@ def test_zigzag_measures_against_romberg(n):
     assert abs(abs(old[1]) - ref[1]) > 1e-9 * ref[1]
 
 
+@pytest.mark.parametrize("n", [200, 3000])
+def test_the_error_estimate_is_honest_and_within_its_bound(n):
+    """The quadrature's estimate of its own error (the kept halves' rule, scaled by the rate
+    its differences shrink at) bounds its actual error, against a fixed composite rule of 32
+    8-point pieces a span (whose own error is some 2^-80 of the first rule's), up to the
+    rounding of the sums; and it stays below 1e-12 of the measures."""
+    from revsub.kernel.pieces import _padded, basis_coefficients, span_basis
+
+    pts = _zigzag(n)
+    v, a, err = limit_measures(pts, np.ones(n - 1), kind="axis", poles="pi",
+                               ends="interpolate", with_error=True)
+    poly, ptens, closed, rule = profile_polygon(pts, np.ones(n - 1), "axis", "pi",
+                                                "interpolate")
+    E, _, _, _ = _padded(poly, ptens, closed, rule)
+    spans = np.arange(2, n + 1)  # pole to pole: spans 0 .. n − 2 of the padded polygon
+    q = np.stack([E[spans - 1], E[spans], E[spans + 1], E[spans + 2]], axis=1)  # (S, 4, 2)
+    x8, w8 = np.polynomial.legendre.leggauss(8)
+    sub = 32
+    s = ((np.arange(sub)[:, None] + 0.5 * (x8 + 1.0)) / sub).ravel()
+    w = np.tile(0.5 * w8, sub) / sub
+    B = span_basis(0.0, basis_coefficients(0.0)[0], s)  # (2, N, 4): values, d/ds
+    base = q[:, 1]  # offsets from the span's start: z reaches n, the spans are 1 long
+    d = q - base[:, None]
+    x = base[:, :1] + d[..., 0] @ B[0].T
+    dx, dz = d[..., 0] @ B[1].T, d[..., 1] @ B[1].T
+    ref_v = abs(np.pi * float(np.sum((x * x * dz) @ w)))
+    ref_a = 2.0 * np.pi * float(np.sum((x * np.hypot(dx, dz)) @ w))
+    rounding = 1e-15 * np.array([ref_v, ref_a])
+    assert np.all(np.abs([v - ref_v, a - ref_a]) <= err + rounding)
+    assert np.all(err <= 1e-12 * np.array([v, a]))
+
+
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("closed, rule", [(False, "interpolate"), (False, "extend"),
                                           (True, "interpolate")])

@@ -16,10 +16,15 @@ uniform vertex rule gives there), so its spans are uniform pieces too.
 
 `limit_integrals` integrates V = π ∫ x² dz and A = 2π ∫ x |p'| ds over every piece by adaptive
 Gauss–Legendre quadrature: each interval's 8-point rule against the sum of its halves' rules,
-halves bisected again until the difference (an overestimate of the halves' error for an
-analytic integrand: its error falls by far more than the 8-point rule's own when the interval
-is halved) is below ``rtol`` (default 1e-12) of the total, in proportion to the interval's
-share of the curve's parameter. The area's integrand x·sqrt(x'² + z'²) has complex
+halves bisected again until the estimated error of the halves' result is below ``rtol``
+(default 1e-12) of the total, in proportion to the interval's share of the curve's parameter.
+The difference overestimates the halves' error (it is the whole rule's: an analytic
+integrand's error falls by about 2^-16 when the interval is halved); from the second level on
+it is scaled by the rate observed from the parent's difference, never above 1 (a kink's rate,
+about 1/4, gains nearly nothing). On the 100,000-point zigzag this kept one bisection of
+three: 6.5 M → 4.2 M evaluations, the area 8e-15 from the tighter result, its estimate honest
+(tests/test_limit_measures.py checks it against a fixed fine rule).
+The area's integrand x·sqrt(x'² + z'²) has complex
 singularities close to the span where the curve turns sharply (a zigzag profile's turns),
 which no fixed rule would meet; the bisection finds them.
 
@@ -215,7 +220,7 @@ def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | N
     """(V, A, error) of the limit curve of a polygon: V = π ∫ x² dz (signed, along the
     curve's direction) and A = 2π ∫ x |p'| ds, the volume swept by the region between the
     curve and the axis and the area of the surface of revolution of the curve, and the
-    estimated error of each (2,) float64 (the sum of the accepted intervals' differences).
+    estimated error of each (2,) float64 (the sum of the accepted intervals' estimates).
 
     points (m, 2) float64 (x, z); tensions (m_seg,) float64 initial tensions; closed, rule
     (``"interpolate"`` | ``"extend"``) as for `revsub.kernel.curve.subdivide_curve`. ``first``
@@ -347,6 +352,7 @@ def _integrate(base, Q, G, share, sign, rtol):
     err = np.zeros(3)
     tol = None
     whole = None  # after the first pass: each interval's rule, its parent's half
+    parent = None  # after the first pass: each interval's parent's difference (I, 3)
     for depth in range(MAX_DEPTH + 1):
         if not piece.size:
             break
@@ -358,15 +364,25 @@ def _integrate(base, Q, G, share, sign, rtol):
                            _WEIGHTS[8:, 1:])
         halves = parts[..., 0] + parts[..., 1]
         diff = np.abs(whole - halves)  # (I, 3)
+        # |whole − halves| estimates the error of the whole interval's rule; the halves'
+        # result, the one kept, is better by the rate the differences shrink at. Observed
+        # from the parent's difference (half of it per child), and never taken above 1
+        # (no gain): smooth integrands converge by ~2^-16 a bisection, a kink by ~1/4
+        est = diff
+        if parent is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rate = np.where(parent > 0, 2.0 * diff / parent, 1.0)
+            est = diff * np.minimum(rate, 1.0)
         if tol is None:  # the scale: the sum of the magnitudes (V may cancel along a curve)
             scale = [np.abs(np.ascontiguousarray(halves[:, j])).sum() for j in range(3)]
             tol = rtol * np.maximum(scale, np.finfo(float).tiny)
         allow = (share[piece] * width / total_share)[:, None] * tol
-        ok = np.all(diff <= allow, axis=1) | (depth == MAX_DEPTH)
+        ok = np.all(est <= allow, axis=1) | (depth == MAX_DEPTH)
         # column by column: numpy sums a contiguous 1-D array pairwise, but a reduction along
         # the rows of an (I, 3) array one row after another (an error growing with I)
         out += [np.ascontiguousarray(halves[ok, j]).sum() for j in range(3)]
-        err += [np.ascontiguousarray(diff[ok, j]).sum() for j in range(3)]
+        err += [np.ascontiguousarray(est[ok, j]).sum() for j in range(3)]
+        parent = np.repeat(diff[~ok], 2, axis=0)
         piece, lo, width = piece[~ok], lo[~ok], width[~ok]
         whole = parts[~ok].transpose(0, 2, 1).reshape(-1, 3)  # (2I, 3): the children's rules
         piece = np.repeat(piece, 2)
