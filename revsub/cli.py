@@ -266,6 +266,7 @@ def _positive(text: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv_is_process = argv is None  # the command line of this process: its own to tune
     argv = sys.argv[1:] if argv is None else list(argv)
     only = _command(argv)
     # the parser of the command alone when the line names one (help, usage errors and every
@@ -280,6 +281,8 @@ def main(argv: list[str] | None = None) -> int:
     from .lang.source import RsubError, printable
 
     _terminate_as_interrupt()
+    if argv_is_process and args.command in ("build", "check"):
+        _keep_freed_memory()
     try:
         return _COMMANDS[args.command](args)
     except RsubError as exc:
@@ -315,6 +318,24 @@ def main(argv: list[str] | None = None) -> int:
         _err(f"revsub: internal error: {type(exc).__name__}: {printable(str(exc))}\n"
              "(run again with --debug for the traceback, and please report it)")
         return EXIT_INTERNAL
+
+
+def _keep_freed_memory() -> None:
+    """Keep freed memory in the process for reuse rather than handing it back to the kernel
+    (glibc's ``mallopt``: no mmap below 1 GiB, no trimming of the heap below 1 GiB). By
+    default every large temporary is a fresh mapping, whose pages fault in again each time:
+    a 100,000-point check took 50,000 page faults and 0.16 s of system time, 31,000 and
+    0.09 s kept. For one build or check, which exits when done; elsewhere (another libc)
+    nothing."""
+    import ctypes  # numpy imports it too
+
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return
+    for option in (-3, -1):  # M_MMAP_THRESHOLD, M_TRIM_THRESHOLD (malloc.h)
+        mallopt(ctypes.c_int(option), ctypes.c_int(1 << 30))
 
 
 def _json():
@@ -510,9 +531,16 @@ def _row(result) -> dict:
 def _cmd_check(args) -> int:
     from .build import Run
     from .errors import InternalError
+    from .model import Shape
     from .solid import InvalidMesh, confirm_solid
 
     model, options = _load(args)
+    # the exact measures of each plain revolve before any mesh is built: their temporaries
+    # (60 MB for 100,000 points) free again for the meshes, not added to them (peak 146 ->
+    # 92 MB traced). A wall's or a partial revolve's may raise what its mesh explains better
+    for shape in model.shapes.values():
+        if type(shape) is Shape:
+            shape.limit_measures  # noqa: B018 (a cached property, kept for the rows)
     run = Run(model, options)  # its checks measure what check reports
     results = [run.result(name) for name in model.shapes]
     for r in results:  # manifold3d's acceptance, where the checks do not prove it already
