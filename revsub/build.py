@@ -175,6 +175,10 @@ class Run:
             shape = self.model.shapes[name]
             if name in self._operands:  # built for a shape expression already
                 revolved, mesh = self._operands.pop(name)
+            elif shape.limit_check_reads_mesh:  # the check reads the mesh's own samples
+                revolved = shape.mesh()
+                self.model.check_limit(name, revolved)
+                mesh = TriMesh.from_revolved(revolved)
             else:
                 self.model.check_limit(name)
                 revolved = shape.mesh()

@@ -193,6 +193,15 @@ class Shape:
 
         return shape_shown(self)._repr_html_()
 
+    @property
+    def limit_check_reads_mesh(self) -> bool:
+        """Whether the self-crossing check of the limit curve (`Model.check_limit`) samples
+        it exactly as `mesh` does (a plain revolve of a polygon at the check's level, limit
+        points on): then it reads the built mesh's profile rather than computing it again."""
+        return (type(self) is Shape and self.tolerance is None and self.profile.pieces is None
+                and self.limit and self.profile.spec.circle is None
+                and _limit_check_level(self) == self.levels)
+
     def mesh(self):
         """The subdivided surface, a `revsub.kernel.RevolvedMesh`."""
         if self.tolerance is not None:
@@ -243,14 +252,16 @@ class Model:
 
         return model_shown(self)._repr_html_()
 
-    def check_limit(self, name: str) -> None:
+    def check_limit(self, name: str, mesh=None) -> None:
         """Raise RsubError if the limit curve of shape ``name`` crosses itself. This check
         computes geometry (limit points), so the pipeline runs it when it builds the shape,
-        after every budget holds, rather than with the checks of `build_model`."""
+        after every budget holds, rather than with the checks of `build_model`. ``mesh``: the
+        shape's built `RevolvedMesh` when `Shape.limit_check_reads_mesh`: its profile samples
+        are the very ones the check needs, not computed again."""
         d = Diagnostics(self.description.source)
         shape = self.shapes[name]
         for s in shape.revolved.values() if isinstance(shape, Composite) else (shape,):
-            _limit_simple(s, d)
+            _limit_simple(s, d, mesh if s is shape else None)
         d.raise_if_any()
 
     def pick(self, name: str | None, *, flag: str = "--solid", solids_only: bool = False) -> Shape:
@@ -702,22 +713,32 @@ def _shape(spec: ShapeSpec, prof: ProfileCurve | None, kind: str, d: Diagnostics
 LIMIT_CHECK_SAMPLES = 1 << 16
 
 
-def _limit_simple(shape: Shape, d: Diagnostics) -> bool:
+def _limit_check_level(shape: Shape) -> int:
+    """The level `_limit_simple` samples the shape's limit curve at: its levels, at least 4,
+    as far as LIMIT_CHECK_SAMPLES allow."""
+    n = shape.profile.points.shape[0]
+    level = max(shape.levels, 4)
+    while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
+        level -= 1
+    return level
+
+
+def _limit_simple(shape: Shape, d: Diagnostics, mesh=None) -> bool:
     """The limit curve of the shape's profile does not cross itself (nor, for an axis
     profile, the axis between its poles): a control polygon can be simple while its limit
-    is not (a thin slot to a sharp tip). Checked on the exact limit points at the shape's
-    levels (at least 4), as many as LIMIT_CHECK_SAMPLES allow; a crossing is reported at the
-    control point nearest to it."""
+    is not (a thin slot to a sharp tip). Checked on the exact limit points at
+    `_limit_check_level`; a crossing is reported at the control point nearest to it.
+    ``mesh``: the shape's `RevolvedMesh`, whose profile is those samples
+    (`Shape.limit_check_reads_mesh`), or None."""
     from .kernel.profile import limit_profile
 
     prof = shape.profile
     if prof.spec.circle is not None:
         return True  # an exact circle
-    n = prof.points.shape[0]
-    level = max(shape.levels, 4)
-    while level > 0 and n * 2**level > LIMIT_CHECK_SAMPLES:
-        level -= 1
-    if prof.pieces is not None:
+    level = _limit_check_level(shape)
+    if mesh is not None:
+        samples = mesh.profile
+    elif prof.pieces is not None:
         from .kernel.chain import chain_samples
 
         samples, _, _ = chain_samples(prof.pieces, level, closed=prof.kind == "closed")

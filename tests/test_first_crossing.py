@@ -130,3 +130,29 @@ def test_big_profiles_and_the_block_cuts():
     assert _first_crossing(w, True) == reference(w, True)
     with pytest.raises(ValueError):
         _first_crossing(w, True, max_pairs=1000)
+
+
+@pytest.mark.parametrize("levels", [3, 4, 5])
+def test_the_limit_check_reading_the_mesh_finds_what_it_computes(levels):
+    """When the shape's levels are the check's (at least 4) the build reads the mesh's profile
+    samples for the self-crossing check of the limit curve instead of computing them again:
+    the same error, word for word, as the check computing its samples; below 4 the samples
+    are computed (the mesh's are coarser)."""
+    from pathlib import Path
+
+    from revsub.build import Run
+    from revsub.lang.source import RsubError, Source
+    from revsub.model import load
+
+    text = (Path(__file__).parent / "errors" / "limit_crosses_itself.rsub").read_text()
+    text = text.replace("levels 3", f"levels {levels}")
+    src = Source("slot.rsub", text)
+    model = load(src)
+    shape = model.shapes["ring"]
+    assert shape.limit_check_reads_mesh == (levels >= 4)
+    with pytest.raises(RsubError) as computed:
+        model.check_limit("ring")
+    with pytest.raises(RsubError) as built:
+        Run(load(src)).result("ring")
+    assert built.value.render() == computed.value.render()
+    assert f"samples at level {max(levels, 4)}" in built.value.render()
