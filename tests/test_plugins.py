@@ -479,9 +479,8 @@ def test_the_code_in_docs_plugins_runs(tmp_path, monkeypatch, capsys):
     for block in runnable:
         exec(compile(block, "docs/plugins.md", "exec"), namespace)
     printed = capsys.readouterr().out
-    assert "vase.rsub: error: -D rr: 'rr' is not a param of this model (did you mean 'r'?)" in (
-        printed
-    )
+    assert ("vase.rsub:4:7: error: -D rr: 'rr' is not a param of this model (did you mean "
+            "'r'?)\nparam r = 20") in printed
     assert "<string>:1:28: error: tension must be at least -1 (got -3)" in printed
     assert "55471.3" in printed  # the accurate volume of the vase
     valid_step(tmp_path / "stand.step")

@@ -29,7 +29,7 @@ from .evaluate import EvalError, evaluate
 from .fastparse import paused_gc
 from .parser import parse
 from .records import field, record
-from .source import Diagnostic, Diagnostics, RsubError, Source, Span, suggest
+from .source import Diagnostic, Diagnostics, RsubError, Source, Span, closest, suggest
 from .vocabulary import (
     FUNCTIONS,
     KEYWORDS,
@@ -792,22 +792,21 @@ def _flag(name: str, origins) -> str:
 
 def _check_overrides(prog, overrides, source, origins=None):
     params = {st.name: st for st in prog.statements if isinstance(st, ast.Param)}
-    problems = []
+    problems = []  # (message, the span in the file it is about: the let, the param meant)
     for name in overrides:
         st = params.get(name)
         if st is None:
             known = [k for k, v in params.items() if v.overridable]
-            problems.append(
+            meant = closest(name, known)
+            problems.append((
                 f"{_flag(name, origins)}: '{name}' is not a param of this model"
-                f"{suggest(name, known)}"
-            )
+                f"{suggest(name, known)}", None if meant is None else params[meant].name_span))
         elif not st.overridable:
-            problems.append(
+            problems.append((
                 f"{_flag(name, origins)}: '{name}' is a let (a constant); only params can be "
-                "overridden"
-            )
+                "overridden", st.name_span))
     if problems:
-        raise RsubError([Diagnostic(m, Source(source.name, "", source.path)) for m in problems])
+        raise RsubError([Diagnostic(m, source, span) for m, span in problems])
 
 
 def _profile(st: ast.ProfileDef, env: _Env, d: Diagnostics) -> ProfileSpec | None:

@@ -255,7 +255,13 @@ _SUGGEST_CANDIDATES = 2000
 
 
 def suggest(name: str, candidates) -> str:
-    """A `` (did you mean 'x'?)`` suffix, or "".
+    """A `` (did you mean 'x'?)`` suffix (x: `closest`), or ""."""
+    best = closest(name, candidates)
+    return f" (did you mean '{printable(best)}'?)" if best is not None else ""
+
+
+def closest(name: str, candidates) -> str | None:
+    """The candidate most like ``name``, or None.
 
     The same choice as ``difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)``, at
     O(number of candidates) for a name of bounded length: difflib's O(1) and O(length) upper
@@ -283,4 +289,4 @@ def suggest(name: str, candidates) -> str:
         compared += 1
         if compared >= _SUGGEST_CANDIDATES:
             break
-    return f" (did you mean '{printable(best[1])}'?)" if best else ""
+    return best[1] if best else None
