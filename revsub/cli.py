@@ -726,9 +726,11 @@ def _cmd_sweep(args) -> int:
 def _cmd_view(args) -> int:
     from .view import serve
 
+    param_file = getattr(args, "param_file", None)
     return serve(args.file, solid=args.solid, options=_options(args), port=args.port,
                  open_browser=not args.no_browser, quiet=not getattr(args, "debug", False),
-                 host=args.host)
+                 host=args.host, param_file=param_file,
+                 reload=None if param_file is None else lambda: _options(args))
 
 
 def _cmd_fmt(args) -> int:

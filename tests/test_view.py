@@ -706,6 +706,25 @@ def test_the_command_starts_from_a_parameter_set_and_d(tmp_path):
         st = rebuilt(st["mesh"]["revision"])
         assert st["values"] == {}
         assert {row["name"]: row["value"] for row in st["params"]} == {"r": 25.0, "h": 80.0}
+        # the -p file is watched like the model: a save of it rebuilds with the set read
+        # again (-D still over it); a broken file is an error in the page, the model kept
+        sets.write_text(json.dumps({"fileFormatVersion": "1", "parameterSets": {
+            "big": {"r": "28", "h": "70"}, "small": {"r": "12"}}}))
+        st = rebuilt(st["mesh"]["revision"])
+        assert {row["name"]: row["value"] for row in st["params"]} == {"r": 28.0, "h": 80.0}
+        revision = st["revision"]
+        sets.write_text("{ not json")
+        deadline = time.monotonic() + 20
+        while (st := state(v))["status"] != "error" or st["revision"] <= revision:
+            assert time.monotonic() < deadline, st
+            time.sleep(0.05)
+        assert "vase.json" in st["message"] and "Traceback" not in st["message"]
+        assert st["mesh"]["shapes"][0]["bbox"][1][2] == pytest.approx(80.0)
+        sets.write_text(json.dumps({"fileFormatVersion": "1", "parameterSets": {
+            "big": {"r": "20"}, "small": {"r": "12"}}}))
+        st = rebuilt(st["mesh"]["revision"])
+        assert st["status"] == "ok"
+        assert {row["name"]: row["value"] for row in st["params"]} == {"r": 20.0, "h": 80.0}
         p.send_signal(signal.SIGINT)
         p.communicate(timeout=10)
     finally:

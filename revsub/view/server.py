@@ -43,6 +43,7 @@ import socketserver
 import sys
 import threading
 import time
+from collections.abc import Callable
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -143,15 +144,21 @@ class Session:
 
     ``path``: the model file; ``solid``: show only this shape (``--solid``); ``options``: the
     run's `revsub.build.Options` (the command line's ``-D`` values and budgets); the page's
-    values are applied over its overrides.
+    values are applied over its overrides. ``param_file``: the ``-p FILE.json`` the options
+    were made with, watched like the model: each save of it rebuilds with ``reload()``'s
+    options (the set read again; its error shown in the page like a model's).
     """
 
-    def __init__(self, path: str, *, solid: str | None = None, options: Options | None = None):
+    def __init__(self, path: str, *, solid: str | None = None, options: Options | None = None,
+                 param_file: str | None = None, reload: Callable[[], Options] | None = None):
         self.given = path  # read by the name the user gave, so messages name it as the CLI does
         self.path = os.path.abspath(path)
         self.shown = _shown(self.path)
         self.solid = solid
         self.base = options or Options()
+        self._param_file = None if param_file is None else os.path.abspath(param_file)
+        self._reload = reload
+        self._param_key = None if param_file is None else _stat_key(self._param_file)
         self._lock = threading.Condition()
         self._values: dict[str, float] = {}
         self._revision = 0
@@ -237,6 +244,14 @@ class Session:
                           "viewer shows the last good model and waits for it to come back")
             return
         self._publish(building=True)
+        if self._reload is not None and _stat_key(self._param_file) != self._param_key:
+            key = _stat_key(self._param_file)
+            try:  # the -p file changed: its set read again (a bad file is shown, not fatal)
+                self.base = self._reload()
+            except Exception as exc:
+                self._publish(status="error", message=error_text(exc), building=False)
+                return
+            self._param_key = key
         try:
             model, shapes, block, timing = build_payload(Source.from_file(self.given),
                                                          self.options(), self.solid)
@@ -273,9 +288,10 @@ class Session:
             self.build()
 
     def watched(self) -> list[str]:
-        """The files whose saves rebuild the model: the model and the files it read."""
+        """The files whose saves rebuild the model: the model, the files it read and the
+        ``-p`` parameter file."""
         with self._lock:
-            return [self.path, *self._inputs]
+            return [self.path, *self._inputs, *([self._param_file] if self._param_file else [])]
 
     def _keys(self) -> tuple:
         return tuple(_stat_key(p) for p in self.watched())
@@ -726,14 +742,17 @@ def host_warning(viewer: Viewer) -> str | None:
 
 def serve(path: str, *, solid: str | None = None, options: Options | None = None,
           port: int = 0, open_browser: bool = True, quiet: bool = True,
-          host: str | None = None) -> int:
+          host: str | None = None, param_file: str | None = None,
+          reload: Callable[[], Options] | None = None) -> int:
     """`revsub view`: serve until Ctrl-C (or SIGTERM), then stop cleanly. Returns 0.
-    ``host``: `Viewer`'s (``--host``); a warning goes to standard error."""
+    ``host``: `Viewer`'s (``--host``); a warning goes to standard error. ``param_file``,
+    ``reload``: `Session`'s."""
     if not os.path.isfile(path):
         raise UsageError(f"{path}: no such file" if not os.path.exists(path)
                          else f"{path}: not a file")
     check_three()
-    viewer = Viewer(Session(path, solid=solid, options=options), port, quiet=quiet, host=host)
+    viewer = Viewer(Session(path, solid=solid, options=options, param_file=param_file,
+                            reload=reload), port, quiet=quiet, host=host)
     try:  # from here on, Ctrl-C (even in the middle of this print) stops cleanly
         if (warning := host_warning(viewer)) is not None:
             sys.stderr.write(warning + "\n")
