@@ -177,6 +177,9 @@ def _padded(points, tensions, closed: bool, rule: str):
     t = np.asarray(tensions, dtype=np.float64)
     n = p.shape[0]
     if closed:
+        if n >= 2:  # wrapped by copies of the ends (as the indices mod n below, faster)
+            return (np.concatenate([p[n - 2 :], p, p[:2]]), np.concatenate([t[n - 2 :], t, t[:1]]),
+                    2, n + 2)
         idx = np.arange(-2, n + 2) % n
         tidx = np.arange(-2, n + 1) % n
         return p[idx], t[tidx], 2, n + 2
@@ -186,14 +189,15 @@ def _padded(points, tensions, closed: bool, rule: str):
         TE = np.concatenate([np.full(2, np.nan), t, np.full(2, np.nan)])
         return E, TE, 3, n
     # interpolate: the reflections through each end, applied as often as a short polygon needs
-    idx = np.arange(-2, n + 2)
+    # (only the two virtual points and segments beyond each end; the rest is the polygon's)
     E = np.empty((n + 4, 2))
     TE = np.empty(n + 3)
-    for k, j in enumerate(idx):
-        E[k] = _reflected(p, j)
-    for k in range(n + 3):  # segment j = k − 2 runs from virtual point j to j + 1
-        E_t = _reflected_segment(n, k - 2)
-        TE[k] = t[E_t]
+    E[2 : n + 2] = p
+    TE[2 : n + 1] = t[: n - 1]
+    for k in (0, 1, n + 2, n + 3):
+        E[k] = _reflected(p, k - 2)
+    for k in (0, 1, n + 1, n + 2):  # segment j = k − 2 runs from virtual point j to j + 1
+        TE[k] = t[_reflected_segment(n, k - 2)]
     return E, TE, 2, n + 1
 
 
@@ -233,18 +237,26 @@ def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | N
     if first is not None:
         lo, hi = first + 2, stop + 2
     spans = np.arange(lo, hi)
-    left, right = TE[spans - 1], TE[spans + 1]
-    here = TE[spans]
+    left, right = TE[lo - 1 : hi - 1], TE[lo + 1 : hi + 1]  # TE[spans ∓ 1], as slices
+    here = TE[lo:hi]
     mixed_start = left != here  # the vertex at the span's start joins different tensions
     mixed_end = right != here
     uni = ~(mixed_start | mixed_end)
     # every piece as a base point and its control points' offsets from it: a span's
     # derivative is then a sum of small offsets, not of coordinates far from the origin
     # (a 100,000-point profile's z reaches 1e5 over spans of length 1)
-    base = [E[spans[uni]]]
-    q = np.stack([E[spans - 1], E[spans], E[spans + 1], E[spans + 2]], axis=1)  # (S, 4, 2)
-    Q = [q[uni] - base[0][:, None]]
-    G = [signed_theta2(here[uni])]
+    q = np.stack([E[lo - 1 : hi - 1], E[lo:hi], E[lo + 1 : hi + 1], E[lo + 2 : hi + 2]],
+                 axis=1)  # (S, 4, 2): E[spans − 1 … spans + 2]
+    if uni.all():  # the common case: no copies by a mask
+        base = [E[lo:hi].copy()]  # not a view of q, which the next line changes
+        q -= base[0][:, None]
+        Q = [q]
+        one = here.min() == here.max()  # one tension: its γ computed once
+        G = [np.full(here.shape, signed_theta2(here[0])) if one else signed_theta2(here)]
+    else:
+        base = [q[uni, 1]]
+        Q = [q[uni] - base[0][:, None]]
+        G = [signed_theta2(here[uni])]
     share = [np.ones(int(uni.sum()))]
     sign = [np.ones(int(uni.sum()))]
     chords = []
@@ -269,11 +281,8 @@ def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | N
         share.append(psh)
         sign.append(np.full(pg.shape[0], direction))
         chords.append((chord, direction))
-    Q = np.concatenate(Q)
-    base = np.concatenate(base)
-    G = np.concatenate(G)
-    share = np.concatenate(share)
-    sign = np.concatenate(sign)
+    Q, base, G, share, sign = (x[0] if len(x) == 1 else np.concatenate(x)
+                               for x in (Q, base, G, share, sign))
     out, err = _integrate(base, Q, G, share, sign, rtol)
     for (a, b), direction in chords:  # the last 2^-MIXED_LEVELS of a span: its chord
         x0, z0, x1, z1 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
@@ -343,7 +352,10 @@ def _integrate(base, Q, G, share, sign, rtol):
     each piece's length in level-0 span units, sign (P,) ±1 for V (a piece read backward).
     Returns ([V, A, R], [error V, error A, error R])."""
     total_share = float(share.sum())
-    vals, inv = np.unique(G, return_inverse=True)
+    if G.size and G.min() == G.max():  # one tension throughout (the common case): no sort
+        vals, inv = G[:1], np.zeros(G.shape[0], dtype=np.int64)
+    else:
+        vals, inv = np.unique(G, return_inverse=True)
     coef = basis_coefficients(vals) if vals.size else np.zeros((0, 2, 4))
     piece = np.arange(G.shape[0])
     lo = np.zeros(G.shape[0])
@@ -403,8 +415,11 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
     w = float(width[0])
     scale = round(1.0 / w)
     kid = inv[piece].astype(np.int64) * scale + np.rint(lo * scale).astype(np.int64)
-    keys, kinv = np.unique(kid, return_inverse=True)
-    kinv = kinv.ravel()
+    if kid.size and kid.min() == kid.max():  # one group (a first pass of one tension): no sort
+        keys, kinv = kid[:1], np.zeros(kid.shape[0], dtype=np.int64)
+    else:
+        keys, kinv = np.unique(kid, return_inverse=True)
+        kinv = kinv.ravel()
     g_of, lo_of = keys // scale, (keys % scale) * w
     res = np.empty((piece.shape[0], 3, weights.shape[1]))
     if keys.shape[0] <= 64:
