@@ -321,16 +321,16 @@ def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray
         else:
             prv_change[0] = -1
             behind = np.maximum.accumulate(prv_change)
-        for i in bad:
-            acc = np.zeros(p.shape[1])
-            j_next = ahead[i] + 1
-            j_prev = behind[i] - 1
-            for j, step in ((j_prev, -1), (j_next, 1)):
-                if closed or 0 <= j < n:
-                    chord = (p[j % n] - p[i]) * step
-                    length = np.linalg.norm(chord)
-                    if length > 0:
-                        acc += chord / length
-            tg[i] = acc
+        # every corner at once: the sum of the unit chords to the nearest distinct points
+        # behind and ahead (a chord past an open end, or of length zero, left out)
+        acc = np.zeros((bad.shape[0], p.shape[1]))
+        for j, step in ((behind[bad] - 1, -1.0), (ahead[bad] + 1, 1.0)):
+            chord = (p[j % n] - p[bad]) * step
+            length = np.sqrt(np.einsum("ij,ij->i", chord, chord))
+            use = length > 0
+            if not closed:
+                use &= (j >= 0) & (j < n)
+            acc[use] += chord[use] / length[use, None]
+        tg[bad] = acc
         norm = np.linalg.norm(tg, axis=1)
     return tg / np.maximum(norm, 1e-300)[:, None]
