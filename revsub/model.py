@@ -346,7 +346,7 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
             d.add(p.coords_span, "a closed profile must not touch the axis (x = 0)"
                   + _near_note(p.x), p.causes)
             ok = False
-        distinct = _distinct_count(pts, 3)
+        distinct = _distinct_count(xz, 3)
         if distinct < 3:
             d.add(
                 spec.name_span,
@@ -364,7 +364,7 @@ def _profile(spec: ProfileSpec, d: Diagnostics) -> tuple[ProfileCurve | None, st
         if len(pts) < 2:
             d.add(spec.name_span, f"profile '{spec.name}' needs at least 2 points")
             ok = False
-        elif kind == "axis" and _distinct_count(pts, 3) < 3 and ok:
+        elif kind == "axis" and _distinct_count(xz, 3) < 3 and ok:
             d.add(spec.name_span, f"profile '{spec.name}' has no point off the axis")
             ok = False
     reps = np.where(np.frombuffer(sharp, dtype=np.uint8).astype(bool), 3, 1)
@@ -423,14 +423,21 @@ def _extent(a: np.ndarray) -> np.ndarray:
     return np.array([x.max() - x.min(), z.max() - z.min()])
 
 
-def _distinct_count(pts, most: int) -> int:
-    """How many distinct (x, z) the points have, counted up to ``most``."""
+def _distinct_count(xz: np.ndarray, most: int) -> int:
+    """How many distinct (x, z) the points (n, 2) float64 have, counted up to ``most`` (read
+    from the array: a run's points are not made one by one for it)."""
     seen: set = set()
-    for p in pts:
-        seen.add((p.x, p.z))
+    for x, z in _rows(xz):
+        seen.add((x, z))
         if len(seen) >= most:
             break
     return len(seen)
+
+
+def _rows(xz: np.ndarray):
+    """The rows of xz (n, 2) as pairs of floats, a block at a time (an early stop reads few)."""
+    for s in range(0, xz.shape[0], 64):
+        yield from xz[s : s + 64].tolist()
 
 
 def _scale_ok(spec: ProfileSpec, xz, pts, d: Diagnostics) -> bool:
