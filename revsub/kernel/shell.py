@@ -149,48 +149,252 @@ def _refine(p, a: int, side_a, b: int, side_b, meet: np.ndarray) -> np.ndarray:
     return meet if best is None else best[1]
 
 
-def _cut(p: np.ndarray, tans: np.ndarray, mark: np.ndarray, c: int, corner):
-    """Cut the offset polyline ``p`` (m, 2) (unit tangents ``tans`` (m, 2), cut marks ``mark``
-    (m,) int) where its side up to index ``c`` (the incoming side's last point) meets its side
-    from ``c + 1``: the points between are replaced by the meeting point, a corner of the
-    offset (its tangent the bisector, no mark). Returns the new (p, tans, mark).
+class _Boxes:
+    """The bounding boxes of the segments of a polyline held in slots, and which slots are
+    live, in a tree of fan-out F over slot order: level 0 is one box per slot (lo (M, 2), hi
+    (M, 2) float64; +inf/−inf where the slot starts no segment), each level above it the
+    union of F boxes of the one below (and the count of live slots under each node), so the
+    slots whose boxes overlap a box are found by visiting only the nodes that overlap it, and
+    the d-th live slot before one by the counts."""
+
+    F = 16
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, alive: np.ndarray):
+        self.lo, self.hi, self.cnt = [lo], [hi], [alive.astype(np.int64)]
+        while self.lo[-1].shape[0] > 1:
+            lo, hi, cnt = self.lo[-1], self.hi[-1], self.cnt[-1]
+            pad = -lo.shape[0] % self.F
+            if pad:  # padding nodes: empty boxes, no live slots (never entered)
+                lo = np.concatenate([lo, np.full((pad, 2), np.inf)])
+                hi = np.concatenate([hi, np.full((pad, 2), -np.inf)])
+                cnt = np.concatenate([cnt, np.zeros(pad, dtype=np.int64)])
+                self.lo[-1], self.hi[-1], self.cnt[-1] = lo, hi, cnt
+            # fmin/fmax: a NaN box (never in practice) stays out of its parent's union
+            self.lo.append(np.fmin.reduce(lo.reshape(-1, self.F, 2), axis=1))
+            self.hi.append(np.fmax.reduce(hi.reshape(-1, self.F, 2), axis=1))
+            self.cnt.append(cnt.reshape(-1, self.F).sum(axis=1))
+
+    def set(self, slots, lo, hi, live) -> None:
+        """Slots (s,) int get the boxes lo, hi (s, 2) and live (s,) bool; the nodes above them
+        are made again."""
+        slots = np.asarray(slots, dtype=np.int64)
+        self.lo[0][slots], self.hi[0][slots], self.cnt[0][slots] = lo, hi, live
+        idx = np.unique(slots // self.F)
+        ar = np.arange(self.F)
+        for lev in range(1, len(self.lo)):
+            ch = idx[:, None] * self.F + ar
+            self.lo[lev][idx] = np.fmin.reduce(self.lo[lev - 1][ch], axis=1)
+            self.hi[lev][idx] = np.fmax.reduce(self.hi[lev - 1][ch], axis=1)
+            self.cnt[lev][idx] = self.cnt[lev - 1][ch].sum(axis=1)
+            idx = np.unique(idx // self.F)
+
+    def overlapping(self, lo_b: np.ndarray, hi_b: np.ndarray, a: int, b: int) -> np.ndarray:
+        """The slots in [a, b), ascending (h,) int64, whose boxes overlap the box lo_b .. hi_b
+        (2,): at level 0 by the very test the polyline's segments are filtered by (boxes that
+        touch overlap)."""
+        top = len(self.lo) - 1
+        idx = np.arange(self.lo[top].shape[0])
+        ar = np.arange(self.F)
+        for lev in range(top, -1, -1):
+            span = self.F**lev
+            idx = idx[(idx * span < b) & ((idx + 1) * span > a)]
+            ok = np.all((self.hi[lev][idx] >= lo_b) & (self.lo[lev][idx] <= hi_b), axis=1)
+            idx = idx[ok]
+            if lev:
+                idx = (idx[:, None] * self.F + ar).ravel()
+        return idx
+
+    def rank(self, s: int) -> int:
+        """The number of live slots before slot s."""
+        r = 0
+        for lev in range(len(self.cnt)):
+            node = s // self.F**lev
+            start = node - node % self.F if lev + 1 < len(self.cnt) else 0
+            r += int(self.cnt[lev][start:node].sum())
+        return r
+
+    def select(self, r: int) -> int:
+        """The slot of the live slot of rank r (0 ≤ r < the live count)."""
+        node = 0
+        for lev in range(len(self.cnt) - 1, -1, -1):
+            start = node * self.F if lev + 1 < len(self.cnt) else 0
+            stop = start + self.F if lev + 1 < len(self.cnt) else self.cnt[lev].shape[0]
+            cs = np.cumsum(self.cnt[lev][start:stop])
+            i = int(np.searchsorted(cs, r, "right"))
+            r -= int(cs[i - 1]) if i else 0
+            node = start + i
+        return node
+
+
+def _seg_boxes(P: np.ndarray, nxt: np.ndarray, slots: np.ndarray):
+    """The boxes (lo (s, 2), hi (s, 2)) of the segments from slots (s,) to their next slots
+    (nxt −1: no segment, an empty box)."""
+    slots = np.asarray(slots, dtype=np.int64)
+    to = nxt[slots]
+    a, b = P[slots], P[np.maximum(to, 0)]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    none = to < 0
+    lo[none], hi[none] = np.inf, -np.inf
+    return lo, hi
+
+
+class _Polyline:
+    """The offset polyline while its corners are cut: slots (M,) of points P (M, 2) and unit
+    tangents Tn (M, 2) float64, cut marks ``mark`` (M,) int, ``alive`` (M,) bool, the live
+    slots linked by ``nxt``/``prv`` (M,) int (−1 past an open end; round the loop when
+    closed), ``m`` live points. A cut replaces a run of live points by one meeting point
+    kept in the run's first slot, so the live slots, in (cyclic) slot order, are the polyline
+    in order: no array is rebuilt per cut. ``start``: the slot the polyline is read from."""
+
+    def __init__(self, P: np.ndarray, Tn: np.ndarray, mark: np.ndarray, closed: bool):
+        M = P.shape[0]
+        self.P, self.Tn, self.mark, self.closed = P, Tn, mark, closed
+        self.alive = np.ones(M, dtype=bool)
+        ar = np.arange(M, dtype=np.int64)
+        self.nxt, self.prv = ar + 1, ar - 1
+        if closed:
+            self.nxt[-1], self.prv[0] = 0, M - 1
+        else:
+            self.nxt[-1] = -1
+        self.m, self.start = M, 0
+        lo, hi = _seg_boxes(P, self.nxt, ar)
+        self.boxes = _Boxes(lo, hi, self.alive)
+
+    def back(self, s: int, count: int) -> np.ndarray:
+        """Up to ``count`` live slots before slot s, nearest first (count below the live
+        count: the walk never comes round to s)."""
+        out, pos, need, M = [], s, count, self.P.shape[0]
+        width = 64
+        while need > 0:
+            if pos == 0:
+                if not self.closed:
+                    break
+                pos = M
+            lo = max(0, pos - width)
+            got = np.flatnonzero(self.alive[lo:pos])[::-1][:need] + lo
+            out.append(got)
+            need -= got.size
+            pos, width = lo, 2 * width
+        return np.concatenate(out) if out else np.zeros(0, dtype=np.int64)
+
+    def cut(self, first: int, last: int, meet: np.ndarray, bisector: np.ndarray) -> None:
+        """The live points from slot ``first`` to slot ``last`` (along the polyline) replaced
+        by the point ``meet`` (2,) with tangent ``bisector`` (2,), no mark, in slot first."""
+        nxt, prv = self.nxt, self.prv
+        gone = []
+        s = first
+        while s != last:
+            s = int(nxt[s])
+            gone.append(s)
+        after, before = int(nxt[last]), int(prv[first])
+        self.P[first], self.Tn[first], self.mark[first] = meet, bisector, -1
+        if gone:
+            self.alive[gone] = False
+            nxt[gone] = -1
+        nxt[first] = after
+        if after >= 0:
+            prv[after] = first
+        self.m -= len(gone)
+        touched = np.array([before, first, *gone], dtype=np.int64)
+        lo, hi = _seg_boxes(self.P, nxt, touched)
+        self.boxes.set(touched, lo, hi, self.alive[touched])
+
+    def order(self) -> np.ndarray:
+        """The live slots (m,) in order, from ``start``."""
+        live = np.flatnonzero(self.alive)
+        if self.closed:
+            at = int(np.searchsorted(live, self.start))
+            live = np.concatenate([live[at:], live[:at]])
+        return live
+
+
+def _cut(pl: _Polyline, s_c: int, corner) -> None:
+    """Cut the offset polyline ``pl`` where its side up to slot ``s_c`` (the incoming side's
+    last point, index c) meets its side from the next point (index c + 1): the points between
+    are replaced by the meeting point, a corner of the offset (its tangent the bisector, no
+    mark). An open polyline's sides are all of it before and after the corner; a closed
+    one's each half of the loop (as if turned to put the corner in its middle, c = m // 2:
+    incoming indices 0 .. c, outgoing c + 1 .. m − 1, the loop's closing segment in neither).
 
     The meeting nearest the corner along the incoming side is taken (the last incoming
     segment that meets the outgoing side, at its first outgoing segment). The whole of both
     sides is searched, whatever the sampling: the limit samples crowd towards a sharp corner,
     so a fixed count of segments reaches a shorter distance at each finer level. Incoming
-    segments are taken in blocks from the corner back, each against the outgoing segments
-    whose boxes overlap the block's, so the work stays near linear."""
-    m = p.shape[0]
+    segments are taken in blocks of 256 from the corner back, each against the outgoing
+    segments whose boxes overlap the block's box (found in the tree of boxes, `_Boxes`,
+    visiting only what overlaps: a corner whose sides meet near it costs its neighbourhood,
+    not the polyline), and the first block with a meeting has the nearest one."""
+    m, M = pl.m, pl.P.shape[0]
+    if pl.closed:
+        c = m // 2
+    else:
+        c = s_c  # an open polyline is cut from its end back: nothing before s_c was cut
     if c < 1 or c + 2 > m - 1:
         raise ShellError("the wall cannot be cut at this corner", corner)
-    C, D = p[c + 1 : m - 1], p[c + 2 : m]  # outgoing segments k → k + 1
-    lo_o, hi_o = np.minimum(C, D), np.maximum(C, D)
+    s_c1 = int(pl.nxt[s_c])
+    if pl.closed:  # outgoing segments start at the slots from s_c1 up to (not) e_end
+        e_end = pl.boxes.select((pl.boxes.rank(s_c) - (m // 2 + 1)) % m)
+        ranges = [(s_c1, e_end)] if s_c1 < e_end else [(s_c1, M), (0, e_end)]
+    else:  # ... up to the last, which starts none
+        ranges = [(s_c1, M)]
+    P, nxt = pl.P, pl.nxt
+    back = np.array([s_c], dtype=np.int64)  # the incoming points' slots: index c − i at i
     block = 256
     hi_j = c  # incoming segments j → j + 1 for j in [lo_j, hi_j)
     while hi_j > 0:
         lo_j = max(0, hi_j - block)
-        A, B = p[lo_j:hi_j], p[lo_j + 1 : hi_j + 1]
+        if back.size < c - lo_j + 1:
+            back = np.concatenate([back, pl.back(int(back[-1]), c - lo_j + 1 - back.size)])
+        slots = back[c - hi_j : c - lo_j + 1][::-1]  # indices lo_j .. hi_j
+        A, B = P[slots[:-1]], P[slots[1:]]
         lo_b = np.minimum(A, B).min(axis=0)
         hi_b = np.maximum(A, B).max(axis=0)
-        near = np.flatnonzero(np.all((hi_o >= lo_b) & (lo_o <= hi_b), axis=1))
+        near = np.concatenate([pl.boxes.overlapping(lo_b, hi_b, a, b) for a, b in ranges])
         if near.size:
-            jj, kk, tt = _crossings(A, B, C[near], D[near])
+            C, D = P[near], P[nxt[near]]
+            jj, kk, tt = _crossings(A, B, C, D)
             if jj.size:
                 best = np.lexsort((kk, -jj))[0]  # the last j, its first k
-                j, k = int(jj[best]), int(near[kk[best]])
+                j = int(jj[best])
+                s_a, s_b = int(slots[j]), int(near[kk[best]])
                 meet = A[j] + tt[best] * (B[j] - A[j])
-                meet = _refine(p, lo_j + j, (0, c), c + 1 + k, (c + 1, m - 1), meet)
-                first, last = lo_j + j + 1, c + 1 + k  # points first..last become the meeting
-                bisector = _unit(_unit(B[j] - A[j]) + _unit(D[k] - C[k]))
-                keep = np.r_[0:first, last + 1 : m]
-                at = first
-                p = np.insert(p[keep], at, meet, axis=0)
-                tans = np.insert(tans[keep], at, bisector, axis=0)
-                mark = np.insert(mark[keep], at, -1)
-                return p, tans, mark
+                meet = _refine_at(pl, lo_j + j, s_a, c, s_b, s_b == s_c1, meet)
+                bisector = _unit(_unit(B[j] - A[j]) + _unit(D[kk[best]] - C[kk[best]]))
+                first = int(nxt[s_a])  # points first .. s_b become the meeting
+                if pl.closed:  # the polyline now reads from the incoming side's start
+                    pl.start = int(nxt[e_end])
+                pl.cut(first, s_b, meet, bisector)
+                return
         hi_j = lo_j
     raise ShellError("the two sides of the wall do not meet at this corner", corner)
+
+
+def _refine_at(pl: _Polyline, a: int, s_a: int, c: int, s_b: int, b_first: bool, meet):
+    """`_refine` of the meeting of the incoming segment at index a (slot s_a; the incoming
+    side indices 0 .. c) with the outgoing segment at slot s_b (``b_first``: the side's first
+    segment), on the few points around the two segments that `_fit` may read, copied with
+    their sides' bounds into a local array of 8 points."""
+    P, nxt, prv = pl.P, pl.nxt, pl.prv
+    loc = np.zeros((8, 2))
+    # incoming: loc[0 .. 3] = indices a − 1 .. a + 2, within the side 0 .. c
+    loc[1], loc[2] = P[s_a], P[nxt[s_a]]
+    if a >= 1:
+        loc[0] = P[prv[s_a]]
+    if a + 2 <= c:
+        loc[3] = P[nxt[nxt[s_a]]]
+    side_a = (0 if a >= 1 else 1, min(3, 1 + c - a))
+    # outgoing: loc[4 .. 7] = b − 1 .. b + 2, within the side c + 1 .. m − 1 (b = c + 1 + k)
+    s_b1 = int(nxt[s_b])
+    loc[5], loc[6] = P[s_b], P[s_b1]
+    if not b_first:  # `_fit` reads b − 1 .. b + 1, all inside (b ≤ m − 2)
+        loc[4] = P[prv[s_b]]
+        side_b = (4, 6)
+    elif c + 3 <= pl.m - 1:  # b = c + 1: it reads b .. b + 2 when b + 2 is inside
+        loc[7] = P[nxt[s_b1]]
+        side_b = (5, 7)
+    else:
+        side_b = (5, 6)
+    return _refine(loc, 1, side_a, 5, side_b, meet)
 
 
 def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: float,
@@ -205,55 +409,65 @@ def offset_curve(samples, left, corners, T: float, *, closed: bool, arc_step: fl
     tangent from its chord next to the corner, exact for straight spans only (so does a corner
     whose row of ``sides`` is not finite). Returns (points
     (m, 2), unit tangents (m, 2) along the travel direction). Raises ShellError where the
-    sides of a corner do not meet."""
+    sides of a corner do not meet.
+
+    The corners are cut from the last to the first (`_cut`), each on the polyline the later
+    ones left: a cut that takes another corner's cut point away folds the wall there."""
+    samples = np.asarray(samples, dtype=np.float64)
+    left = np.asarray(left, dtype=np.float64)
     n = samples.shape[0]
-    pts: list = []
-    tans: list = []
-    cuts: list[tuple[int, np.ndarray]] = []
     travel = _unrot(left)
-    for i in range(n):
-        s = samples[i]
-        if not corners[i] or (not closed and i in (0, n - 1)):
-            pts.append(s + T * left[i])
-            tans.append(travel[i])
-            continue
-        if sides is not None and np.all(np.isfinite(sides[i])):
-            t_in, t_out = sides[i, 0], sides[i, 1]
-        else:
-            t_in = _unit(s - samples[(i - 1) % n])
-            t_out = _unit(samples[(i + 1) % n] - s)
-        l_in, l_out = _rot(t_in), _rot(t_out)
-        turn = t_in[0] * t_out[1] - t_in[1] * t_out[0]  # > 0: the curve turns left
-        if turn * T > 0:  # the wall is inside the turn: its two sides are cut where they meet
-            cuts.append((len(pts), s))
-            pts += [s + T * l_in, s + T * l_out]
-            tans += [t_in, t_out]
-            continue
-        # away from the turn: the arc of radius |T| around the corner, from side to side
-        a0 = np.arctan2(l_in[1], l_in[0])
-        da = (np.arctan2(l_out[1], l_out[0]) - a0 + np.pi) % (2 * np.pi) - np.pi
-        k = max(1, int(np.ceil(abs(da) / arc_step)))
-        for j in range(k + 1):
-            a = a0 + da * j / k
-            d = np.array([np.cos(a), np.sin(a)])
-            pts.append(s + T * d)
-            tans.append(_unit(np.sign(T) * np.sign(da) * _rot(d)))
-    p, t = np.asarray(pts, dtype=np.float64), np.asarray(tans, dtype=np.float64)
+    at = np.flatnonzero(corners)
+    if not closed:
+        at = at[(at != 0) & (at != n - 1)]
+    s = samples[at]
+    t_in = _unit(s - samples[(at - 1) % n])
+    t_out = _unit(samples[(at + 1) % n] - s)
+    if sides is not None and at.size:
+        own = np.all(np.isfinite(sides[at]), axis=(1, 2))
+        t_in[own], t_out[own] = sides[at[own], 0], sides[at[own], 1]
+    l_in, l_out = _rot(t_in), _rot(t_out)
+    turn = t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0]  # > 0: the curve turns left
+    cut = turn * T > 0  # the wall is inside the turn: its two sides are cut where they meet
+    # away from the turn: the arc of radius |T| around the corner, from side to side
+    a0 = np.arctan2(l_in[:, 1], l_in[:, 0])
+    da = (np.arctan2(l_out[:, 1], l_out[:, 0]) - a0 + np.pi) % (2 * np.pi) - np.pi
+    k = np.maximum(1, np.ceil(np.abs(da) / arc_step)).astype(np.int64)
+    count = np.ones(n, dtype=np.int64)  # the offset points of each sample
+    count[at] = np.where(cut, 2, k + 1)
+    offs = np.concatenate([[0], np.cumsum(count)])
+    p = np.empty((int(offs[-1]), 2))
+    t = np.empty((int(offs[-1]), 2))
+    plain = np.ones(n, dtype=bool)
+    plain[at] = False
+    p[offs[:-1][plain]] = samples[plain] + T * left[plain]
+    t[offs[:-1][plain]] = travel[plain]
+    o, c_at = offs[at[cut]], at[cut]
+    sc, li, lo_ = samples[c_at], l_in[cut], l_out[cut]
+    p[o], p[o + 1] = sc + T * li, sc + T * lo_
+    t[o], t[o + 1] = t_in[cut], t_out[cut]
+    arc = ~cut
+    if arc.any():
+        ka = k[arc]
+        rep = np.repeat(np.arange(ka.size), ka + 1)
+        j = np.arange(rep.size) - np.repeat(np.cumsum(ka + 1) - (ka + 1), ka + 1)
+        a = a0[arc][rep] + da[arc][rep] * j / ka[rep]
+        d = np.stack([np.cos(a), np.sin(a)], axis=-1)
+        where = offs[at[arc]][rep] + j
+        p[where] = samples[at[arc]][rep] + T * d
+        t[where] = _unit((np.sign(T) * np.sign(da[arc][rep]))[:, None] * _rot(d))
     mark = np.full(p.shape[0], -1)
-    for q, (c, _) in enumerate(cuts):
-        mark[c] = q
-    for q in reversed(range(len(cuts))):
-        corner = cuts[q][1]
-        at = np.flatnonzero(mark == q)
-        if not at.size:  # another corner's cut took this one away: the wall folds there
+    mark[o] = np.arange(o.size)
+    pl = _Polyline(p, t, mark, closed)
+    for q in reversed(range(o.size)):
+        corner = sc[q]
+        s_c = int(o[q])
+        if not pl.alive[s_c] or pl.mark[s_c] != q:
+            # another corner's cut took this one away: the wall folds there
             raise ShellError("the two sides of the wall do not meet at this corner", corner)
-        c = int(at[0])
-        if closed:  # the corner in the middle, each side half of the loop
-            shift = c - p.shape[0] // 2
-            p, t, mark = (np.roll(a, -shift, axis=0) for a in (p, t, mark))
-            c -= shift
-        p, t, mark = _cut(p, t, mark, c, corner)
-    return _weld(p, t, closed)
+        _cut(pl, s_c, corner)
+    live = pl.order()
+    return _weld(pl.P[live], pl.Tn[live], closed)
 
 
 def _weld(p: np.ndarray, t: np.ndarray, closed: bool):
