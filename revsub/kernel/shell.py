@@ -19,6 +19,8 @@ Pure numpy: points (n, 2) float64 of (x, z), unit normals and tangents (n, 2) fl
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -150,79 +152,109 @@ def _refine(p, a: int, side_a, b: int, side_b, meet: np.ndarray) -> np.ndarray:
 
 
 class _Boxes:
-    """The bounding boxes of the segments of a polyline held in slots, and which slots are
-    live, in a tree of fan-out F over slot order: level 0 is one box per slot (lo (M, 2), hi
-    (M, 2) float64; +inf/−inf where the slot starts no segment), each level above it the
-    union of F boxes of the one below (and the count of live slots under each node), so the
-    slots whose boxes overlap a box are found by visiting only the nodes that overlap it, and
-    the d-th live slot before one by the counts."""
+    """The bounding boxes of the segments of a polyline held in slots (M) and the count of its
+    live slots, in a tree of fan-out F over slot order, all levels in one array: level 0 one
+    box per slot (lo, hi (2,) float64; +inf/−inf where the slot starts no segment), each
+    level above the union of F boxes of the one below. A node's box only ever grows when a
+    leaf changes (it stays a box around its leaves: a leaf that goes away leaves it as it
+    was), which is all the search needs. So the slots whose boxes overlap a box are found by
+    visiting the nodes that overlap it, and a rank among the live slots by the counts."""
 
     F = 16
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray, alive: np.ndarray):
-        self.lo, self.hi, self.cnt = [lo], [hi], [alive.astype(np.int64)]
-        while self.lo[-1].shape[0] > 1:
-            lo, hi, cnt = self.lo[-1], self.hi[-1], self.cnt[-1]
-            pad = -lo.shape[0] % self.F
-            if pad:  # padding nodes: empty boxes, no live slots (never entered)
-                lo = np.concatenate([lo, np.full((pad, 2), np.inf)])
-                hi = np.concatenate([hi, np.full((pad, 2), -np.inf)])
-                cnt = np.concatenate([cnt, np.zeros(pad, dtype=np.int64)])
-                self.lo[-1], self.hi[-1], self.cnt[-1] = lo, hi, cnt
+        F = self.F
+        los, his, cnts, self.off, self.size = [lo], [hi], [alive.astype(np.int64)], [0], []
+        while True:
+            n = los[-1].shape[0]
+            if n == 1:
+                self.size.append(1)
+                break
+            pad = -n % F  # padding nodes: empty boxes, no live slots (never entered)
+            los[-1] = np.concatenate([los[-1], np.full((pad, 2), np.inf)])
+            his[-1] = np.concatenate([his[-1], np.full((pad, 2), -np.inf)])
+            cnts[-1] = np.concatenate([cnts[-1], np.zeros(pad, dtype=np.int64)])
+            self.size.append(n + pad)
+            self.off.append(self.off[-1] + n + pad)
             # fmin/fmax: a NaN box (never in practice) stays out of its parent's union
-            self.lo.append(np.fmin.reduce(lo.reshape(-1, self.F, 2), axis=1))
-            self.hi.append(np.fmax.reduce(hi.reshape(-1, self.F, 2), axis=1))
-            self.cnt.append(cnt.reshape(-1, self.F).sum(axis=1))
+            los.append(np.fmin.reduce(los[-1].reshape(-1, F, 2), axis=1))
+            his.append(np.fmax.reduce(his[-1].reshape(-1, F, 2), axis=1))
+            cnts.append(cnts[-1].reshape(-1, F).sum(axis=1))
+        self.lo, self.hi, self.cnt = (np.concatenate(x) for x in (los, his, cnts))
+        self.top = len(self.off) - 1
 
-    def set(self, slots, lo, hi, live) -> None:
-        """Slots (s,) int get the boxes lo, hi (s, 2) and live (s,) bool; the nodes above them
-        are made again."""
-        slots = np.asarray(slots, dtype=np.int64)
-        self.lo[0][slots], self.hi[0][slots], self.cnt[0][slots] = lo, hi, live
-        idx = np.unique(slots // self.F)
-        ar = np.arange(self.F)
-        for lev in range(1, len(self.lo)):
-            ch = idx[:, None] * self.F + ar
-            self.lo[lev][idx] = np.fmin.reduce(self.lo[lev - 1][ch], axis=1)
-            self.hi[lev][idx] = np.fmax.reduce(self.hi[lev - 1][ch], axis=1)
-            self.cnt[lev][idx] = self.cnt[lev - 1][ch].sum(axis=1)
-            idx = np.unique(idx // self.F)
+    def _ancestors(self, slots: np.ndarray) -> np.ndarray:
+        """The flat indices (s, top) of the nodes above slots (s,) int64, level 1 up."""
+        lev = np.arange(1, self.top + 1)
+        return np.asarray(self.off[1:])[None, :] + slots[:, None] // self.F**lev[None, :]
+
+    def grow(self, slots: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Slots (s,) int64 (distinct) get the boxes lo, hi (s, 2); their nodes grow to hold
+        them."""
+        self.lo[slots], self.hi[slots] = lo, hi
+        anc = self._ancestors(slots)
+        np.fmin.at(self.lo, anc.ravel(), np.repeat(lo, self.top, axis=0))
+        np.fmax.at(self.hi, anc.ravel(), np.repeat(hi, self.top, axis=0))
+
+    def drop(self, slots: np.ndarray) -> None:
+        """Slots (s,) int64 (distinct) go: no box, not live."""
+        self.lo[slots], self.hi[slots] = np.inf, -np.inf
+        self.cnt[slots] = 0
+        np.subtract.at(self.cnt, self._ancestors(slots).ravel(), 1)
+
+    def cover(self, a: int, b: int) -> list:
+        """The flat indices of the fewest nodes whose slots are exactly [a, b)."""
+        F, out, lev = self.F, [], 0
+        while a < b:
+            base = self.off[lev]
+            if lev == self.top:
+                out.extend(range(base + a, base + b))
+                break
+            a2 = min(b, -(-a // F) * F)
+            b2 = max(a2, b // F * F)
+            out.extend(range(base + a, base + a2))
+            out.extend(range(base + b2, base + b))
+            a, b, lev = a2 // F, b2 // F, lev + 1
+        return out
 
     def overlapping(self, lo_b: np.ndarray, hi_b: np.ndarray, a: int, b: int) -> np.ndarray:
         """The slots in [a, b), ascending (h,) int64, whose boxes overlap the box lo_b .. hi_b
-        (2,): at level 0 by the very test the polyline's segments are filtered by (boxes that
-        touch overlap)."""
-        top = len(self.lo) - 1
-        idx = np.arange(self.lo[top].shape[0])
+        (2,): at level 0 by the very test the polyline's segments were filtered by (boxes that
+        touch overlap); above it a node is entered only if its box overlaps."""
+        nodes = np.array(self.cover(a, b), dtype=np.int64)
+        off = np.asarray(self.off)
+        level = np.searchsorted(off, nodes, "right") - 1
+        found = []
         ar = np.arange(self.F)
-        for lev in range(top, -1, -1):
-            span = self.F**lev
-            idx = idx[(idx * span < b) & ((idx + 1) * span > a)]
-            ok = np.all((self.hi[lev][idx] >= lo_b) & (self.lo[lev][idx] <= hi_b), axis=1)
-            idx = idx[ok]
-            if lev:
-                idx = (idx[:, None] * self.F + ar).ravel()
-        return idx
+        while nodes.size:
+            ok = np.all((self.hi[nodes] >= lo_b) & (self.lo[nodes] <= hi_b), axis=1)
+            nodes, level = nodes[ok], level[ok]
+            leaf = level == 0
+            found.append(nodes[leaf])
+            nodes, level = nodes[~leaf], level[~leaf]
+            if nodes.size:  # their children: level − 1, slots i·F .. i·F + F − 1
+                first = off[level - 1] + (nodes - off[level]) * self.F
+                nodes = (first[:, None] + ar).ravel()
+                level = np.repeat(level - 1, self.F)
+        if not found:
+            return np.zeros(0, dtype=np.int64)
+        out = np.concatenate(found)
+        out.sort()
+        return out
 
     def rank(self, s: int) -> int:
         """The number of live slots before slot s."""
-        r = 0
-        for lev in range(len(self.cnt)):
-            node = s // self.F**lev
-            start = node - node % self.F if lev + 1 < len(self.cnt) else 0
-            r += int(self.cnt[lev][start:node].sum())
-        return r
+        return int(self.cnt[self.cover(0, s)].sum())
 
     def select(self, r: int) -> int:
         """The slot of the live slot of rank r (0 ≤ r < the live count)."""
         node = 0
-        for lev in range(len(self.cnt) - 1, -1, -1):
-            start = node * self.F if lev + 1 < len(self.cnt) else 0
-            stop = start + self.F if lev + 1 < len(self.cnt) else self.cnt[lev].shape[0]
-            cs = np.cumsum(self.cnt[lev][start:stop])
+        for lev in range(self.top - 1, -1, -1):
+            start = self.off[lev] + node * self.F
+            cs = np.cumsum(self.cnt[start : start + self.F])
             i = int(np.searchsorted(cs, r, "right"))
             r -= int(cs[i - 1]) if i else 0
-            node = start + i
+            node = node * self.F + i
         return node
 
 
@@ -288,16 +320,16 @@ class _Polyline:
             gone.append(s)
         after, before = int(nxt[last]), int(prv[first])
         self.P[first], self.Tn[first], self.mark[first] = meet, bisector, -1
-        if gone:
-            self.alive[gone] = False
-            nxt[gone] = -1
+        gone = np.array(gone, dtype=np.int64)
+        self.alive[gone] = False
+        nxt[gone] = -1
         nxt[first] = after
         if after >= 0:
             prv[after] = first
-        self.m -= len(gone)
-        touched = np.array([before, first, *gone], dtype=np.int64)
-        lo, hi = _seg_boxes(self.P, nxt, touched)
-        self.boxes.set(touched, lo, hi, self.alive[touched])
+        self.m -= gone.size
+        self.boxes.drop(gone)
+        touched = np.array([before, first], dtype=np.int64)
+        self.boxes.grow(touched, *_seg_boxes(self.P, nxt, touched))
 
     def order(self) -> np.ndarray:
         """The live slots (m,) in order, from ``start``."""
@@ -323,77 +355,115 @@ def _cut(pl: _Polyline, s_c: int, corner) -> None:
     segments are taken in blocks of 256 from the corner back, each against the outgoing
     segments whose boxes overlap the block's box (found in the tree of boxes, `_Boxes`,
     visiting only what overlaps: a corner whose sides meet near it costs its neighbourhood,
-    not the polyline), and the first block with a meeting has the nearest one."""
+    not the polyline), and the first block with a meeting has the nearest one; within a
+    block, its 16 segments nearest the corner are tried first (the same pairs: a meeting
+    there is the block's last)."""
     m, M = pl.m, pl.P.shape[0]
     if pl.closed:
         c = m // 2
     else:
-        c = s_c  # an open polyline is cut from its end back: nothing before s_c was cut
+        c = s_c  # an open polyline is cut from its end back: nothing up to s_c was cut
     if c < 1 or c + 2 > m - 1:
         raise ShellError("the wall cannot be cut at this corner", corner)
-    s_c1 = int(pl.nxt[s_c])
+    P, nxt = pl.P, pl.nxt
+    s_c1 = int(nxt[s_c])
     if pl.closed:  # outgoing segments start at the slots from s_c1 up to (not) e_end
         e_end = pl.boxes.select((pl.boxes.rank(s_c) - (m // 2 + 1)) % m)
         ranges = [(s_c1, e_end)] if s_c1 < e_end else [(s_c1, M), (0, e_end)]
-    else:  # ... up to the last, which starts none
+        back = np.array([s_c], dtype=np.int64)  # the incoming points' slots: index c − i at i
+    else:  # ... up to the last, which starts none; the incoming points are slots 0 .. s_c
         ranges = [(s_c1, M)]
-    P, nxt = pl.P, pl.nxt
-    back = np.array([s_c], dtype=np.int64)  # the incoming points' slots: index c − i at i
     block = 256
     hi_j = c  # incoming segments j → j + 1 for j in [lo_j, hi_j)
     while hi_j > 0:
         lo_j = max(0, hi_j - block)
-        if back.size < c - lo_j + 1:
-            back = np.concatenate([back, pl.back(int(back[-1]), c - lo_j + 1 - back.size)])
-        slots = back[c - hi_j : c - lo_j + 1][::-1]  # indices lo_j .. hi_j
-        A, B = P[slots[:-1]], P[slots[1:]]
+        if pl.closed:
+            if back.size < c - lo_j + 1:
+                back = np.concatenate([back, pl.back(int(back[-1]), c - lo_j + 1 - back.size)])
+            slots = back[c - hi_j : c - lo_j + 1][::-1]  # indices lo_j .. hi_j
+            A, B = P[slots[:-1]], P[slots[1:]]
+        else:
+            slots = None
+            A, B = P[lo_j:hi_j], P[lo_j + 1 : hi_j + 1]
         lo_b = np.minimum(A, B).min(axis=0)
         hi_b = np.maximum(A, B).max(axis=0)
-        near = np.concatenate([pl.boxes.overlapping(lo_b, hi_b, a, b) for a, b in ranges])
+        near = [pl.boxes.overlapping(lo_b, hi_b, a, b) for a, b in ranges]
+        near = near[0] if len(near) == 1 else np.concatenate(near)
         if near.size:
             C, D = P[near], P[nxt[near]]
-            jj, kk, tt = _crossings(A, B, C, D)
-            if jj.size:
+            split = max(0, A.shape[0] - 16)
+            for j0, j1 in ((split, A.shape[0]), (0, split)):
+                if j1 <= j0:
+                    continue
+                jj, kk, tt = _crossings(A[j0:j1], B[j0:j1], C, D)
+                if not jj.size:
+                    continue
                 best = np.lexsort((kk, -jj))[0]  # the last j, its first k
-                j = int(jj[best])
-                s_a, s_b = int(slots[j]), int(near[kk[best]])
+                j, k = j0 + int(jj[best]), int(kk[best])
+                s_a = lo_j + j if slots is None else int(slots[j])
+                s_b = int(near[k])
                 meet = A[j] + tt[best] * (B[j] - A[j])
                 meet = _refine_at(pl, lo_j + j, s_a, c, s_b, s_b == s_c1, meet)
-                bisector = _unit(_unit(B[j] - A[j]) + _unit(D[kk[best]] - C[kk[best]]))
-                first = int(nxt[s_a])  # points first .. s_b become the meeting
+                sides = _unit(np.stack([B[j] - A[j], D[k] - C[k]]))
+                bisector = _unit(sides[0] + sides[1])
                 if pl.closed:  # the polyline now reads from the incoming side's start
                     pl.start = int(nxt[e_end])
-                pl.cut(first, s_b, meet, bisector)
+                pl.cut(int(nxt[s_a]), s_b, meet, bisector)  # points a + 1 .. b: the meeting
                 return
         hi_j = lo_j
     raise ShellError("the two sides of the wall do not meet at this corner", corner)
+
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def _fit_kind(p: list, a: int, side: tuple[int, int]):
+    """What `_fit` (p as nested lists of floats) returns, "line" or None, when that is
+    certain without its norms (np.linalg.norm may round differently from a Python square
+    root: a relative margin of 1e-9 covers it); else "?" (ask `_fit`)."""
+    lo, hi = side
+    i = a - 1 if a - 1 >= lo else a
+    if i + 2 > hi:
+        return "line"
+    (x0, z0), (x1, z1), (x2, z2) = p[i], p[i + 1], p[i + 2]
+    ux, uz, vx, vz = x1 - x0, z1 - z0, x2 - x1, z2 - z1
+    cross = abs(ux * vz - uz * vx)
+    big = max(abs(x0), abs(z0), abs(x1), abs(z1), abs(x2), abs(z2))
+    noise = 8 * _EPS * big * (math.sqrt(ux * ux + uz * uz) + math.sqrt(vx * vx + vz * vz))
+    if cross <= noise * (1 - 1e-9):
+        return "line"
+    if noise * (1 + 1e-9) < cross < 1e6 * noise * (1 - 1e-9):
+        return None
+    return "?"
 
 
 def _refine_at(pl: _Polyline, a: int, s_a: int, c: int, s_b: int, b_first: bool, meet):
     """`_refine` of the meeting of the incoming segment at index a (slot s_a; the incoming
     side indices 0 .. c) with the outgoing segment at slot s_b (``b_first``: the side's first
     segment), on the few points around the two segments that `_fit` may read, copied with
-    their sides' bounds into a local array of 8 points."""
-    P, nxt, prv = pl.P, pl.nxt, pl.prv
-    loc = np.zeros((8, 2))
-    # incoming: loc[0 .. 3] = indices a − 1 .. a + 2, within the side 0 .. c
-    loc[1], loc[2] = P[s_a], P[nxt[s_a]]
+    their sides' bounds into a local array of 8 points: incoming indices a − 1 .. a + 2 at
+    0 .. 3, outgoing b − 1 .. b + 2 at 4 .. 7 (b = c + 1 + k, the side c + 1 .. m − 1)."""
+    nxt, prv = pl.nxt, pl.prv
+    s_a1, s_b1 = int(nxt[s_a]), int(nxt[s_b])
+    at = [s_a, s_a, s_a1, s_a, s_b, s_b, s_b1, s_b]  # unread entries: any slot
     if a >= 1:
-        loc[0] = P[prv[s_a]]
+        at[0] = int(prv[s_a])
     if a + 2 <= c:
-        loc[3] = P[nxt[nxt[s_a]]]
+        at[3] = int(nxt[s_a1])
     side_a = (0 if a >= 1 else 1, min(3, 1 + c - a))
-    # outgoing: loc[4 .. 7] = b − 1 .. b + 2, within the side c + 1 .. m − 1 (b = c + 1 + k)
-    s_b1 = int(nxt[s_b])
-    loc[5], loc[6] = P[s_b], P[s_b1]
     if not b_first:  # `_fit` reads b − 1 .. b + 1, all inside (b ≤ m − 2)
-        loc[4] = P[prv[s_b]]
+        at[4] = int(prv[s_b])
         side_b = (4, 6)
     elif c + 3 <= pl.m - 1:  # b = c + 1: it reads b .. b + 2 when b + 2 is inside
-        loc[7] = P[nxt[s_b1]]
+        at[7] = int(nxt[s_b1])
         side_b = (5, 7)
     else:
         side_b = (5, 6)
+    loc = pl.P[at]
+    pts = loc.tolist()
+    f, g = _fit_kind(pts, 1, side_a), _fit_kind(pts, 5, side_b)
+    if f is None or g is None or (f == "line" and g == "line"):
+        return meet  # what `_refine` returns then
     return _refine(loc, 1, side_a, 5, side_b, meet)
 
 
