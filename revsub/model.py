@@ -1799,8 +1799,14 @@ class ShellShape(Shape):
         return m.profile, m.profile_normals, m.ring.shape[0]
 
     @cached_property
+    def _profile_corners(self) -> list:
+        """The profile's sharp corners and their sides (`_profile_corners`), found once for
+        every sampling of it."""
+        return _profile_corners(self.profile)
+
+    @cached_property
     def _corner_sides(self) -> tuple[np.ndarray, np.ndarray]:
-        return _corner_sides(self._base[0], self.profile)
+        return _corner_sides(self._base[0], self.profile, self._profile_corners)
 
     @cached_property
     def corners(self) -> np.ndarray:
@@ -1867,7 +1873,7 @@ class ShellShape(Shape):
             four = Shape(self.name, self.kind, self.profile, 4, k, self.poles, self.ends,
                          self.limit, self.spec)
             m = four.mesh()
-            corners, sides = _corner_sides(m.profile, self.profile)
+            corners, sides = _corner_sides(m.profile, self.profile, self._profile_corners)
             items = shell_profile(m.profile, m.profile_normals, corners, self.shell,
                                   kind=self.profile.kind, rim=self.rim,
                                   arc_step=2 * np.pi / (4 * 2**k), sides=sides)
@@ -1947,15 +1953,13 @@ def _piece_end_tangents(pc) -> tuple[np.ndarray, np.ndarray]:
 TANGENT_JOIN = 1e-12
 
 
-def _corner_sides(samples: np.ndarray, profile: ProfileCurve):
-    """Which profile samples (T, 2) are the sharp corners of ``profile`` and the exact unit
-    tangents of their two sides: (corners (T,) bool, sides (T, 2, 2) float64, (incoming,
-    outgoing) along the profile's order, NaN away from the corners). The corners are the
-    points of runs of three or more equal control points (the limit passes through them) and
-    a chain's joins, less the joins (and runs) whose two sides are tangent (a fillet's tangent
-    points: the offset of the one normal there is the offset of both sides); an open
-    profile's ends are none."""
-    found = []  # (point (2,), incoming (2,), outgoing (2,))
+def _profile_corners(profile: ProfileCurve) -> list:
+    """The candidate sharp corners of ``profile``: [(point (2,), incoming (2,), outgoing (2,))]
+    float64, the unit tangents of its two sides along the profile's order (NaN where a side
+    has no other point): the points of runs of three or more equal control points (the limit
+    passes through them) and a chain's joins, tangent ones included (`_corner_sides` leaves
+    those out)."""
+    found = []
     closed = profile.kind == "closed"
     if profile.pieces is not None:  # a chain: its joins and its pieces' own corners
         pieces = profile.pieces
@@ -1971,24 +1975,67 @@ def _corner_sides(samples: np.ndarray, profile: ProfileCurve):
                 found += _run_corners(np.asarray(pc.points, dtype=np.float64), False)
     else:
         found = _run_corners(profile.points, closed)
-    out = np.zeros(samples.shape[0], dtype=bool)
-    sides = np.full((samples.shape[0], 2, 2), np.nan)
-    size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
-    tol = 1e-12 * size
-    # the samples at each corner, among those whose x is within tol of its x (sorted once:
-    # a profile of thousands of sharp points is not a scan of every sample per corner)
-    order = np.argsort(samples[:, 0], kind="stable")
-    xs = samples[order, 0]
-    for c, t_in, t_out in found:
-        if (np.all(np.isfinite(t_in)) and np.all(np.isfinite(t_out))
-                and abs(t_in[0] * t_out[1] - t_in[1] * t_out[0]) <= TANGENT_JOIN
-                and float(np.dot(t_in, t_out)) > 0):
-            continue  # tangent: no corner
-        near = order[np.searchsorted(xs, c[0] - 2 * tol, "left"):
-                     np.searchsorted(xs, c[0] + 2 * tol, "right")]
-        at = near[np.linalg.norm(samples[near] - c, axis=1) <= tol]
-        out[at] = True
-        sides[at] = (t_in, t_out)
+    return found
+
+
+def _corner_sides(samples: np.ndarray, profile: ProfileCurve, found: list | None = None):
+    """Which profile samples (T, 2) are the sharp corners of ``profile`` and the exact unit
+    tangents of their two sides: (corners (T,) bool, sides (T, 2, 2) float64, (incoming,
+    outgoing) along the profile's order, NaN away from the corners). The corners are the
+    points of runs of three or more equal control points (the limit passes through them) and
+    a chain's joins, less the joins (and runs) whose two sides are tangent (a fillet's tangent
+    points: the offset of the one normal there is the offset of both sides); an open
+    profile's ends are none. ``found``: `_profile_corners` of the profile, if known.
+
+    A corner's samples are those within 1e-12 of the size of it, looked for among the samples
+    whose x, or whose z, is within twice that of its own, whichever are fewer (both sorted
+    once): a profile of thousands of sharp points is no scan of every sample per corner, nor
+    of every sample on a line through it (a zigzag's corners share two values of x)."""
+    if found is None:
+        found = _profile_corners(profile)
+    T = samples.shape[0]
+    out = np.zeros(T, dtype=bool)
+    sides = np.full((T, 2, 2), np.nan)
+    if found:
+        c = np.array([f[0] for f in found], dtype=np.float64).reshape(-1, 2)
+        t_in = np.array([f[1] for f in found], dtype=np.float64).reshape(-1, 2)
+        t_out = np.array([f[2] for f in found], dtype=np.float64).reshape(-1, 2)
+        finite = np.all(np.isfinite(t_in), axis=1) & np.all(np.isfinite(t_out), axis=1)
+        with np.errstate(invalid="ignore"):
+            cross = t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0]
+            tangent = finite & (np.abs(cross) <= TANGENT_JOIN) & (
+                np.sum(t_in * t_out, axis=1) > 0)
+        keep = np.flatnonzero(~tangent)
+        c, t_in, t_out = c[keep], t_in[keep], t_out[keep]
+        size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
+        tol = 1e-12 * size
+        windows = []  # per axis: (order, first, count) of each corner's window
+        for axis in (0, 1):
+            order = np.argsort(samples[:, axis], kind="stable")
+            vs = samples[order, axis]
+            lo = np.searchsorted(vs, c[:, axis] - 2 * tol, "left")
+            hi = np.searchsorted(vs, c[:, axis] + 2 * tol, "right")
+            windows.append((order, lo, np.maximum(hi - lo, 0)))
+        by_z = windows[1][2] < windows[0][2]
+        cid, idx = [], []
+        for axis, mine in ((0, ~by_z), (1, by_z)):
+            order, lo, cnt = windows[axis]
+            k = np.flatnonzero(mine)
+            n = cnt[k]
+            rep = np.repeat(k, n)
+            pos = np.repeat(lo[k] - (np.cumsum(n) - n), n) + np.arange(int(n.sum()))
+            cid.append(rep)
+            idx.append(order[pos])
+        cid, idx = np.concatenate(cid), np.concatenate(idx)
+        hit = np.linalg.norm(samples[idx] - c[cid], axis=1) <= tol
+        cid, idx = cid[hit], idx[hit]
+        # a sample near two corners takes the later corner's sides, as one pass in order would
+        last = np.lexsort((np.arange(cid.size), cid))  # by corner, then as found
+        cid, idx = cid[last], idx[last]
+        _, first_rev = np.unique(idx[::-1], return_index=True)
+        pick = cid.size - 1 - first_rev
+        out[idx[pick]] = True
+        sides[idx[pick], 0], sides[idx[pick], 1] = t_in[cid[pick]], t_out[cid[pick]]
     if profile.kind == "open":
         out[0] = out[-1] = False
     return out, sides
@@ -1996,16 +2043,37 @@ def _corner_sides(samples: np.ndarray, profile: ProfileCurve):
 
 def _run_corners(pts: np.ndarray, closed: bool) -> list:
     """The sharp corners of a control polygon (n, 2), the middle points of its runs of three
-    or more equal points (not wrapping round), with their sides (`_run_sides`). Open: a run
-    at an end is that end (a chain piece's join, an open profile's end), no corner."""
+    or more equal points (not wrapping round), with their sides: the unit directions along
+    the polygon into and out of the run (as `_run_sides` walks them, round the loop when
+    closed; NaN where there is no other point). Open: a run at an end is that end (a chain
+    piece's join, an open profile's end), no corner."""
+    n = pts.shape[0]
     same = np.all(pts[1:] == pts[:-1], axis=1)
     middles = np.flatnonzero(same[:-1] & same[1:]) + 1  # i with same[i - 1] and same[i]
+    differ = np.flatnonzero(~same)
     if not closed:  # not in a run that reaches an end (same[:i] or same[i:] all equal)
-        differ = np.flatnonzero(~same)
         if not differ.size:
             return []
         middles = middles[(middles > differ[0]) & (middles <= differ[-1])]
-    return [(pts[i], *_run_sides(pts, i, closed)) for i in middles.tolist()]
+    if not middles.size:
+        return []
+    if not differ.size:  # one run (closed): no other point on either side
+        return [(pts[i], np.full(2, np.nan), np.full(2, np.nan)) for i in middles.tolist()]
+    starts = np.r_[0, differ + 1]  # the maximal runs of equal consecutive points
+    ends = np.r_[differ, n - 1]
+    run = np.searchsorted(starts, middles, "right") - 1
+    before, after = starts[run] - 1, ends[run] + 1
+    if closed:  # round the loop: past the end of the polygon, through a run that wraps
+        wraps = np.all(pts[-1] == pts[0])  # the last run and the first are one
+        before = np.where(before >= 0, before, (starts[-1] - 1) if wraps else n - 1)
+        after = np.where(after <= n - 1, after, (ends[0] + 1) if wraps else 0)
+    out = []
+    for i, b, a in zip(middles.tolist(), before.tolist(), after.tolist(), strict=True):
+        c = pts[i]
+        t_in = np.full(2, np.nan) if b < 0 else _unit_or_nan(c - pts[b])
+        t_out = np.full(2, np.nan) if a > n - 1 else _unit_or_nan(pts[a] - c)
+        out.append((c, t_in, t_out))
+    return out
 
 
 def _shell_ok(shape: ShellShape, d: Diagnostics) -> bool:
