@@ -6,7 +6,7 @@
 
 The profile is a zigzag of N sharp points, (20 + 2·(i mod 2), 2i) for i < N, alternately
 turning left (the wall inside the turn: its two offset sides are cut where they meet) and
-right (outside: an arc round the corner), with ``shell 0.3 levels 1 segments 4``: a valid wall
+right (outside: an arc round the corner), with ``shell 0.3 levels 1 segments 3``: a valid wall
 whose work is the offset of the profile, not the mesh. ``check`` also computes the wall's limit
 volume from two finer offsets (levels 3 and 4 for these sizes), so it offsets three profiles.
 
@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def zigzag(n: int) -> str:
     """The model text: a zigzag profile of n sharp points and its wall."""
     pts = " ".join(f"({20 + (i % 2) * 2},{2 * i}) sharp" for i in range(n))
-    return f"profile p {{ {pts} }}\nsolid s = revolve p shell 0.3 levels 1 segments 4\n"
+    return f"profile p {{ {pts} }}\nsolid s = revolve p shell 0.3 levels 1 segments 3\n"
 
 
 def timed(cmd: list[str], cwd: Path, env: dict, timeout: float) -> tuple[float | None, str]:

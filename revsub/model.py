@@ -1863,10 +1863,16 @@ class ShellShape(Shape):
         outer surface by `revsub.kernel.profile.limit_measures`."""
         from .kernel.profile import polygon_measures
         from .kernel.shell import shell_profile
+        from .kernel.tension import MAX_OUTPUT_POINTS
 
         n = self.profile.points.shape[0]
         level = 8
         while level > 3 and n * 2 ** (level + 1) > 1 << 16:
+            level -= 1
+        # the finer 4-copy revolve within the kernel's limit (its polygon up to 2n points, an
+        # axis profile mirrored): below level 3 only for tens of thousands of points, which
+        # were refused there (an internal error of `check`)
+        while level > 0 and 4 * 2 * n * 4 ** (level + 1) > MAX_OUTPUT_POINTS:
             level -= 1
         out = []
         for k in (level, level + 1):

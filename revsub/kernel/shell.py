@@ -153,98 +153,106 @@ def _refine(p, a: int, side_a, b: int, side_b, meet: np.ndarray) -> np.ndarray:
 
 class _Boxes:
     """The bounding boxes of the segments of a polyline held in slots (M) and the count of its
-    live slots, in a tree of fan-out F over slot order, all levels in one array: level 0 one
-    box per slot (lo, hi (2,) float64; +inf/−inf where the slot starts no segment), each
-    level above the union of F boxes of the one below. A node's box only ever grows when a
-    leaf changes (it stays a box around its leaves: a leaf that goes away leaves it as it
-    was), which is all the search needs. So the slots whose boxes overlap a box are found by
-    visiting the nodes that overlap it, and a rank among the live slots by the counts."""
+    live slots, in a tree of fan-out F over slot order, all levels in one array ``G`` (N, 4)
+    float64 of (lo_x, lo_z, −hi_x, −hi_z), so that a box overlaps the box lo_b .. hi_b iff
+    G ≤ (hi_b, −lo_b) in all four (the same comparisons as hi ≥ lo_b and lo ≤ hi_b): level 0
+    one box per slot (+inf where the slot starts no segment), each level above the union of
+    F boxes of the one below. A node's box only ever grows when a leaf changes (it stays a
+    box around its leaves: a leaf that goes away leaves it as it was), which is all the
+    search needs. So the slots whose boxes overlap a box are found by visiting the nodes that
+    overlap it, and a rank among the live slots by the counts ``cnt`` (N,) int64, kept when
+    ``counted`` (a closed polyline: its sides are half its live points)."""
 
     F = 16
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, alive: np.ndarray):
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, counted: bool):
         F = self.F
-        los, his, cnts, self.off, self.size = [lo], [hi], [alive.astype(np.int64)], [0], []
-        while True:
-            n = los[-1].shape[0]
-            if n == 1:
-                self.size.append(1)
-                break
+        levels, self.off, self.counted = [np.concatenate([lo, -hi], axis=1)], [0], counted
+        cnts = [np.ones(lo.shape[0], dtype=np.int64)]
+        while levels[-1].shape[0] > 1:
+            n = levels[-1].shape[0]
             pad = -n % F  # padding nodes: empty boxes, no live slots (never entered)
-            los[-1] = np.concatenate([los[-1], np.full((pad, 2), np.inf)])
-            his[-1] = np.concatenate([his[-1], np.full((pad, 2), -np.inf)])
+            levels[-1] = np.concatenate([levels[-1], np.full((pad, 4), np.inf)])
             cnts[-1] = np.concatenate([cnts[-1], np.zeros(pad, dtype=np.int64)])
-            self.size.append(n + pad)
             self.off.append(self.off[-1] + n + pad)
-            # fmin/fmax: a NaN box (never in practice) stays out of its parent's union
-            los.append(np.fmin.reduce(los[-1].reshape(-1, F, 2), axis=1))
-            his.append(np.fmax.reduce(his[-1].reshape(-1, F, 2), axis=1))
+            # fmin: a NaN box (never in practice) stays out of its parent's union
+            levels.append(np.fmin.reduce(levels[-1].reshape(-1, F, 4), axis=1))
             cnts.append(cnts[-1].reshape(-1, F).sum(axis=1))
-        self.lo, self.hi, self.cnt = (np.concatenate(x) for x in (los, his, cnts))
+        self.G, self.cnt = np.concatenate(levels), np.concatenate(cnts)
         self.top = len(self.off) - 1
 
-    def _ancestors(self, slots: np.ndarray) -> np.ndarray:
-        """The flat indices (s, top) of the nodes above slots (s,) int64, level 1 up."""
-        lev = np.arange(1, self.top + 1)
-        return np.asarray(self.off[1:])[None, :] + slots[:, None] // self.F**lev[None, :]
+    def _ancestors(self, slots) -> list:
+        """The flat indices of the nodes above the slots, level 1 up (with repeats)."""
+        F, off = self.F, self.off
+        return [off[lev] + s // F**lev for s in slots for lev in range(1, self.top + 1)]
 
-    def grow(self, slots: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        """Slots (s,) int64 (distinct) get the boxes lo, hi (s, 2); their nodes grow to hold
-        them."""
-        self.lo[slots], self.hi[slots] = lo, hi
-        anc = self._ancestors(slots)
-        np.fmin.at(self.lo, anc.ravel(), np.repeat(lo, self.top, axis=0))
-        np.fmax.at(self.hi, anc.ravel(), np.repeat(hi, self.top, axis=0))
+    def grow(self, slots: list, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Slots (s,) (distinct) get the boxes lo, hi (s, 2); the nodes above them grow to
+        hold the union of them all (more than one slot's own: still a box around its
+        leaves)."""
+        g = np.concatenate([lo, -hi], axis=1)
+        self.G[slots] = g
+        anc = list(set(self._ancestors(slots)))
+        self.G[anc] = np.fmin(self.G[anc], np.fmin.reduce(g, axis=0))
 
-    def drop(self, slots: np.ndarray) -> None:
-        """Slots (s,) int64 (distinct) go: no box, not live."""
-        self.lo[slots], self.hi[slots] = np.inf, -np.inf
-        self.cnt[slots] = 0
-        np.subtract.at(self.cnt, self._ancestors(slots).ravel(), 1)
+    def drop(self, slots: list) -> None:
+        """Slots (distinct) go: no box, not live."""
+        self.G[slots] = np.inf
+        if self.counted:
+            self.cnt[slots] = 0
+            np.subtract.at(self.cnt, self._ancestors(slots), 1)
 
-    def cover(self, a: int, b: int) -> list:
-        """The flat indices of the fewest nodes whose slots are exactly [a, b)."""
-        F, out, lev = self.F, [], 0
+    def cover(self, a: int, b: int) -> tuple[list, list]:
+        """The flat indices of the fewest nodes whose slots are exactly [a, b), and their
+        levels."""
+        F, nodes, levels, lev = self.F, [], [], 0
         while a < b:
             base = self.off[lev]
             if lev == self.top:
-                out.extend(range(base + a, base + b))
-                break
-            a2 = min(b, -(-a // F) * F)
-            b2 = max(a2, b // F * F)
-            out.extend(range(base + a, base + a2))
-            out.extend(range(base + b2, base + b))
-            a, b, lev = a2 // F, b2 // F, lev + 1
-        return out
+                parts = [range(base + a, base + b)]
+                a = b
+            else:
+                a2 = min(b, -(-a // F) * F)
+                b2 = max(a2, b // F * F)
+                parts = [range(base + a, base + a2), range(base + b2, base + b)]
+                a, b = a2 // F, b2 // F
+            for r in parts:
+                nodes.extend(r)
+                levels.extend([lev] * len(r))
+            lev += 1
+        return nodes, levels
 
     def overlapping(self, lo_b: np.ndarray, hi_b: np.ndarray, a: int, b: int) -> np.ndarray:
         """The slots in [a, b), ascending (h,) int64, whose boxes overlap the box lo_b .. hi_b
         (2,): at level 0 by the very test the polyline's segments were filtered by (boxes that
         touch overlap); above it a node is entered only if its box overlaps."""
-        nodes = np.array(self.cover(a, b), dtype=np.int64)
+        nodes, level = self.cover(a, b)
+        nodes, level = np.array(nodes, dtype=np.int64), np.array(level, dtype=np.int64)
+        key = np.concatenate([hi_b, -lo_b])
         off = np.asarray(self.off)
-        level = np.searchsorted(off, nodes, "right") - 1
         found = []
-        ar = np.arange(self.F)
         while nodes.size:
-            ok = np.all((self.hi[nodes] >= lo_b) & (self.lo[nodes] <= hi_b), axis=1)
+            ok = np.all(self.G[nodes] <= key, axis=1)
             nodes, level = nodes[ok], level[ok]
             leaf = level == 0
+            if leaf.all():
+                found.append(nodes)
+                break
             found.append(nodes[leaf])
             nodes, level = nodes[~leaf], level[~leaf]
-            if nodes.size:  # their children: level − 1, slots i·F .. i·F + F − 1
-                first = off[level - 1] + (nodes - off[level]) * self.F
-                nodes = (first[:, None] + ar).ravel()
-                level = np.repeat(level - 1, self.F)
-        if not found:
-            return np.zeros(0, dtype=np.int64)
-        out = np.concatenate(found)
-        out.sort()
+            # their children: level − 1, slots i·F .. i·F + F − 1
+            first = off[level - 1] + (nodes - off[level]) * self.F
+            nodes = (first[:, None] + np.arange(self.F)).ravel()
+            level = np.repeat(level - 1, self.F)
+        out = np.concatenate(found) if len(found) > 1 else found[0] if found else \
+            np.zeros(0, dtype=np.int64)
+        if len(found) > 1:
+            out.sort()
         return out
 
     def rank(self, s: int) -> int:
         """The number of live slots before slot s."""
-        return int(self.cnt[self.cover(0, s)].sum())
+        return int(self.cnt[self.cover(0, s)[0]].sum())
 
     def select(self, r: int) -> int:
         """The slot of the live slot of rank r (0 ≤ r < the live count)."""
@@ -290,7 +298,7 @@ class _Polyline:
             self.nxt[-1] = -1
         self.m, self.start = M, 0
         lo, hi = _seg_boxes(P, self.nxt, ar)
-        self.boxes = _Boxes(lo, hi, self.alive)
+        self.boxes = _Boxes(lo, hi, closed)
 
     def back(self, s: int, count: int) -> np.ndarray:
         """Up to ``count`` live slots before slot s, nearest first (count below the live
@@ -320,16 +328,15 @@ class _Polyline:
             gone.append(s)
         after, before = int(nxt[last]), int(prv[first])
         self.P[first], self.Tn[first], self.mark[first] = meet, bisector, -1
-        gone = np.array(gone, dtype=np.int64)
         self.alive[gone] = False
         nxt[gone] = -1
-        nxt[first] = after
-        if after >= 0:
-            prv[after] = first
-        self.m -= gone.size
+        # after and before exist: a cut keeps the first incoming and last outgoing points
+        nxt[first], prv[after] = after, first
+        self.m -= len(gone)
         self.boxes.drop(gone)
-        touched = np.array([before, first], dtype=np.int64)
-        self.boxes.grow(touched, *_seg_boxes(self.P, nxt, touched))
+        ends = self.P[[before, first, after]]  # the segments into and out of the meeting
+        a, b = ends[:-1], ends[1:]
+        self.boxes.grow([before, first], np.minimum(a, b), np.maximum(a, b))
 
     def order(self) -> np.ndarray:
         """The live slots (m,) in order, from ``start``."""
