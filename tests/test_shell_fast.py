@@ -398,3 +398,20 @@ def test_a_meeting_beyond_the_first_block(closed):
     left, sides = normals_and_sides(rng, samples, corners, closed)
     for T in (0.02, -0.02, 0.045):
         assert same(samples, left, corners, T, closed, 0.3, sides) == "ok"
+
+
+@pytest.mark.parametrize("closed", [False, True])
+@pytest.mark.parametrize("n", [3, 4])
+@pytest.mark.parametrize("T", [0.1, -0.1])
+def test_the_fewest_points(n, closed, T):
+    # a triangle or a square of corners only: a closed triangle's inside wall runs out of
+    # points to cut (its last corner cannot be cut: the same error at the same point)
+    pts = np.array([[3, 0], [4, 0], [3.5, 1]] if n == 3 else [[3, 0], [4, 0], [4, 1], [3, 1]],
+                   dtype=float)
+    corners = np.ones(n, dtype=bool)
+    left, _ = normals_and_sides(np.random.default_rng(0), pts, corners, closed)
+    RAISED.clear()
+    got = same(pts, left, corners, T, closed, 0.5, None)
+    bounds = n == 3 and closed and T > 0
+    assert got == ("the wall cannot be cut at this corner" if bounds else "ok")
+    assert list(RAISED) == (["bounds"] if bounds else [])
