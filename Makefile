@@ -46,6 +46,7 @@ bench: $(STAMP) $(THREE)
 	$(PY) benchmarks/sweep_speed.py
 	$(PY) benchmarks/view.py
 	$(PY) benchmarks/booleans.py
+	$(PY) benchmarks/shell_speed.py
 	$(PY) benchmarks/scaling.py
 	$(PY) benchmarks/svg_import.py
 	$(PY) benchmarks/brep_speed.py
