@@ -188,6 +188,10 @@ STATEMENTS = [
     "let a = 1 let b = 2", "\tlet\ta\t=\t1\t",
     "let a = 1\n# \u2028 a line separator is not a line end\nlet b = 2",
     "profile p { default tension 1 circle center (1, 2) radius 3 points 8 }",
+    "solid s = revolve p shell 2", "solid s = revolve p shell 2 rim round",
+    "solid s = revolve p shell -0.5 rim flat segments 8",
+    "param t = 1\nsolid s = revolve p levels 3 shell t * 2 rim round angle 90 tolerance 0.1",
+    "solid s = revolve p shell 1 rim sideways", "solid s = revolve p shell (1) rim rim",
 ]
 
 
@@ -206,6 +210,8 @@ def test_byte_order_mark_crlf_and_tabs_from_bytes():
     "\ufefflet a = 1", "let a = 1\r\nlet b = 2", "let a = 1\rlet b = 2", "let é = 1",
     "let a = 1 @", "let a = (1", "let a = 1)", 'export a "x', "profile p { (1, 2) ) }",
     "let a = 1 2", "solid s = revolve p levels", "let a = sin", "let a = sin 1",
+    "solid s = revolve p shell", "solid s = revolve p shell 2 rim", "solid s = revolve p rim x",
+    "solid s = revolve p shell 2 rim 3",
 ])
 def test_what_lark_refuses_the_fast_path_gives_up_on(text):
     assert isinstance(_lark(Source("t.rsub", text)), RsubError)
@@ -215,6 +221,7 @@ def test_what_lark_refuses_the_fast_path_gives_up_on(text):
 @pytest.mark.parametrize("text", [
     "let sin = 1", "param profile = 3", "let x = levels", "solid s = revolvexp",
     "profile p { default tensionx }", "solid s = revolve p ends sharp",
+    "solid s = revolve p shell 2 rim sharp", "solid s = revolve p shell 2 rim sin",
 ])
 def test_lark_quirks_are_left_to_lark(text):
     # lark's contextual lexer reads these; the fast path leaves them to lark

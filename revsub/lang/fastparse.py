@@ -152,7 +152,7 @@ _STATEMENT_OR_END = frozenset(("units", "param", "let", "profile", "solid", "sur
 _AFTER_POINT = frozenset(("(", "}", "default", "circle"))
 _OPTIONS = frozenset(("segments", "levels", "poles", "ends", "limit"))
 #: options that are words of version 2, read as names by the scanner (contextual keywords)
-_CONTEXTUAL_OPTIONS = frozenset(("tolerance", "angle"))
+_CONTEXTUAL_OPTIONS = frozenset(("tolerance", "angle", "shell"))
 #: profile items of version 2 (contextual keywords too), each read by the method of its name
 _V2_ITEMS = frozenset(("arc", "through", "svg"))
 _SVG_OPTIONS = frozenset(("path", "scale", "move", "tolerance"))
@@ -400,7 +400,19 @@ class _Parser:
         while self.k in _OPTIONS or (self.k == "N" and self.tv in _CONTEXTUAL_OPTIONS):
             key, ksp = (self.tv if self.k == "N" else self.k), self.tspan()
             self.advance()
-            if key in ("segments", "levels", "tolerance", "angle"):
+            if key == "shell":  # shell T, then rim WORD or not
+                e = self.expr()
+                if self.k == "N" and self.tv == "rim":
+                    self.advance()
+                    # the rim's word: a name ("round" is a function's word to the scanner)
+                    if not (self.k == "N" or (self.k == "F" and self.tv == "round")):
+                        raise GiveUp
+                    word, wsp = self.tv, self.tspan()
+                    self.advance()
+                    opt = ast.Option(key, e, word, wsp, _join(ksp, wsp))
+                else:
+                    opt = ast.Option(key, e, None, e.span, _join(ksp, e.span))
+            elif key in ("segments", "levels", "tolerance", "angle"):
                 e = self.expr()
                 opt = ast.Option(key, e, None, e.span, _join(ksp, e.span))
             else:
