@@ -193,6 +193,20 @@ class Shape:
 
         return shape_shown(self)._repr_html_()
 
+    def profile_frame(self, levels: int) -> tuple[np.ndarray, np.ndarray]:
+        """The profile samples (T, 2) and unit outward normals (T, 2) float64 the revolve
+        builds its rings on at ``levels`` (its mesh's profile and profile_normals, without
+        the rings: `revsub.kernel.revolve_profile`, `revsub.kernel.chain.chain_profile`)."""
+        if self.profile.pieces is not None:
+            from .kernel.chain import chain_profile
+
+            return chain_profile(self.profile.pieces, levels, limit=self.limit,
+                                 **self._chain_args())
+        from .kernel.revolve import revolve_profile
+
+        return revolve_profile(self.profile.points, self.profile.tensions, levels,
+                               limit=self.limit, **self._args())
+
     @property
     def limit_check_reads_mesh(self) -> bool:
         """Whether the self-crossing check of the limit curve (`Model.check_limit`) samples
@@ -1818,11 +1832,7 @@ class ShellShape(Shape):
         mode from a 4-copy revolve (the profile direction does not depend on the copies), with a
         tolerance from the whole revolve's sampling."""
         if self.tolerance is None:
-            four = Shape(*(getattr(self, f) for f in ("name", "kind", "profile")), 4,
-                         *(getattr(self, f) for f in ("levels", "poles", "ends", "limit",
-                                                      "spec")))
-            m = four.mesh()
-            return m.profile, m.profile_normals, self.segments * 2**self.levels
+            return (*self.whole.profile_frame(self.levels), self.segments * 2**self.levels)
         m = self.whole.mesh()
         return m.profile, m.profile_normals, m.ring.shape[0]
 
@@ -1897,18 +1907,15 @@ class ShellShape(Shape):
         level = 8
         while level > 3 and n * 2 ** (level + 1) > 1 << 16:
             level -= 1
-        # the finer 4-copy revolve within the kernel's limit (its polygon up to 2n points, an
-        # axis profile mirrored): below level 3 only for tens of thousands of points, which
-        # were refused there (an internal error of `check`)
-        while level > 0 and 4 * 2 * n * 4 ** (level + 1) > MAX_OUTPUT_POINTS:
+        # the finer profile within the kernel's limit (its polygon up to 2n points, an axis
+        # profile mirrored)
+        while level > 0 and 2 * n * 2 ** (level + 1) > MAX_OUTPUT_POINTS:
             level -= 1
         out = []
         for k in (level, level + 1):
-            four = Shape(self.name, self.kind, self.profile, 4, k, self.poles, self.ends,
-                         self.limit, self.spec)
-            m = four.mesh()
-            corners, sides = _corner_sides(m.profile, self.profile, self._profile_corners)
-            items = shell_profile(m.profile, m.profile_normals, corners, self.shell,
+            samples, normals = self.whole.profile_frame(k)
+            corners, sides = _corner_sides(samples, self.profile, self._profile_corners)
+            items = shell_profile(samples, normals, corners, self.shell,
                                   kind=self.profile.kind, rim=self.rim,
                                   arc_step=2 * np.pi / (4 * 2**k), sides=sides)
             pts, _, closed, _, _ = items[0]

@@ -34,6 +34,7 @@ from .revolve import (
     SampleLayout,
     check_segments,
     circle_polygon,
+    oriented_profile,
     sample_layout,
     tensor_mesh,
 )
@@ -247,6 +248,18 @@ def chain_revolve(pieces, segments: int, levels: int, *, closed: bool, first_pol
     ring, _ = limit_curve(cK, ct, closed=True)
     layout = SampleLayout(samples.shape[0], (), closed, first_pole, last_pole, tuple(corners))
     return tensor_mesh(samples, tangent, ring, ring if limit else cK, layout)
+
+
+def chain_profile(pieces, levels: int, *, closed: bool, first_pole: bool, last_pole: bool,
+                  limit: bool = True):
+    """The profile `chain_revolve` builds its rings on, without the rings: (samples (T, 2),
+    unit outward normals (T, 2)) float64, equal to its `RevolvedMesh`'s profile and
+    profile_normals."""
+    levels = check_levels(levels)
+    samples, tangent, corners = chain_samples(pieces, levels, closed=closed, limit=limit)
+    layout = SampleLayout(samples.shape[0], (), closed, first_pole, last_pole, tuple(corners))
+    samples, normals, _ = oriented_profile(samples, tangent, layout)
+    return samples, normals
 
 
 def chain_polygon(pieces) -> np.ndarray:

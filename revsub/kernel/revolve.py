@@ -342,16 +342,36 @@ def revolve(
     ring, ring_tangent = limit_curve(cK, ct, closed=True)  # the unit circle, to rounding
     pos_ring = ring if limit else cK
 
-    pK, pt = subdivide_curve(poly, ptens, levels, closed=closed, ends=rule)
-    lp, tangent = limit_curve(pK, pt, closed=closed, ends=rule)
-    samples = lp if limit else curve_vertices(pK, pt, closed=closed, ends=rule)[0]
-    T = layout.samples
-    samples, tangent = samples[:T].copy(), tangent[:T]
+    samples, tangent = _profile_samples(poly, ptens, closed, rule, levels, limit, layout)
     mesh = tensor_mesh(samples, tangent, ring, pos_ring, layout)
     if ring_tension is None:
         return mesh
     # a ring that is no circle: keep its limit points and tangents for the normals
     return replace(mesh, ring=ring, ring_tangent=ring_tangent)
+
+
+def _profile_samples(poly, ptens, closed: bool, rule: str, levels: int, limit: bool, layout):
+    """`revolve`'s profile samples (T, 2) float64 (limit points, or the level-K polygon) and
+    unit tangents (T, 2), before welding."""
+    pK, pt = subdivide_curve(poly, ptens, levels, closed=closed, ends=rule)
+    lp, tangent = limit_curve(pK, pt, closed=closed, ends=rule)
+    samples = lp if limit else curve_vertices(pK, pt, closed=closed, ends=rule)[0]
+    T = layout.samples
+    return samples[:T].copy(), tangent[:T]
+
+
+def revolve_profile(profile, tensions, levels: int, *, kind: str = "axis", poles: str = "pi",
+                    ends: str = "interpolate", limit: bool = True):
+    """The profile `revolve` builds its rings on, without the rings: (samples (T, 2), unit
+    outward normals (T, 2)) float64, equal to its `RevolvedMesh`'s profile and
+    profile_normals (for any segments: the profile's direction does not depend on them)."""
+    levels = check_levels(levels)
+    poly, ptens, closed, rule = profile_polygon(profile, tensions, kind, poles, ends)
+    check_output(poly.shape[0] * 2**levels, "the revolved profile")
+    layout = sample_layout(poly, closed, rule, levels, limit, kind, poles)
+    samples, tangent = _profile_samples(poly, ptens, closed, rule, levels, limit, layout)
+    samples, normals, _ = oriented_profile(samples, tangent, layout)
+    return samples, normals
 
 
 @dataclass(frozen=True)
@@ -491,20 +511,10 @@ def tensor_mesh(samples, tangent, ring, pos_ring, layout: SampleLayout) -> Revol
     go (the ring itself for limit points): the welded, outward-oriented `RevolvedMesh`."""
     R = ring.shape[0]
     closed = layout.closed
-    samples, tangent = weld_profile(samples, tangent, layout)
+    samples, pn, sign = oriented_profile(samples, tangent, layout)
     T = samples.shape[0]
     first_pole, last_pole = layout.first_pole, layout.last_pole
-    # Outward: the winding below is outward when the profile, closed along the axis, runs
-    # counter-clockwise in the (x, z) plane (positive shoelace area); otherwise flip it.
     x, z = samples[:, 0], samples[:, 1]
-    if closed:
-        area = 0.5 * np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z)
-    else:  # closed along the axis: from the last point to the axis, down it, out to the first
-        area = 0.5 * (np.sum(x[:-1] * z[1:] - x[1:] * z[:-1]) + x[-1] * z[-1] - x[0] * z[0])
-    sign = 1.0 if area >= 0 else -1.0
-    # Right-hand normal of the profile; the ring is the unit circle and the tangent a unit
-    # vector, so the normals come out unit length without a pass over the big arrays.
-    nrm_r, nrm_z = sign * tangent[:, 1], -sign * tangent[:, 0]
     ring = ring / np.linalg.norm(ring, axis=1, keepdims=True)
 
     # Vertices: [first pole] + body rows of R ring points + [last pole].
@@ -521,8 +531,25 @@ def tensor_mesh(samples, tangent, ring, pos_ring, layout: SampleLayout) -> Revol
         verts[0] = (0.0, 0.0, z[0])
     if last_pole:
         verts[-1] = (0.0, 0.0, z[-1])
-    pn = np.stack([nrm_r, nrm_z], axis=1)
     return RevolvedMesh(verts, samples, pn, ring, closed, first_pole, last_pole, sign)
+
+
+def oriented_profile(samples, tangent, layout: SampleLayout):
+    """The profile samples (T, 2) float64 and unit tangents (T, 2) welded (`weld_profile`),
+    with their unit outward normals (T', 2) float64 and the winding sign ±1 (`RevolvedMesh`'s
+    profile, profile_normals and outward_sign): what a revolve's rings are built on."""
+    samples, tangent = weld_profile(samples, tangent, layout)
+    # Outward: the winding is outward when the profile, closed along the axis, runs
+    # counter-clockwise in the (x, z) plane (positive shoelace area); otherwise flip it.
+    x, z = samples[:, 0], samples[:, 1]
+    if layout.closed:
+        area = 0.5 * np.sum(x * np.roll(z, -1) - np.roll(x, -1) * z)
+    else:  # closed along the axis: from the last point to the axis, down it, out to the first
+        area = 0.5 * (np.sum(x[:-1] * z[1:] - x[1:] * z[:-1]) + x[-1] * z[-1] - x[0] * z[0])
+    sign = 1.0 if area >= 0 else -1.0
+    # Right-hand normal of the profile; the ring is the unit circle and the tangent a unit
+    # vector, so the normals come out unit length without a pass over the big arrays.
+    return samples, np.stack([sign * tangent[:, 1], -sign * tangent[:, 0]], axis=1), sign
 
 
 def revolution_cage(profile, tensions, segments: int, *, kind: str = "axis", poles: str = "pi"):
