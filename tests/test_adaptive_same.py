@@ -1,0 +1,100 @@
+"""The fast `revsub.kernel.adaptive` chooses exactly what the old one did.
+
+`adaptive_reference` is a frozen copy of the module before its speed-ups. For every revolved
+shape of examples/, examples/composed/ and tests/v1_models/ (their own profiles, chain profiles
+among them, and axis profiles also with their poles interpolated), at several tolerances and
+with the ring count free or a multiple of the shape's segments, both must give the same
+`Sampling` to the bit (samples, tangents, ring count, flags), or fail with the same message.
+"""
+
+import pathlib
+
+import adaptive_reference as ref
+import numpy as np
+import pytest
+
+from revsub.kernel import adaptive
+from revsub.lang.source import Source
+from revsub.model import load
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+FILES = sorted((ROOT / "examples").glob("*.rsub")) + \
+    sorted((ROOT / "examples" / "composed").glob("*.rsub")) + \
+    sorted((ROOT / "tests" / "v1_models").glob("*.rsub"))
+#: tolerances relative to the profile's size (its bounding box's diagonal)
+RELS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4)
+
+
+def _profiles():
+    """[(id, call)]: every revolved shape's profile as the two modules' entry points take it."""
+    out = []
+    for path in FILES:
+        model = load(Source.from_file(str(path)))
+        for name, shape in model.shapes.items():
+            if not hasattr(shape, "profile"):
+                continue  # a shape expression: its leaves are shapes of their own
+            p = shape.profile
+            tag = f"{path.parent.name}/{path.stem}:{name}"
+            segs = shape.segments if "segments" in shape.spec.spans else None
+            if p.pieces is not None:
+                pts = np.vstack([np.asarray(q.points, float) for q in p.pieces])
+                args = shape._chain_args()
+                out.append((f"{tag}:chain", pts, "chain", (p.pieces,), args, segs))
+                continue
+            args = shape._args()
+            out.append((tag, p.points, "poly", (p.points, p.tensions), args, segs))
+            if args["kind"] == "axis" and args["poles"] == "pi":
+                out.append((f"{tag}:poles", p.points, "poly", (p.points, p.tensions),
+                            {**args, "poles": "interpolate"}, segs))
+    return out
+
+
+PROFILES = _profiles()
+
+
+def _call(module, how, data, args, tol, segments):
+    try:
+        if how == "chain":
+            return module.adaptive_chain_sampling(*data, tol, segments=segments, **args)
+        return module.adaptive_sampling(*data, tol, segments=segments, **args)
+    except ValueError as exc:
+        return f"ValueError: {exc}"
+
+
+def _bits(a: np.ndarray) -> tuple:
+    return a.dtype.str, a.shape, np.ascontiguousarray(a).tobytes()
+
+
+def test_the_cases_cover_every_kind():
+    kinds = {(how, args.get("kind", "chain"), args.get("poles"), args.get("ends"))
+             for _, _, how, _, args, _ in PROFILES}
+    assert ("poly", "axis", "pi", "interpolate") in kinds
+    assert ("poly", "axis", "interpolate", "interpolate") in kinds
+    assert ("poly", "closed", "pi", "interpolate") in kinds
+    assert ("poly", "open", "pi", "extend") in kinds
+    assert any(how == "chain" for how, *_ in kinds)
+    assert len(PROFILES) >= 30
+
+
+@pytest.mark.parametrize("case", PROFILES, ids=[c[0] for c in PROFILES])
+def test_the_same_samples_as_the_reference(case):
+    _, pts, how, data, args, segs = case
+    size = float(np.hypot(*np.ptp(pts, axis=0)))
+    compared = 0
+    for rel in RELS:
+        for segments in {None, segs}:
+            tol = rel * size
+            old = _call(ref, how, data, args, tol, segments)
+            new = _call(adaptive, how, data, args, tol, segments)
+            if isinstance(old, str) or isinstance(new, str):
+                assert old == new, (rel, segments)
+                continue
+            where = (rel, segments)
+            assert new.ring == old.ring, where
+            assert (new.closed, new.first_pole, new.last_pole) == \
+                (old.closed, old.first_pole, old.last_pole), where
+            assert _bits(new.samples) == _bits(old.samples), where
+            assert _bits(new.tangents) == _bits(old.tangents), where
+            assert new.size == old.size, where
+            compared += 1
+    assert compared > 0  # at least one tolerance gives a sampling: something was compared
