@@ -276,6 +276,8 @@ def main(argv: list[str] | None = None) -> int:
         _parser().print_help(sys.stderr)
         return EXIT_INPUT
     debug = getattr(args, "debug", False)
+    if args.command in _MESHING:
+        _keep_freed_memory()
     from .errors import RevsubError
     from .lang.source import RsubError, printable
 
@@ -337,6 +339,29 @@ def _where(exc: OSError) -> str:
 
         return f"at {printable(str(exc.filename))}"
     return "writing the output"
+
+
+#: the commands that build meshes (numpy's temporaries: `_keep_freed_memory`)
+_MESHING = frozenset({"build", "check", "compare", "render", "sweep", "view"})
+
+
+def _keep_freed_memory() -> None:
+    """glibc's malloc, for this process: blocks under 4 MiB from the heap, and up to 32 MiB of
+    freed memory kept there. Its defaults give memory back as soon as 128 KiB are free at the
+    top of the heap and map every block over 128 KiB anew (a threshold raised only by frees),
+    so the kernel's numpy temporaries of a few hundred KiB (a profile sampled for a tolerance,
+    a mesh) page-fault afresh each time: a quarter of a vase's `--tolerance` sampling. Blocks
+    of 4 MiB and more are still mapped and given back on their own. Without glibc, nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes  # numpy imports it too
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return
+    mallopt(-1, 32 << 20)  # M_TRIM_THRESHOLD
+    mallopt(-3, 4 << 20)  # M_MMAP_THRESHOLD
 
 
 def _terminate_as_interrupt() -> None:
