@@ -39,9 +39,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from curve_reference import limit_curve
 
 from revsub.kernel.arrays import sorted_unique
-from revsub.kernel.curve import limit_curve, subdivide_curve
+from revsub.kernel.curve import subdivide_curve
 from revsub.kernel.revolve import (
     RevolvedMesh,
     SampleLayout,

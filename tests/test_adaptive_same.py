@@ -5,15 +5,17 @@ shape of examples/, examples/composed/ and tests/v1_models/ (their own profiles,
 among them, and axis profiles also with their poles interpolated), at several tolerances and
 with the ring count free or a multiple of the shape's segments, both must give the same
 `Sampling` to the bit (samples, tangents, ring count, flags), or fail with the same message.
+`curve_reference` likewise holds `revsub.kernel.curve`'s limit points and tangents.
 """
 
 import pathlib
 
 import adaptive_reference as ref
+import curve_reference
 import numpy as np
 import pytest
 
-from revsub.kernel import adaptive
+from revsub.kernel import adaptive, curve
 from revsub.lang.source import Source
 from revsub.model import load
 
@@ -98,3 +100,37 @@ def test_the_same_samples_as_the_reference(case):
             assert new.size == old.size, where
             compared += 1
     assert compared > 0  # at least one tolerance gives a sampling: something was compared
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_limit_masks_the_same_as_the_reference(seed):
+    rng = np.random.default_rng(seed)
+    B = int(rng.integers(1, 9))
+    # tensions as the levels leave them: near 1, and the coarse ones (cos, cosh, 1) themselves
+    left = np.r_[rng.uniform(-1.0, 8.0, B), 1.0 + rng.uniform(-1e-6, 1e-6, B), 1.0]
+    right = np.r_[rng.uniform(-1.0, 8.0, B), 1.0 + rng.uniform(-1e-6, 1e-6, B), 4.0]
+    for fast, old in ((curve.vertex_limit_masks, curve_reference.vertex_limit_masks),
+                      (curve.limit_masks, curve_reference.limit_masks)):
+        (lim, tan), (lim0, tan0) = fast(left, right), old(left, right)
+        assert _bits(lim) == _bits(lim0) and _bits(tan) == _bits(tan0), fast.__name__
+    assert _bits(curve.end_tangent_mask(left, right)) == \
+        _bits(curve_reference.end_tangent_mask(left, right))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_limit_curve_the_same_as_the_reference(seed):
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(5, 12))
+    pts = rng.uniform(0.0, 10.0, (n, 2))
+    pts[int(rng.integers(1, n - 2))] = pts[int(rng.integers(1, n - 2))]  # maybe a double point
+    corner = int(rng.integers(2, n - 2))
+    pts = np.insert(pts, corner, [pts[corner], pts[corner]], axis=0)  # a sharp, triple point
+    for closed, ends in ((True, "interpolate"), (False, "interpolate"), (False, "extend")):
+        n_seg = pts.shape[0] if closed else pts.shape[0] - 1
+        tens = np.where(rng.random(n_seg) < 0.5, 1.0, rng.uniform(-1.0, 6.0, n_seg))
+        for level in (0, 2, 5):
+            p, t = curve.subdivide_curve(pts, tens, level, closed=closed, ends=ends)
+            new = curve.limit_curve(p, t, closed=closed, ends=ends)
+            old = curve_reference.limit_curve(p, t, closed=closed, ends=ends)
+            assert _bits(new[0]) == _bits(old[0]), (closed, ends, level)
+            assert _bits(new[1]) == _bits(old[1]), (closed, ends, level)

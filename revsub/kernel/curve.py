@@ -194,18 +194,25 @@ def _stencil_matrices(first, second, *, end: bool) -> np.ndarray:
     """
     a = np.asarray(first, dtype=np.float64)
     b = np.asarray(second, dtype=np.float64)
-    mats = np.zeros((PRODUCT_ROUNDS, a.shape[0], 3, 3))
-    for m in mats:
-        a, b = update_tension(a), update_tension(b)
-        ua, ub = 1.0 / (4.0 + 4.0 * a), 1.0 / (4.0 + 4.0 * b)
-        if end:
-            m[:, 0, 0] = 1.0
-            m[:, 1, 0] = m[:, 1, 1] = 0.5
-            m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = ua, 1.0 - ua - ub, ub
-        else:
-            m[:, 0, 0] = m[:, 0, 1] = 0.5
-            m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = ua, 1.0 - ua - ub, ub
-            m[:, 2, 1] = m[:, 2, 2] = 0.5
+    B = a.shape[0]
+    # the tensions of every round first (one after the other, both segments at once), then
+    # every round's weights at once: the same values as round by round, in a few calls
+    ab = np.empty((PRODUCT_ROUNDS, 2 * B))
+    cur = np.concatenate([a, b])
+    for row in ab:
+        cur = update_tension(cur)
+        row[:] = cur
+    u = 1.0 / (4.0 + 4.0 * ab)
+    ua, ub = u[:, :B], u[:, B:]
+    mats = np.zeros((PRODUCT_ROUNDS, B, 3, 3))
+    if end:
+        mats[:, :, 0, 0] = 1.0
+        mats[:, :, 1, 0] = mats[:, :, 1, 1] = 0.5
+        mats[:, :, 2, 0], mats[:, :, 2, 1], mats[:, :, 2, 2] = ua, 1.0 - ua - ub, ub
+    else:
+        mats[:, :, 0, 0] = mats[:, :, 0, 1] = 0.5
+        mats[:, :, 1, 0], mats[:, :, 1, 1], mats[:, :, 1, 2] = ua, 1.0 - ua - ub, ub
+        mats[:, :, 2, 1] = mats[:, :, 2, 2] = 0.5
     return mats
 
 
