@@ -134,3 +134,8 @@ def test_limit_curve_the_same_as_the_reference(seed):
             old = curve_reference.limit_curve(p, t, closed=closed, ends=ends)
             assert _bits(new[0]) == _bits(old[0]), (closed, ends, level)
             assert _bits(new[1]) == _bits(old[1]), (closed, ends, level)
+            if closed:  # the first m vertices alone: the first m rows of the whole
+                m = int(rng.integers(1, p.shape[0] + 1))
+                part = curve.limit_curve(p, t, closed=True, first=m)
+                assert _bits(part[0]) == _bits(old[0][:m]) and \
+                    _bits(part[1]) == _bits(old[1][:m]), (level, m)

@@ -99,8 +99,10 @@ def _fine(poly, ptens, closed, rule, kind, poles, level):
     """Welded exact limit points of the profile at ``level``: (samples, tangents, layout)."""
     layout = sample_layout(poly, closed, rule, level, True, kind, poles)
     pK, tK = subdivide_curve(poly, ptens, level, closed=closed, ends=rule)
-    lp, tangent = limit_curve(pK, tK, closed=closed, ends=rule)
     T = layout.samples
+    # a profile mirrored about the axis: the limit points of its first half alone
+    lp, tangent = limit_curve(pK, tK, closed=closed, ends=rule,
+                              first=min(T, pK.shape[0]) if closed else None)
     s, t = weld_profile(lp[:T], tangent[:T], layout)
     return s, t, layout
 

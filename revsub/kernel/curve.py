@@ -266,7 +266,8 @@ def _weights(t: np.ndarray) -> np.ndarray:
     return limit_weight(vals)[inv.ravel()]
 
 
-def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpolate"):
+def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpolate",
+                first: int | None = None):
     """Project the vertices of a (subdivided) polygon onto its limit curve.
 
     points: (n, d) float64, tensions: (n_seg,) float64 — the current tensions α_k, as returned by
@@ -275,14 +276,23 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
     `curve_vertices`). Exact for uniform tension (closed form, eq. 17 generalised); the product
     method of `vertex_limit_masks` at vertices between segments of different tension. A zero
     tangent (at a sharp, triple point) is replaced by the bisector of the chords next to it.
+    ``first``: for a closed polygon, only its first ``first`` vertices (m = first ≤ n; the same
+    values as the first rows of the whole), e.g. one half of a profile mirrored about the axis.
     """
     p, t = check_curve(points, tensions, closed, ends)
     if closed:
-        left, right = np.roll(t, 1), t
-        pm, pp = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        n = p.shape[0]
+        m = n if first is None else int(first)
+        if not 1 <= m <= n:
+            raise ValueError(f"first must be in 1..{n}, got {first!r}")
+        # vertex i between segments i − 1 and i, with points i − 1 and i + 1 (cyclic)
+        left, right = np.concatenate([t[-1:], t[: m - 1]]), t[:m]
+        pm = np.concatenate([p[-1:], p[: m - 1]])
+        pp = p[1 : m + 1] if m < n else np.concatenate([p[1:], p[:1]])
+        p_m = p[:m]
         lim, tan = limit_masks(left, right)
-        lp = lim[:, :1] * pm + lim[:, 1:2] * p + lim[:, 2:] * pp
-        tg = tan[:, :1] * pm + tan[:, 1:2] * p + tan[:, 2:] * pp
+        lp = lim[:, :1] * pm + lim[:, 1:2] * p_m + lim[:, 2:] * pp
+        tg = tan[:, :1] * pm + tan[:, 1:2] * p_m + tan[:, 2:] * pp
         return lp, _unit_tangents(tg, p, closed=True)
     lim, tan = limit_masks(t[:-1], t[1:])
     lp = np.zeros_like(p)
@@ -303,6 +313,8 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
 
 
 def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray:
+    """tg (m, d) made unit, the tangents of the first m ≤ n vertices of the polygon p (n, d);
+    a zero one replaced by the bisector of the chords to the nearest distinct points."""
     norm = np.linalg.norm(tg, axis=1)
     scale = max(float(np.abs(p).max()), 1e-300)
     bad = np.flatnonzero(norm <= 1e-12 * scale)
