@@ -139,3 +139,25 @@ def test_limit_curve_the_same_as_the_reference(seed):
                 part = curve.limit_curve(p, t, closed=True, first=m)
                 assert _bits(part[0]) == _bits(old[0][:m]) and \
                     _bits(part[1]) == _bits(old[1][:m]), (level, m)
+
+
+@pytest.mark.parametrize("slack", [adaptive.SUM_SLACK, 1e15])
+def test_the_estimates_of_all_ring_counts_at_once_are_each_ones(monkeypatch, slack):
+    """`_Profile.estimates` gives `_Profile.estimate` of every ring count (with a slack so
+    large that every count is taken the slow way, too)."""
+    monkeypatch.setattr(adaptive, "SUM_SLACK", slack)
+    batch = adaptive._Profile.estimates
+    seen = []
+
+    def checked(self, rings, tol):
+        got = batch(self, rings, tol)
+        assert got == {R: self.estimate(R, tol) for R in rings}
+        seen.append(len(rings))
+        return got
+
+    monkeypatch.setattr(adaptive._Profile, "estimates", checked)
+    for _, pts, how, data, args, _segs in PROFILES[::3]:
+        size = float(np.hypot(*np.ptp(pts, axis=0)))
+        for rel in (1e-2, 1e-3):
+            _call(adaptive, how, data, args, rel * size, None)
+    assert len(seen) >= 10

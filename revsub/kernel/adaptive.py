@@ -67,6 +67,9 @@ MAX_KEPT = 20_000
 ROUNDS = 8
 #: ... ending once this many rounds have found nothing better
 PATIENCE = 3
+#: the error of a sum of S shares, in units of S·2^-53 times their total, allowed for by
+#: `_Profile.estimates` (two sums of at most 2 such errors, and the roundings around them)
+SUM_SLACK = 8.0
 #: ring counts tried around the best estimate, and their relative step
 RING_STEPS = 24
 RING_RATIO = 1.03
@@ -186,7 +189,8 @@ def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
         level = top
     rings = prof.ring_counts(tolerance, segments)
     # the estimated count for every ring count, then the verified one for the best few
-    est = sorted(rings, key=lambda R: prof.triangles(R, prof.estimate(R, tolerance)))
+    counts = prof.estimates(rings, tolerance)
+    est = sorted(rings, key=lambda R: prof.triangles(R, counts[R]))
     best = None
     for R in est[:3]:
         idx = prof.place(R, tolerance)
@@ -317,6 +321,32 @@ class _Profile:
     def estimate(self, R: int, tol: float) -> int:
         """Profile samples the density of R asks for."""
         return self._count(self.density(R, tol)).sum() + self.stops.shape[0]
+
+    def estimates(self, rings: list[int], tol: float) -> dict[int, int]:
+        """`estimate` of every ring count R of ``rings``, the same integers: every piece's
+        share of the density summed at once for all of them (numpy's sums in blocks), and the
+        count `_count` takes of it (the sequential running sum, slower: a few ns a sample)
+        only for an R where the two could round to different counts. The sums in blocks and
+        the running sum are both within 2 S u of the exact sum of the S shares (u = 2^-53, all
+        shares ≥ 0), so a count whose interval of that width holds no integer is the same."""
+        c = np.array([1.0 - np.cos(np.pi / R) for R in rings])
+        W = np.multiply.outer(c, self.nr_r)  # (K, S): `density`'s steps, row by row
+        np.subtract(tol, W, out=W)
+        np.maximum(W, 0.05 * tol, out=W)
+        W *= 8.0
+        np.divide(self.turn_ds, W, out=W)
+        np.sqrt(W, out=W)
+        S = self.ds.shape[0]
+        share = np.add.reduceat(W, self.stops[:-1], axis=1)  # (K, P)
+        # the running sums' error and the block sums' together, with room for the roundings
+        # of the bound itself and of the subtraction of 1e-9
+        slack = SUM_SLACK * (S + 2) * 2.0**-53 * W.sum(axis=1, keepdims=True) + 1e-300
+        low = np.ceil(share - 1e-9 - slack)
+        high = np.ceil(share - 1e-9 + slack)
+        sure = np.all(low == high, axis=1)
+        k = np.maximum(1, low.astype(np.int64)).sum(axis=1) + self.stops.shape[0]
+        return {R: int(k[i]) if sure[i] else int(self.estimate(R, tol))
+                for i, R in enumerate(rings)}
 
     def _count(self, w: np.ndarray, cum: np.ndarray | None = None) -> np.ndarray:
         """Chords of each piece (between stops) for the density w (S,) (``cum``: its
