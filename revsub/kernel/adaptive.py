@@ -75,6 +75,12 @@ RING_STEPS = 24
 RING_RATIO = 1.03
 
 
+#: where along a chord `_Profile.deviation` looks for each of its four points' segments, and
+#: the offsets of the segments it tries around that one
+_SHARE = np.array([0.5, 0.5, 1 / 3, 2 / 3])
+_OFFSETS = np.arange(-WINDOW, WINDOW + 1)[:, None, None]
+
+
 @dataclass(frozen=True)
 class Sampling:
     """Profile samples (T, 2) float64 with unit tangents (T, 2), the flags of `SampleLayout`
@@ -257,12 +263,16 @@ class _Profile:
         self.turn_ds = self.turn * self.ds
         self.own = self.turn_ds / 8.0  # each segment's own chord error
         self.ex, self.ez = self.ext[:, 0].copy(), self.ext[:, 1].copy()
+        # each segment's run and rise, and its squared length (`_to_segments`'s, made once)
+        self.sdx, self.sdz = self.ex[1:] - self.ex[:-1], self.ez[1:] - self.ez[:-1]
+        self.sdd = np.maximum(self.sdx * self.sdx + self.sdz * self.sdz, 1e-300)
         keep = {0, *stops} if closed else {0, T - 1, *stops}
         self.stops = np.array(sorted(k for k in keep if 0 <= k <= S), dtype=np.int64)
         if not closed:
             self.stops = sorted_unique(np.r_[self.stops, S])
         else:
             self.stops = np.r_[self.stops, S]  # the closing copy ends the last piece
+        self.pieces = np.arange(self.stops.shape[0] - 1)
 
     def span(self, tol: float) -> float:
         """Samples the shortest chord spans: with half the tolerance for the profile, a chord of
@@ -361,16 +371,19 @@ class _Profile:
         cum = _cumulative(w)
         k = self._count(w, cum)
         lo, hi = self.stops[:-1], self.stops[1:]
-        piece = np.repeat(np.arange(lo.shape[0]), k - 1)
-        frac = (np.arange(int((k - 1).sum())) - np.repeat(np.cumsum(k - 1) - (k - 1), k - 1)
-                + 1) / np.repeat(k, k - 1)
-        target = cum[lo[piece]] + frac * (cum[hi[piece]] - cum[lo[piece]])
+        inner = k - 1  # each piece's inner ends
+        piece = np.repeat(self.pieces, inner)
+        frac = (np.arange(int(inner.sum())) - np.repeat(np.cumsum(inner) - inner, inner)
+                + 1) / np.repeat(k, inner)
+        c_lo = cum[lo][piece]
+        target = c_lo + frac * (cum[hi][piece] - c_lo)
         pos = np.searchsorted(cum, target)
-        pos = np.clip(pos, 1, cum.shape[0] - 1)
-        nearer = (target - cum[pos - 1]) < (cum[pos] - target)
-        pos = np.where(nearer, pos - 1, pos)
-        pos = np.clip(pos, lo[piece] + 1, hi[piece] - 1)
-        return sorted_unique(np.r_[self.stops, pos])
+        np.maximum(pos, 1, out=pos)
+        np.minimum(pos, cum.shape[0] - 1, out=pos)
+        pos -= (target - cum[pos - 1]) < (cum[pos] - target)  # the nearer sample
+        np.maximum(pos, lo[piece] + 1, out=pos)
+        np.minimum(pos, hi[piece] - 1, out=pos)
+        return sorted_unique(np.concatenate((self.stops, pos)))
 
     def deviation(self, idx: np.ndarray, R: int) -> np.ndarray:
         """The deviation of each chord's band (C,) for the kept samples idx (into ext, the stops
@@ -380,33 +393,29 @@ class _Profile:
         those segments' own chord error (turn · ds / 8) so that the exact curve is never nearer
         than measured."""
         a, b = idx[:-1], idx[1:]
-        A, B = self.ext[a], self.ext[b]
-        ra, za, rb, zb = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
+        ra, za, rb, zb = self.ex[a], self.ez[a], self.ex[b], self.ez[b]
         c, sn, ct = np.cos(np.pi / R), np.sin(np.pi / R), np.cos(2 * np.pi / R)
         zm = 0.5 * (za + zb)
-        pts = np.empty((a.shape[0], 4, 2))  # (C, 4, 2)
-        pts[:, 0, 0] = 0.5 * (ra + rb)
-        pts[:, 0, 1] = zm
-        pts[:, 1, 0] = 0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0))
-        pts[:, 1, 1] = zm
-        pts[:, 2, 0] = np.hypot(c * (2 * ra + rb), sn * rb) / 3
-        pts[:, 2, 1] = (2 * za + zb) / 3
-        pts[:, 3, 0] = np.hypot(c * (ra + 2 * rb), sn * ra) / 3
-        pts[:, 3, 1] = (za + 2 * zb) / 3
+        # the four points (C, 4), column by column
+        qx = np.stack([0.5 * (ra + rb),
+                       0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0)),
+                       np.hypot(c * (2 * ra + rb), sn * rb) / 3,
+                       np.hypot(c * (ra + 2 * rb), sn * ra) / 3], axis=1)
+        qz = np.stack([zm, zm, (2 * za + zb) / 3, (za + 2 * zb) / 3], axis=1)
         # each point's nearest segments: around the one at its share of the chord's length
         # (the points lie within the band of the chord; WINDOW segments on each side)
         cum = self.cum
-        share = np.array([0.5, 0.5, 1 / 3, 2 / 3])
-        target = cum[a][:, None] + share * (cum[b] - cum[a])[:, None]  # (C, 4)
+        target = cum[a][:, None] + _SHARE * (cum[b] - cum[a])[:, None]  # (C, 4)
         mid = np.searchsorted(cum, target) - 1
         # every offset at once: (2·WINDOW + 1, C, 4) segments, each clipped to the chord's
-        seg = mid + np.arange(-WINDOW, WINDOW + 1)[:, None, None]
+        seg = mid + _OFFSETS
         np.maximum(seg, a[:, None], out=seg)
         np.minimum(seg, b[:, None] - 1, out=seg)
-        sg = seg.reshape(-1)
-        q = np.broadcast_to(pts.reshape(1, -1, 2), (seg.shape[0], pts.shape[0] * 4, 2))
-        best = _to_segments(q.reshape(-1, 2), self.ext[sg], self.ext[sg + 1]).reshape(
-            seg.shape).min(axis=0)
+        # the distance to each segment (`_to_segments`, its steps on (2·WINDOW + 1, C, 4))
+        dx, dz = self.sdx[seg], self.sdz[seg]
+        wx, wz = qx - self.ex[seg], qz - self.ez[seg]
+        t = np.minimum(np.maximum((wx * dx + wz * dz) / self.sdd[seg], 0.0), 1.0)
+        best = np.hypot(wx - t * dx, wz - t * dz).min(axis=0)
         own = np.maximum.reduceat(self.own, a)
         return np.maximum(best.max(axis=1), self._band_bound(a, b, R)) + own
 
