@@ -232,38 +232,38 @@ def _pull_back(mats: np.ndarray, start: np.ndarray, scale: float, limit0) -> np.
 
 
 def limit_masks(left, right):
-    """Limit/tangent masks for many vertices: closed form where left == right, product elsewhere."""
+    """Limit/tangent masks for many vertices: closed form where left == right, product elsewhere.
 
+    left, right (B,) float64; returns (limit (B, 3), tangent (B, 3)) float64. The closed form is
+    written everywhere first (the same values at the vertices where it holds) and the few
+    vertices between segments of different tension overwritten, with no boolean masks."""
     lim = np.empty((left.shape[0], 3))
     tan = np.empty((left.shape[0], 3))
-    uni = left == right
-    if uni.all():  # the common case: every vertex between segments of one tension
-        w = _weights(left)
-        lim[:, 0], lim[:, 1], lim[:, 2] = w, 1.0 - 2.0 * w, w
-        tan[:] = (-0.5, 0.0, 0.5)
-        return lim, tan
-    w = _weights(left[uni])
-    lim[uni, 0], lim[uni, 1], lim[uni, 2] = w, 1.0 - 2.0 * w, w
-    tan[uni] = (-0.5, 0.0, 0.5)  # symmetric mask: the tangent is along p_1 − p_{-1}
-    if np.any(~uni):
+    w = _weights(left)
+    lim[:, 0], lim[:, 1], lim[:, 2] = w, 1.0 - 2.0 * w, w
+    tan[:] = (-0.5, 0.0, 0.5)  # symmetric mask: the tangent is along p_1 − p_{-1}
+    odd = np.flatnonzero(left != right)
+    if odd.size:
         # Few distinct (left, right) pairs: the vertices inherited from the coarse polygon.
-        pairs, inv = np.unique(
-            np.stack([left[~uni], right[~uni]], axis=1), axis=0, return_inverse=True
-        )
+        pairs, inv = np.unique(np.stack([left[odd], right[odd]], axis=1), axis=0,
+                               return_inverse=True)
         lm, tm = vertex_limit_masks(pairs[:, 0], pairs[:, 1])
-        lim[~uni], tan[~uni] = lm[inv.ravel()], tm[inv.ravel()]
+        lim[odd], tan[odd] = lm[inv.ravel()], tm[inv.ravel()]
     return lim, tan
 
 
 def _weights(t: np.ndarray) -> np.ndarray:
-    """`limit_weight` of every entry of t (B,): computed once per distinct tension (a level-K
-    polygon has as many as its coarse polygon), the same values."""
+    """`limit_weight` of every entry of t (B,): computed once per run of equal tensions (a
+    level-K polygon has as many as its coarse polygon has segments, each one run), the same
+    values."""
     from .tension import limit_weight
 
-    vals, inv = np.unique(t, return_inverse=True)
-    if 8 * vals.size > t.size:
+    if t.size == 0:
         return limit_weight(t)
-    return limit_weight(vals)[inv.ravel()]
+    starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]])
+    if 8 * starts.size > t.size:
+        return limit_weight(t)
+    return np.repeat(limit_weight(t[starts]), np.diff(np.r_[starts, t.size]))
 
 
 def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpolate",
@@ -312,10 +312,19 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
     return lp, _unit_tangents(tg, p, closed=False)
 
 
+def _norms(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=1)`` of v (m, d), the same values: for d = 2 column by column
+    (a reduction over an axis of two is slow)."""
+    if v.ndim == 2 and v.shape[1] == 2:
+        x, y = v[:, 0], v[:, 1]
+        return np.sqrt(x * x + y * y)
+    return np.linalg.norm(v, axis=1)
+
+
 def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray:
     """tg (m, d) made unit, the tangents of the first m ≤ n vertices of the polygon p (n, d);
     a zero one replaced by the bisector of the chords to the nearest distinct points."""
-    norm = np.linalg.norm(tg, axis=1)
+    norm = _norms(tg)
     scale = max(float(np.abs(p).max()), 1e-300)
     bad = np.flatnonzero(norm <= 1e-12 * scale)
     if bad.size:
@@ -351,5 +360,5 @@ def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray
                     if length > 0:
                         acc += chord / length
             tg[i] = acc
-        norm = np.linalg.norm(tg, axis=1)
+        norm = _norms(tg)
     return tg / np.maximum(norm, 1e-300)[:, None]
