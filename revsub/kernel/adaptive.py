@@ -239,7 +239,9 @@ class _Profile:
         else:
             prev, nxt = unit[:-1], unit[1:]
         cross = prev[:, 0] * nxt[:, 1] - prev[:, 1] * nxt[:, 0]
-        dot = (prev * nxt).sum(axis=1)
+        # prev · nxt column by column: + 0.0 gives a zero sum the sign numpy's sum over the
+        # axis of two gives it (+0), so that arctan2 below is the same at a zero segment
+        dot = prev[:, 0] * nxt[:, 0] + prev[:, 1] * nxt[:, 1] + 0.0
         at = np.abs(np.arctan2(cross, dot))
         vturn = np.zeros(T)
         if closed:
