@@ -125,6 +125,8 @@ def test_limit_curve_the_same_as_the_reference(seed):
     pts[int(rng.integers(1, n - 2))] = pts[int(rng.integers(1, n - 2))]  # maybe a double point
     corner = int(rng.integers(2, n - 2))
     pts = np.insert(pts, corner, [pts[corner], pts[corner]], axis=0)  # a sharp, triple point
+    if seed % 2:  # the triple point across the closed polygon's first and last vertices
+        pts = np.roll(pts, -corner - 1, axis=0)
     for closed, ends in ((True, "interpolate"), (False, "interpolate"), (False, "extend")):
         n_seg = pts.shape[0] if closed else pts.shape[0] - 1
         tens = np.where(rng.random(n_seg) < 0.5, 1.0, rng.uniform(-1.0, 6.0, n_seg))

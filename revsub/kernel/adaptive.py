@@ -342,17 +342,27 @@ class _Profile:
         the running sum are both within 2 S u of the exact sum of the S shares (u = 2^-53, all
         shares ≥ 0), so a count whose interval of that width holds no integer is the same."""
         c = np.array([1.0 - np.cos(np.pi / R) for R in rings])
-        W = np.multiply.outer(c, self.nr_r)  # (K, S): `density`'s steps, row by row
-        np.subtract(tol, W, out=W)
-        np.maximum(W, 0.05 * tol, out=W)
-        W *= 8.0
-        np.divide(self.turn_ds, W, out=W)
-        np.sqrt(W, out=W)
         S = self.ds.shape[0]
-        share = np.add.reduceat(W, self.stops[:-1], axis=1)  # (K, P)
+        share = np.empty((c.shape[0], self.stops.shape[0] - 1))  # (K, P)
+        total = np.empty((c.shape[0], 1))
+        # a few ring counts at a time, in one scratch array of some 64k values: memory the
+        # process has touched already (fresh pages cost a fault each)
+        rows = max(1, (1 << 16) // max(S, 1))
+        work = np.empty((min(rows, c.shape[0]), S))
+        for lo in range(0, c.shape[0], rows):
+            cb = c[lo : lo + rows]
+            W = work[: cb.shape[0]]
+            np.multiply.outer(cb, self.nr_r, out=W)  # `density`'s steps, row by row
+            np.subtract(tol, W, out=W)
+            np.maximum(W, 0.05 * tol, out=W)
+            W *= 8.0
+            np.divide(self.turn_ds, W, out=W)
+            np.sqrt(W, out=W)
+            share[lo : lo + rows] = np.add.reduceat(W, self.stops[:-1], axis=1)
+            total[lo : lo + rows, 0] = W.sum(axis=1)
         # the running sums' error and the block sums' together, with room for the roundings
         # of the bound itself and of the subtraction of 1e-9
-        slack = SUM_SLACK * (S + 2) * 2.0**-53 * W.sum(axis=1, keepdims=True) + 1e-300
+        slack = SUM_SLACK * (S + 2) * 2.0**-53 * total + 1e-300
         low = np.ceil(share - 1e-9 - slack)
         high = np.ceil(share - 1e-9 + slack)
         sure = np.all(low == high, axis=1)

@@ -330,29 +330,34 @@ def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray
     if bad.size:
         # A corner (repeated control points): the tangent is not defined there; use the bisector of
         # the chords to the nearest distinct points on either side. Runs of equal points are found
-        # once, so a long run costs O(n), not O(run²).
+        # once, so a long run costs O(n), not O(run²); and only at the few points that need them.
         tg = tg.copy()
         n = p.shape[0]
-        diff = np.any(p != np.roll(p, -1, axis=0), axis=1)  # point i differs from point i + 1
+        nxt_p = np.roll(p, -1, axis=0)
+        if p.shape[1] == 2:  # point i differs from point i + 1 (column by column: the same)
+            diff = (p[:, 0] != nxt_p[:, 0]) | (p[:, 1] != nxt_p[:, 1])
+        else:
+            diff = np.any(p != nxt_p, axis=1)
         if not closed:
             diff[-1] = True
         if not diff.any():
             return tg  # every point equal: no direction at all
-        idx = np.arange(n)
-        # next distinct point after i: the first j ≥ i with diff[j], plus one
-        nxt_change = np.where(diff, idx, n + idx.max() + 1)
-        ahead = np.minimum.accumulate(np.concatenate([nxt_change, nxt_change + n])[::-1])[::-1]
-        # previous distinct point before i: the last j < i with diff[j]
-        prv_change = np.where(np.roll(diff, 1), idx, -1)
-        if closed:
-            behind = np.maximum.accumulate(np.concatenate([prv_change - n, prv_change]))[n:]
-        else:
-            prv_change[0] = -1
-            behind = np.maximum.accumulate(prv_change)
-        for i in bad:
+        # next distinct point after i: the first j ≥ i with diff[j] (closed: else the first
+        # one, a turn later), plus one
+        ends = np.flatnonzero(diff)
+        k = np.searchsorted(ends, bad)
+        ahead = np.where(k < ends.size, ends[np.minimum(k, ends.size - 1)], ends[0] + n)
+        # previous distinct point before i: the last j ≤ i with diff[j − 1] (-1: none), less one
+        starts = np.roll(diff, 1)
+        if not closed:
+            starts[0] = False
+        starts = np.flatnonzero(starts)
+        k = np.searchsorted(starts, bad, side="right") - 1
+        behind = np.where(k >= 0, starts[np.maximum(k, 0)] if starts.size else -1, -1)
+        for i, a, b in zip(bad, ahead, behind, strict=True):
             acc = np.zeros(p.shape[1])
-            j_next = ahead[i] + 1
-            j_prev = behind[i] - 1
+            j_next = a + 1
+            j_prev = b - 1
             for j, step in ((j_prev, -1), (j_next, 1)):
                 if closed or 0 <= j < n:
                     chord = (p[j % n] - p[i]) * step
