@@ -267,6 +267,7 @@ def _positive(text: str) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    _argparse_messages_once()
     only = _command(argv)
     # the parser of the command alone when the line names one (help, usage errors and every
     # other line: the whole parser, which lists every command)
@@ -339,6 +340,19 @@ def _where(exc: OSError) -> str:
 
         return f"at {printable(str(exc.filename))}"
     return "writing the output"
+
+
+def _argparse_messages_once() -> None:
+    """argparse asks gettext for its messages while it builds a parser (18 times for `build`
+    alone), and gettext looks for the translation files anew each time (the locale's names
+    normalised, a stat per folder: half of building the parser under LANG=C.UTF-8): each
+    message is looked up once per process. The same messages; a locale changed while the
+    process runs is not seen (revsub never changes it)."""
+    import functools
+    import gettext
+
+    if not isinstance(argparse._, functools._lru_cache_wrapper):
+        argparse._ = functools.lru_cache(maxsize=None)(gettext.gettext)
 
 
 #: the commands that build meshes (numpy's temporaries: `_keep_freed_memory`)
