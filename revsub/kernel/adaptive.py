@@ -265,7 +265,7 @@ class _Profile:
         self.turn_ds = self.turn * self.ds
         self.own = self.turn_ds / 8.0  # each segment's own chord error
         self.ex, self.ez = self.ext[:, 0].copy(), self.ext[:, 1].copy()
-        # each segment's run and rise, and its squared length (`_to_segments`'s, made once)
+        # each segment's run and rise, and its squared length, made once
         self.sdx, self.sdz = self.ex[1:] - self.ex[:-1], self.ez[1:] - self.ez[:-1]
         self.sdd = np.maximum(self.sdx * self.sdx + self.sdz * self.sdz, 1e-300)
         keep = {0, *stops} if closed else {0, T - 1, *stops}
@@ -309,18 +309,25 @@ class _Profile:
     def _ring_deviation(self, R: int) -> float:
         """The largest distance from the curve of the midpoints of ring edges, (r cos(π/R), z)
         at every sample (to the segments on both sides of it)."""
-        q = self.s.copy()
-        q[:, 0] *= np.cos(np.pi / R)
         T = self.s.shape[0]
         S = self.ds.shape[0]
-        ext = self.ext
+        qx, qz = self.ex[:T] * np.cos(np.pi / R), self.ez[:T]
         if self.closed:  # S = T: the segment before sample 0 is the closing one, S − 1
-            before = _to_segments(q, np.concatenate([ext[S - 1 : S], ext[: T - 1]]), ext[:T])
-            return float(np.minimum(before, _to_segments(q, ext[:T], ext[1 : T + 1])).max())
+            before = self._to_segments(qx, qz, (np.arange(T) - 1) % S)
+            return float(np.minimum(before, self._to_segments(qx, qz, slice(0, T))).max())
         best = np.full(T, np.inf)  # open: S = T − 1, no segment before the first or after
-        best[1:] = _to_segments(q[1:], ext[: T - 1], ext[1:T])  # the last sample
-        best[:S] = np.minimum(best[:S], _to_segments(q[:S], ext[:S], ext[1 : S + 1]))
+        best[1:] = self._to_segments(qx[1:], qz[1:], slice(0, T - 1))  # the last sample
+        best[:S] = np.minimum(best[:S], self._to_segments(qx[:S], qz[:S], slice(0, S)))
         return float(best.max())
+
+    def _to_segments(self, qx: np.ndarray, qz: np.ndarray, seg) -> np.ndarray:
+        """Distances (N,) from the points (qx, qz) (N,) each to one segment of the samples'
+        polygon, ``seg`` (N indices, or a slice of N), with the segments' runs, rises and
+        squared lengths made once (`deviation` measures the same way)."""
+        dx, dz = self.sdx[seg], self.sdz[seg]
+        wx, wz = qx - self.ex[:-1][seg], qz - self.ez[:-1][seg]
+        t = np.minimum(np.maximum((wx * dx + wz * dz) / self.sdd[seg], 0.0), 1.0)
+        return np.hypot(wx - t * dx, wz - t * dz)
 
     def density(self, R: int, tol: float) -> np.ndarray:
         """Samples per segment (S,) that give every chord the same error: a chord of length L
@@ -423,7 +430,7 @@ class _Profile:
         seg = mid + _OFFSETS
         np.maximum(seg, a[:, None], out=seg)
         np.minimum(seg, b[:, None] - 1, out=seg)
-        # the distance to each segment (`_to_segments`, its steps on (2·WINDOW + 1, C, 4))
+        # the distance to each segment (`_to_segments`'s steps on (2·WINDOW + 1, C, 4))
         dx, dz = self.sdx[seg], self.sdz[seg]
         wx, wz = qx - self.ex[seg], qz - self.ez[seg]
         t = np.minimum(np.maximum((wx * dx + wz * dz) / self.sdd[seg], 0.0), 1.0)
@@ -495,15 +502,6 @@ def _cumulative(w: np.ndarray) -> np.ndarray:
     cum[0] = 0.0
     np.cumsum(w, out=cum[1:])
     return cum
-
-
-def _to_segments(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-    """Distances (N,) from points q (N, 2) to the segments p0 → p1 (N, 2) each."""
-    dx, dz = p1[:, 0] - p0[:, 0], p1[:, 1] - p0[:, 1]
-    wx, wz = q[:, 0] - p0[:, 0], q[:, 1] - p0[:, 1]
-    t = np.minimum(np.maximum((wx * dx + wz * dz) / np.maximum(dx * dx + dz * dz, 1e-300), 0.0),
-                   1.0)
-    return np.hypot(wx - t * dx, wz - t * dz)
 
 
 def _ring_count(rmax: float, error: float, segments: int | None) -> int:
