@@ -163,3 +163,19 @@ def test_the_estimates_of_all_ring_counts_at_once_are_each_ones(monkeypatch, sla
         for rel in (1e-2, 1e-3):
             _call(adaptive, how, data, args, rel * size, None)
     assert len(seen) >= 10
+
+
+def test_the_same_errors_as_the_reference():
+    """Tolerances too small for the kernel's limits fail with the reference's messages."""
+    failed = 0
+    for _, pts, how, data, args, segs in PROFILES[::4]:
+        size = float(np.hypot(*np.ptp(pts, axis=0)))
+        for rel in (1e-9,):
+            old = _call(ref, how, data, args, rel * size, segs)
+            new = _call(adaptive, how, data, args, rel * size, segs)
+            if isinstance(old, str) or isinstance(new, str):
+                assert new == old
+                failed += 1
+            else:
+                assert new.ring == old.ring and _bits(new.samples) == _bits(old.samples)
+    assert failed > 0

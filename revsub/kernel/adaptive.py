@@ -31,6 +31,7 @@ edge midpoints and face centroids against the exact surface, independently of th
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,6 +71,9 @@ PATIENCE = 3
 #: the error of a sum of S shares, in units of S·2^-53 times their total, allowed for by
 #: `_Profile.estimates` (two sums of at most 2 such errors, and the roundings around them)
 SUM_SLACK = 8.0
+#: `_Profile.deviation` measures the bands of all the ring counts placed together in one pass
+#: over their samples up to this many samples in all, row by row beyond
+BATCH = 1 << 14
 #: ring counts tried around the best estimate, and their relative step
 RING_STEPS = 24
 RING_RATIO = 1.03
@@ -198,8 +202,8 @@ def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
     counts = prof.estimates(rings, tolerance)
     est = sorted(rings, key=lambda R: prof.triangles(R, counts[R]))
     best = None
-    for R in est[:3]:
-        idx = prof.place(R, tolerance)
+    tried = est[:3]
+    for R, idx in zip(tried, prof.place(tried, tolerance), strict=True):
         if idx is None:
             continue
         cand = Sampling(prof.s[idx], prof.t[idx], prof.closed, prof.first_pole, prof.last_pole,
@@ -384,36 +388,57 @@ class _Profile:
             cum = _cumulative(w)
         return np.maximum(1, np.ceil(np.diff(cum[self.stops]) - 1e-9).astype(np.int64))
 
-    def chords(self, w: np.ndarray) -> np.ndarray:
-        """The kept sample indices (into ext) for the density w: each piece cut into
-        ceil(its samples) chords of equal share of w, their ends on the nearest samples."""
-        cum = _cumulative(w)
-        k = self._count(w, cum)
-        lo, hi = self.stops[:-1], self.stops[1:]
-        inner = k - 1  # each piece's inner ends
-        piece = np.repeat(self.pieces, inner)
+    def chords(self, W: np.ndarray) -> list[np.ndarray]:
+        """The kept sample indices (into ext) for each row of densities W (K, S): each piece
+        cut into ceil(its samples) chords of equal share of w, their ends on the nearest
+        samples. All the rows in the same numpy calls (each row's own arithmetic)."""
+        K, S = W.shape
+        cum = np.empty((K, S + 1))  # each row's `_cumulative`
+        cum[:, 0] = 0.0
+        np.cumsum(W, axis=1, out=cum[:, 1:])
+        at = cum[:, self.stops]  # (K, P + 1)
+        k = np.maximum(1, np.ceil(np.diff(at, axis=1) - 1e-9).astype(np.int64))  # `_count`
+        P = k.shape[1]
+        inner = (k - 1).ravel()  # each (row, piece)'s inner ends
+        row, piece = np.divmod(np.repeat(np.arange(K * P), inner), P)
         frac = (np.arange(int(inner.sum())) - np.repeat(np.cumsum(inner) - inner, inner)
-                + 1) / np.repeat(k, inner)
-        c_lo = cum[lo][piece]
-        target = c_lo + frac * (cum[hi][piece] - c_lo)
-        pos = np.searchsorted(cum, target)
+                + 1) / np.repeat(k.ravel(), inner)
+        c_lo = at[row, piece]
+        target = c_lo + frac * (at[row, piece + 1] - c_lo)
+        pos = np.empty(target.shape[0], dtype=np.int64)
+        rows = np.searchsorted(row, np.arange(K + 1))  # the targets of each row
+        for r in range(K):
+            pos[rows[r] : rows[r + 1]] = np.searchsorted(cum[r], target[rows[r] : rows[r + 1]])
         np.maximum(pos, 1, out=pos)
-        np.minimum(pos, cum.shape[0] - 1, out=pos)
-        pos -= (target - cum[pos - 1]) < (cum[pos] - target)  # the nearer sample
-        np.maximum(pos, lo[piece] + 1, out=pos)
-        np.minimum(pos, hi[piece] - 1, out=pos)
-        return sorted_unique(np.concatenate((self.stops, pos)))
+        np.minimum(pos, S, out=pos)
+        flat, base = cum.ravel(), row * (S + 1)
+        pos -= (target - flat[base + pos - 1]) < (flat[base + pos] - target)  # the nearer sample
+        np.maximum(pos, self.stops[piece] + 1, out=pos)
+        np.minimum(pos, self.stops[piece + 1] - 1, out=pos)
+        # each row's stops and ends, sorted and once each: one sort of (row, index) keys
+        span = S + 2
+        keys = sorted_unique(np.concatenate(
+            [(np.arange(K)[:, None] * span + self.stops).ravel(), row * span + pos]))
+        cut = np.searchsorted(keys, np.arange(K + 1) * span)
+        return [keys[cut[r] : cut[r + 1]] - r * span for r in range(K)]
 
-    def deviation(self, idx: np.ndarray, R: int) -> np.ndarray:
+    def deviation(self, idxs: list[np.ndarray], rings: list[int]) -> list[np.ndarray]:
         """The deviation of each chord's band (C,) for the kept samples idx (into ext, the stops
-        among them): the largest distance to the curve of the points a mesh is measured at — the
-        profile edge's midpoint, the diagonal's midpoint and the two triangles' centroids, in
-        the (r, z) half-plane — to the exact samples' segments between the chord's ends, plus
-        those segments' own chord error (turn · ds / 8) so that the exact curve is never nearer
-        than measured."""
-        a, b = idx[:-1], idx[1:]
+        among them) of each ring count R (the pairs of ``idxs`` and ``rings``, all in the same
+        numpy calls): the largest distance to the curve of the points a mesh is measured at —
+        the profile edge's midpoint, the diagonal's midpoint and the two triangles' centroids,
+        in the (r, z) half-plane — to the exact samples' segments between the chord's ends,
+        plus those segments' own chord error (turn · ds / 8) so that the exact curve is never
+        nearer than measured."""
+        K, S = len(idxs), self.ds.shape[0]
+        chords = [i.shape[0] - 1 for i in idxs]
+        a = np.concatenate([i[:-1] for i in idxs])
+        b = np.concatenate([i[1:] for i in idxs])
+        # each chord's ring count's constants (the same values as the scalars)
+        c, sn, ct = (np.repeat(np.array([f(R) for R in rings]), chords) for f in
+                     (lambda R: np.cos(np.pi / R), lambda R: np.sin(np.pi / R),
+                      lambda R: np.cos(2 * np.pi / R)))
         ra, za, rb, zb = self.ex[a], self.ez[a], self.ex[b], self.ez[b]
-        c, sn, ct = np.cos(np.pi / R), np.sin(np.pi / R), np.cos(2 * np.pi / R)
         zm = 0.5 * (za + zb)
         # the four points (C, 4), column by column
         qx = np.stack([0.5 * (ra + rb),
@@ -435,59 +460,88 @@ class _Profile:
         wx, wz = qx - self.ex[seg], qz - self.ez[seg]
         t = np.minimum(np.maximum((wx * dx + wz * dz) / self.sdd[seg], 0.0), 1.0)
         best = np.hypot(wx - t * dx, wz - t * dz).min(axis=0)
-        own = np.maximum.reduceat(self.own, a)
-        return np.maximum(best.max(axis=1), self._band_bound(a, b, R)) + own
+        # the rows' segments one after the other: row r's segment j is r·S + j
+        first = a + np.repeat(np.arange(K) * S, chords)
+        own = np.maximum.reduceat(np.tile(self.own, K), first)
+        if K * S <= BATCH:
+            band = self._band_bound(a, b, first, 1.0 - c)
+        else:  # long rows one by one: no copies of the samples' columns to lay them side by side
+            cuts = np.cumsum([0, *chords])
+            band = np.concatenate([self._band_bound(a[i:j], b[i:j], a[i:j], 1.0 - c[i:j])
+                                   for i, j in itertools.pairwise(cuts)])
+        dev = np.maximum(best.max(axis=1), band) + own
+        return np.split(dev, np.cumsum(chords)[:-1])
 
-    def _band_bound(self, a: np.ndarray, b: np.ndarray, R: int) -> np.ndarray:
+    def _band_bound(self, a: np.ndarray, b: np.ndarray, first: np.ndarray,
+                    sag: np.ndarray) -> np.ndarray:
         """A bound (C,) of each band's deviation anywhere on its faces, not only where a mesh
         is measured: at every exact sample j between a chord's ends, its distance h_j from the
         chord plus the faces' radial sag at its place t along the chord — the cross-section of
         the band's two triangles there reaches the middle of a ring chord of radius
         (1 − t) r_a + t r_b, sag r (1 − cos(π/R)) — times the chord normal's radial part.
         Where the curve's bend is uneven (near a corner, a tight turn) the chord's worst point
-        is not at its middle, and the faces' points there are not among those measured."""
+        is not at its middle, and the faces' points there are not among those measured.
+        ``first`` (C,): each chord's first segment among the rows' (K·S,) laid one after the
+        other; ``sag`` (C,): its ring count's 1 − cos(π/R)."""
         S = self.ds.shape[0]
+        K = (first.shape[0] and int(first[-1]) // S) + 1
         # column by column (numpy's reductions over an axis of two are slow); what depends on
-        # the chord alone computed per chord and repeated over its segments (the chords'
-        # segments are 0 .. S - 1 in order)
+        # the chord alone computed per chord and repeated over its segments (each row's
+        # chords' segments are 0 .. S - 1 in order)
         ax, az, bx, bz = self.ex[a], self.ez[a], self.ex[b], self.ez[b]
         dx, dz = bx - ax, bz - az
         length2 = np.maximum(dx * dx + dz * dz, 1e-300)
         nr = np.abs(dz) / np.sqrt(length2)
         count = b - a
-        ax, az, bx, dx, dz, length2, nr = (np.repeat(x, count) for x in
-                                            (ax, az, bx, dx, dz, length2, nr))
-        px, pz = self.ex[:S] - ax, self.ez[:S] - az
+        ax, az, bx, dx, dz, length2, nr, sag = (np.repeat(x, count) for x in
+                                                 (ax, az, bx, dx, dz, length2, nr, sag))
+        ex, ez = (self.ex[:S], self.ez[:S]) if K == 1 else \
+            (np.tile(self.ex[:S], K), np.tile(self.ez[:S], K))
+        px, pz = ex - ax, ez - az
         tt = np.minimum(np.maximum((px * dx + pz * dz) / length2, 0.0), 1.0)
         h = np.hypot(px - tt * dx, pz - tt * dz)
         lin = (1.0 - tt) * ax + tt * bx
-        return np.maximum.reduceat(h + lin * (1.0 - np.cos(np.pi / R)) * nr, a)
+        return np.maximum.reduceat(h + lin * sag * nr, first)
 
-    def place(self, R: int, tol: float) -> np.ndarray | None:
-        """The fewest kept samples (indices into s) found for R within ROUNDS rounds, or None."""
-        w = self.density(R, tol)
-        best, since = None, 0
+    def place(self, rings: list[int], tol: float) -> list[np.ndarray | None]:
+        """For each ring count R of ``rings``, the fewest kept samples (indices into s) found
+        within ROUNDS rounds, or None. The ring counts' rounds side by side, each round of all
+        the counts still placing in the same numpy calls (each count's own arithmetic)."""
+        W = np.stack([self.density(R, tol) for R in rings])  # (K, S)
+        best: list[np.ndarray | None] = [None] * len(rings)
+        since = [0] * len(rings)
+        live = list(range(len(rings)))
         for _ in range(ROUNDS):
-            idx = self.chords(w)
-            if idx.shape[0] > MAX_KEPT:
+            if not live:
+                break
+            idxs = self.chords(W[live])
+            if max(i.shape[0] for i in idxs) > MAX_KEPT:
                 raise ValueError(f"the tolerance is too small for this profile: it needs more "
                                  f"than {MAX_KEPT:,} samples along it")
-            dev = self.deviation(idx, R)
-            ratio = dev / tol
-            since += 1
-            if ratio.max() <= 1.0 and (best is None or idx.shape[0] < best.shape[0]):
-                best, since = idx, 0
-            if best is not None and since >= PATIENCE:
-                break
-            # every chord's share scaled by sqrt(its ratio): the errors even out at the
-            # tolerance, less the one spacing by which a chord's ends may miss their places;
-            # a failed chord's twice over, so that it does not fail again
-            scale = np.sqrt(np.maximum(ratio, 1e-6)) * (1.0 + 1.0 / np.diff(idx))
-            scale[ratio > 1.0] *= 1.01 * np.sqrt(ratio[ratio > 1.0])
-            w = w * np.repeat(scale, np.diff(idx))
-        if best is None:
-            return None
-        return best[:-1] % self.s.shape[0] if self.closed else best
+            devs = self.deviation(idxs, [rings[r] for r in live])
+            moving, scales, steps = [], [], []
+            for r, idx, dev in zip(live, idxs, devs, strict=True):
+                ratio = dev / tol
+                since[r] += 1
+                if ratio.max() <= 1.0 and (best[r] is None or idx.shape[0] < best[r].shape[0]):
+                    best[r], since[r] = idx, 0
+                if best[r] is not None and since[r] >= PATIENCE:
+                    continue
+                # every chord's share scaled by sqrt(its ratio): the errors even out at the
+                # tolerance, less the one spacing by which a chord's ends may miss their
+                # places; a failed chord's twice over, so that it does not fail again
+                step = np.diff(idx)
+                scale = np.sqrt(np.maximum(ratio, 1e-6)) * (1.0 + 1.0 / step)
+                scale[ratio > 1.0] *= 1.01 * np.sqrt(ratio[ratio > 1.0])
+                moving.append(r)
+                scales.append(scale)
+                steps.append(step)
+            if moving:
+                W[moving] = W[moving] * np.repeat(np.concatenate(scales),
+                                                  np.concatenate(steps)).reshape(len(moving), -1)
+            live = moving
+        T = self.s.shape[0]
+        return [None if i is None else (i[:-1] % T if self.closed else i) for i in best]
 
     def triangles(self, R: int, samples: int) -> int:
         poles = int(self.first_pole) + int(self.last_pole)
