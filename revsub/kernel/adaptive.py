@@ -31,7 +31,6 @@ edge midpoints and face centroids against the exact surface, independently of th
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -467,8 +466,10 @@ class _Profile:
             band = self._band_bound(a, b, first, 1.0 - c)
         else:  # long rows one by one: no copies of the samples' columns to lay them side by side
             cuts = np.cumsum([0, *chords])
-            band = np.concatenate([self._band_bound(a[i:j], b[i:j], a[i:j], 1.0 - c[i:j])
-                                   for i, j in itertools.pairwise(cuts)])
+            band = np.concatenate([
+                self._band_bound(a[cuts[r] : cuts[r + 1]], b[cuts[r] : cuts[r + 1]],
+                                 a[cuts[r] : cuts[r + 1]], 1.0 - c[cuts[r] : cuts[r + 1]])
+                for r in range(K)])
         dev = np.maximum(best.max(axis=1), band) + own
         return np.split(dev, np.cumsum(chords)[:-1])
 
