@@ -266,8 +266,8 @@ def _positive(text: str) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv_is_process = argv is None  # the command line of this process: its own to tune
     argv = sys.argv[1:] if argv is None else list(argv)
+    _argparse_messages_once()
     only = _command(argv)
     # the parser of the command alone when the line names one (help, usage errors and every
     # other line: the whole parser, which lists every command)
@@ -277,12 +277,12 @@ def main(argv: list[str] | None = None) -> int:
         _parser().print_help(sys.stderr)
         return EXIT_INPUT
     debug = getattr(args, "debug", False)
+    if args.command in _MESHING:
+        _keep_freed_memory()
     from .errors import RevsubError
     from .lang.source import RsubError, printable
 
     _terminate_as_interrupt()
-    if argv_is_process and args.command in ("build", "check"):
-        _keep_freed_memory()
     try:
         return _COMMANDS[args.command](args)
     except RsubError as exc:
@@ -320,24 +320,6 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERNAL
 
 
-def _keep_freed_memory() -> None:
-    """Keep freed memory in the process for reuse rather than handing it back to the kernel
-    (glibc's ``mallopt``: no mmap below 1 GiB, no trimming of the heap below 1 GiB). By
-    default every large temporary is a fresh mapping, whose pages fault in again each time:
-    a 100,000-point check took 50,000 page faults and 0.16 s of system time, 31,000 and
-    0.09 s kept. For one build or check, which exits when done; elsewhere (another libc)
-    nothing."""
-    import ctypes  # numpy imports it too
-
-    try:
-        libc = ctypes.CDLL(None)
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):
-        return
-    for option in (-3, -1):  # M_MMAP_THRESHOLD, M_TRIM_THRESHOLD (malloc.h)
-        mallopt(ctypes.c_int(option), ctypes.c_int(1 << 30))
-
-
 def _json():
     import json  # only for the commands that print JSON
 
@@ -358,6 +340,42 @@ def _where(exc: OSError) -> str:
 
         return f"at {printable(str(exc.filename))}"
     return "writing the output"
+
+
+def _argparse_messages_once() -> None:
+    """argparse asks gettext for its messages while it builds a parser (18 times for `build`
+    alone), and gettext looks for the translation files anew each time (the locale's names
+    normalised, a stat per folder: half of building the parser under LANG=C.UTF-8): each
+    message is looked up once per process. The same messages; a locale changed while the
+    process runs is not seen (revsub never changes it)."""
+    import functools
+    import gettext
+
+    if not isinstance(argparse._, functools._lru_cache_wrapper):
+        argparse._ = functools.lru_cache(maxsize=None)(gettext.gettext)
+
+
+#: the commands that build meshes (numpy's temporaries: `_keep_freed_memory`)
+_MESHING = frozenset({"build", "check", "compare", "render", "sweep", "view"})
+
+
+def _keep_freed_memory() -> None:
+    """glibc's malloc, for this process: blocks under 4 MiB from the heap, and up to 32 MiB of
+    freed memory kept there. Its defaults give memory back as soon as 128 KiB are free at the
+    top of the heap and map every block over 128 KiB anew (a threshold raised only by frees),
+    so the kernel's numpy temporaries of a few hundred KiB (a profile sampled for a tolerance,
+    a mesh) page-fault afresh each time: a quarter of a vase's `--tolerance` sampling. Blocks
+    of 4 MiB and more are still mapped and given back on their own. Without glibc, nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes  # numpy imports it too
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return
+    mallopt(-1, 32 << 20)  # M_TRIM_THRESHOLD
+    mallopt(-3, 4 << 20)  # M_MMAP_THRESHOLD
 
 
 def _terminate_as_interrupt() -> None:

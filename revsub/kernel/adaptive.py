@@ -67,9 +67,21 @@ MAX_KEPT = 20_000
 ROUNDS = 8
 #: ... ending once this many rounds have found nothing better
 PATIENCE = 3
+#: the error of a sum of S shares, in units of S·2^-53 times their total, allowed for by
+#: `_Profile.estimates` (two sums of at most 2 such errors, and the roundings around them)
+SUM_SLACK = 8.0
+#: `_Profile.deviation` measures the bands of all the ring counts placed together in one pass
+#: over their samples up to this many samples in all, row by row beyond
+BATCH = 1 << 14
 #: ring counts tried around the best estimate, and their relative step
 RING_STEPS = 24
 RING_RATIO = 1.03
+
+
+#: where along a chord `_Profile.deviation` looks for each of its four points' segments, and
+#: the offsets of the segments it tries around that one
+_SHARE = np.array([0.5, 0.5, 1 / 3, 2 / 3])
+_OFFSETS = np.arange(-WINDOW, WINDOW + 1)[:, None, None]
 
 
 @dataclass(frozen=True)
@@ -99,8 +111,10 @@ def _fine(poly, ptens, closed, rule, kind, poles, level):
     """Welded exact limit points of the profile at ``level``: (samples, tangents, layout)."""
     layout = sample_layout(poly, closed, rule, level, True, kind, poles)
     pK, tK = subdivide_curve(poly, ptens, level, closed=closed, ends=rule)
-    lp, tangent = limit_curve(pK, tK, closed=closed, ends=rule)
     T = layout.samples
+    # a profile mirrored about the axis: the limit points of its first half alone
+    lp, tangent = limit_curve(pK, tK, closed=closed, ends=rule,
+                              first=min(T, pK.shape[0]) if closed else None)
     s, t = weld_profile(lp[:T], tangent[:T], layout)
     return s, t, layout
 
@@ -184,10 +198,11 @@ def _adapt(fine, n: int, tolerance: float, segments: int | None) -> Sampling:
         level = top
     rings = prof.ring_counts(tolerance, segments)
     # the estimated count for every ring count, then the verified one for the best few
-    est = sorted(rings, key=lambda R: prof.triangles(R, prof.estimate(R, tolerance)))
+    counts = prof.estimates(rings, tolerance)
+    est = sorted(rings, key=lambda R: prof.triangles(R, counts[R]))
     best = None
-    for R in est[:3]:
-        idx = prof.place(R, tolerance)
+    tried = est[:3]
+    for R, idx in zip(tried, prof.place(tried, tolerance), strict=True):
         if idx is None:
             continue
         cand = Sampling(prof.s[idx], prof.t[idx], prof.closed, prof.first_pole, prof.last_pole,
@@ -227,7 +242,9 @@ class _Profile:
         else:
             prev, nxt = unit[:-1], unit[1:]
         cross = prev[:, 0] * nxt[:, 1] - prev[:, 1] * nxt[:, 0]
-        dot = (prev * nxt).sum(axis=1)
+        # prev · nxt column by column: + 0.0 gives a zero sum the sign numpy's sum over the
+        # axis of two gives it (+0), so that arctan2 below is the same at a zero segment
+        dot = prev[:, 0] * nxt[:, 0] + prev[:, 1] * nxt[:, 1] + 0.0
         at = np.abs(np.arctan2(cross, dot))
         vturn = np.zeros(T)
         if closed:
@@ -251,12 +268,16 @@ class _Profile:
         self.turn_ds = self.turn * self.ds
         self.own = self.turn_ds / 8.0  # each segment's own chord error
         self.ex, self.ez = self.ext[:, 0].copy(), self.ext[:, 1].copy()
+        # each segment's run and rise, and its squared length, made once
+        self.sdx, self.sdz = self.ex[1:] - self.ex[:-1], self.ez[1:] - self.ez[:-1]
+        self.sdd = np.maximum(self.sdx * self.sdx + self.sdz * self.sdz, 1e-300)
         keep = {0, *stops} if closed else {0, T - 1, *stops}
         self.stops = np.array(sorted(k for k in keep if 0 <= k <= S), dtype=np.int64)
         if not closed:
             self.stops = sorted_unique(np.r_[self.stops, S])
         else:
             self.stops = np.r_[self.stops, S]  # the closing copy ends the last piece
+        self.pieces = np.arange(self.stops.shape[0] - 1)
 
     def span(self, tol: float) -> float:
         """Samples the shortest chord spans: with half the tolerance for the profile, a chord of
@@ -291,18 +312,25 @@ class _Profile:
     def _ring_deviation(self, R: int) -> float:
         """The largest distance from the curve of the midpoints of ring edges, (r cos(π/R), z)
         at every sample (to the segments on both sides of it)."""
-        q = self.s.copy()
-        q[:, 0] *= np.cos(np.pi / R)
         T = self.s.shape[0]
         S = self.ds.shape[0]
-        ext = self.ext
+        qx, qz = self.ex[:T] * np.cos(np.pi / R), self.ez[:T]
         if self.closed:  # S = T: the segment before sample 0 is the closing one, S − 1
-            before = _to_segments(q, np.concatenate([ext[S - 1 : S], ext[: T - 1]]), ext[:T])
-            return float(np.minimum(before, _to_segments(q, ext[:T], ext[1 : T + 1])).max())
+            before = self._to_segments(qx, qz, (np.arange(T) - 1) % S)
+            return float(np.minimum(before, self._to_segments(qx, qz, slice(0, T))).max())
         best = np.full(T, np.inf)  # open: S = T − 1, no segment before the first or after
-        best[1:] = _to_segments(q[1:], ext[: T - 1], ext[1:T])  # the last sample
-        best[:S] = np.minimum(best[:S], _to_segments(q[:S], ext[:S], ext[1 : S + 1]))
+        best[1:] = self._to_segments(qx[1:], qz[1:], slice(0, T - 1))  # the last sample
+        best[:S] = np.minimum(best[:S], self._to_segments(qx[:S], qz[:S], slice(0, S)))
         return float(best.max())
+
+    def _to_segments(self, qx: np.ndarray, qz: np.ndarray, seg) -> np.ndarray:
+        """Distances (N,) from the points (qx, qz) (N,) each to one segment of the samples'
+        polygon, ``seg`` (N indices, or a slice of N), with the segments' runs, rises and
+        squared lengths made once (`deviation` measures the same way)."""
+        dx, dz = self.sdx[seg], self.sdz[seg]
+        wx, wz = qx - self.ex[:-1][seg], qz - self.ez[:-1][seg]
+        t = np.minimum(np.maximum((wx * dx + wz * dz) / self.sdd[seg], 0.0), 1.0)
+        return np.hypot(wx - t * dx, wz - t * dz)
 
     def density(self, R: int, tol: float) -> np.ndarray:
         """Samples per segment (S,) that give every chord the same error: a chord of length L
@@ -316,6 +344,42 @@ class _Profile:
         """Profile samples the density of R asks for."""
         return self._count(self.density(R, tol)).sum() + self.stops.shape[0]
 
+    def estimates(self, rings: list[int], tol: float) -> dict[int, int]:
+        """`estimate` of every ring count R of ``rings``, the same integers: every piece's
+        share of the density summed at once for all of them (numpy's sums in blocks), and the
+        count `_count` takes of it (the sequential running sum, slower: a few ns a sample)
+        only for an R where the two could round to different counts. The sums in blocks and
+        the running sum are both within 2 S u of the exact sum of the S shares (u = 2^-53, all
+        shares ≥ 0), so a count whose interval of that width holds no integer is the same."""
+        c = np.array([1.0 - np.cos(np.pi / R) for R in rings])
+        S = self.ds.shape[0]
+        share = np.empty((c.shape[0], self.stops.shape[0] - 1))  # (K, P)
+        total = np.empty((c.shape[0], 1))
+        # a few ring counts at a time, in one scratch array of some 64k values: memory the
+        # process has touched already (fresh pages cost a fault each)
+        rows = max(1, (1 << 16) // max(S, 1))
+        work = np.empty((min(rows, c.shape[0]), S))
+        for lo in range(0, c.shape[0], rows):
+            cb = c[lo : lo + rows]
+            W = work[: cb.shape[0]]
+            np.multiply.outer(cb, self.nr_r, out=W)  # `density`'s steps, row by row
+            np.subtract(tol, W, out=W)
+            np.maximum(W, 0.05 * tol, out=W)
+            W *= 8.0
+            np.divide(self.turn_ds, W, out=W)
+            np.sqrt(W, out=W)
+            share[lo : lo + rows] = np.add.reduceat(W, self.stops[:-1], axis=1)
+            total[lo : lo + rows, 0] = W.sum(axis=1)
+        # the running sums' error and the block sums' together, with room for the roundings
+        # of the bound itself and of the subtraction of 1e-9
+        slack = SUM_SLACK * (S + 2) * 2.0**-53 * total + 1e-300
+        low = np.ceil(share - 1e-9 - slack)
+        high = np.ceil(share - 1e-9 + slack)
+        sure = np.all(low == high, axis=1)
+        k = np.maximum(1, low.astype(np.int64)).sum(axis=1) + self.stops.shape[0]
+        return {R: int(k[i]) if sure[i] else int(self.estimate(R, tol))
+                for i, R in enumerate(rings)}
+
     def _count(self, w: np.ndarray, cum: np.ndarray | None = None) -> np.ndarray:
         """Chords of each piece (between stops) for the density w (S,) (``cum``: its
         `_cumulative`, when made already)."""
@@ -323,111 +387,162 @@ class _Profile:
             cum = _cumulative(w)
         return np.maximum(1, np.ceil(np.diff(cum[self.stops]) - 1e-9).astype(np.int64))
 
-    def chords(self, w: np.ndarray) -> np.ndarray:
-        """The kept sample indices (into ext) for the density w: each piece cut into
-        ceil(its samples) chords of equal share of w, their ends on the nearest samples."""
-        cum = _cumulative(w)
-        k = self._count(w, cum)
-        lo, hi = self.stops[:-1], self.stops[1:]
-        piece = np.repeat(np.arange(lo.shape[0]), k - 1)
-        frac = (np.arange(int((k - 1).sum())) - np.repeat(np.cumsum(k - 1) - (k - 1), k - 1)
-                + 1) / np.repeat(k, k - 1)
-        target = cum[lo[piece]] + frac * (cum[hi[piece]] - cum[lo[piece]])
-        pos = np.searchsorted(cum, target)
-        pos = np.clip(pos, 1, cum.shape[0] - 1)
-        nearer = (target - cum[pos - 1]) < (cum[pos] - target)
-        pos = np.where(nearer, pos - 1, pos)
-        pos = np.clip(pos, lo[piece] + 1, hi[piece] - 1)
-        return sorted_unique(np.r_[self.stops, pos])
+    def chords(self, W: np.ndarray) -> list[np.ndarray]:
+        """The kept sample indices (into ext) for each row of densities W (K, S): each piece
+        cut into ceil(its samples) chords of equal share of w, their ends on the nearest
+        samples. All the rows in the same numpy calls (each row's own arithmetic)."""
+        K, S = W.shape
+        cum = np.empty((K, S + 1))  # each row's `_cumulative`
+        cum[:, 0] = 0.0
+        np.cumsum(W, axis=1, out=cum[:, 1:])
+        at = cum[:, self.stops]  # (K, P + 1)
+        k = np.maximum(1, np.ceil(np.diff(at, axis=1) - 1e-9).astype(np.int64))  # `_count`
+        P = k.shape[1]
+        inner = (k - 1).ravel()  # each (row, piece)'s inner ends
+        row, piece = np.divmod(np.repeat(np.arange(K * P), inner), P)
+        frac = (np.arange(int(inner.sum())) - np.repeat(np.cumsum(inner) - inner, inner)
+                + 1) / np.repeat(k.ravel(), inner)
+        c_lo = at[row, piece]
+        target = c_lo + frac * (at[row, piece + 1] - c_lo)
+        pos = np.empty(target.shape[0], dtype=np.int64)
+        rows = np.searchsorted(row, np.arange(K + 1))  # the targets of each row
+        for r in range(K):
+            pos[rows[r] : rows[r + 1]] = np.searchsorted(cum[r], target[rows[r] : rows[r + 1]])
+        np.maximum(pos, 1, out=pos)
+        np.minimum(pos, S, out=pos)
+        flat, base = cum.ravel(), row * (S + 1)
+        pos -= (target - flat[base + pos - 1]) < (flat[base + pos] - target)  # the nearer sample
+        np.maximum(pos, self.stops[piece] + 1, out=pos)
+        np.minimum(pos, self.stops[piece + 1] - 1, out=pos)
+        # each row's stops and ends, sorted and once each: one sort of (row, index) keys
+        span = S + 2
+        keys = sorted_unique(np.concatenate(
+            [(np.arange(K)[:, None] * span + self.stops).ravel(), row * span + pos]))
+        cut = np.searchsorted(keys, np.arange(K + 1) * span)
+        return [keys[cut[r] : cut[r + 1]] - r * span for r in range(K)]
 
-    def deviation(self, idx: np.ndarray, R: int) -> np.ndarray:
+    def deviation(self, idxs: list[np.ndarray], rings: list[int]) -> list[np.ndarray]:
         """The deviation of each chord's band (C,) for the kept samples idx (into ext, the stops
-        among them): the largest distance to the curve of the points a mesh is measured at — the
-        profile edge's midpoint, the diagonal's midpoint and the two triangles' centroids, in
-        the (r, z) half-plane — to the exact samples' segments between the chord's ends, plus
-        those segments' own chord error (turn · ds / 8) so that the exact curve is never nearer
-        than measured."""
-        a, b = idx[:-1], idx[1:]
-        A, B = self.ext[a], self.ext[b]
-        ra, za, rb, zb = A[:, 0], A[:, 1], B[:, 0], B[:, 1]
-        c, sn, ct = np.cos(np.pi / R), np.sin(np.pi / R), np.cos(2 * np.pi / R)
+        among them) of each ring count R (the pairs of ``idxs`` and ``rings``, all in the same
+        numpy calls): the largest distance to the curve of the points a mesh is measured at —
+        the profile edge's midpoint, the diagonal's midpoint and the two triangles' centroids,
+        in the (r, z) half-plane — to the exact samples' segments between the chord's ends,
+        plus those segments' own chord error (turn · ds / 8) so that the exact curve is never
+        nearer than measured."""
+        K, S = len(idxs), self.ds.shape[0]
+        chords = [i.shape[0] - 1 for i in idxs]
+        a = np.concatenate([i[:-1] for i in idxs])
+        b = np.concatenate([i[1:] for i in idxs])
+        # each chord's ring count's constants (the same values as the scalars)
+        c, sn, ct = (np.repeat(np.array([f(R) for R in rings]), chords) for f in
+                     (lambda R: np.cos(np.pi / R), lambda R: np.sin(np.pi / R),
+                      lambda R: np.cos(2 * np.pi / R)))
+        ra, za, rb, zb = self.ex[a], self.ez[a], self.ex[b], self.ez[b]
         zm = 0.5 * (za + zb)
-        pts = np.empty((a.shape[0], 4, 2))  # (C, 4, 2)
-        pts[:, 0, 0] = 0.5 * (ra + rb)
-        pts[:, 0, 1] = zm
-        pts[:, 1, 0] = 0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0))
-        pts[:, 1, 1] = zm
-        pts[:, 2, 0] = np.hypot(c * (2 * ra + rb), sn * rb) / 3
-        pts[:, 2, 1] = (2 * za + zb) / 3
-        pts[:, 3, 0] = np.hypot(c * (ra + 2 * rb), sn * ra) / 3
-        pts[:, 3, 1] = (za + 2 * zb) / 3
+        # the four points (C, 4), column by column
+        qx = np.stack([0.5 * (ra + rb),
+                       0.5 * np.sqrt(np.maximum(ra * ra + rb * rb + 2 * ra * rb * ct, 0.0)),
+                       np.hypot(c * (2 * ra + rb), sn * rb) / 3,
+                       np.hypot(c * (ra + 2 * rb), sn * ra) / 3], axis=1)
+        qz = np.stack([zm, zm, (2 * za + zb) / 3, (za + 2 * zb) / 3], axis=1)
         # each point's nearest segments: around the one at its share of the chord's length
         # (the points lie within the band of the chord; WINDOW segments on each side)
         cum = self.cum
-        share = np.array([0.5, 0.5, 1 / 3, 2 / 3])
-        target = cum[a][:, None] + share * (cum[b] - cum[a])[:, None]  # (C, 4)
+        target = cum[a][:, None] + _SHARE * (cum[b] - cum[a])[:, None]  # (C, 4)
         mid = np.searchsorted(cum, target) - 1
         # every offset at once: (2·WINDOW + 1, C, 4) segments, each clipped to the chord's
-        seg = mid + np.arange(-WINDOW, WINDOW + 1)[:, None, None]
+        seg = mid + _OFFSETS
         np.maximum(seg, a[:, None], out=seg)
         np.minimum(seg, b[:, None] - 1, out=seg)
-        sg = seg.reshape(-1)
-        q = np.broadcast_to(pts.reshape(1, -1, 2), (seg.shape[0], pts.shape[0] * 4, 2))
-        best = _to_segments(q.reshape(-1, 2), self.ext[sg], self.ext[sg + 1]).reshape(
-            seg.shape).min(axis=0)
-        own = np.maximum.reduceat(self.own, a)
-        return np.maximum(best.max(axis=1), self._band_bound(a, b, R)) + own
+        # the distance to each segment (`_to_segments`'s steps on (2·WINDOW + 1, C, 4))
+        dx, dz = self.sdx[seg], self.sdz[seg]
+        wx, wz = qx - self.ex[seg], qz - self.ez[seg]
+        t = np.minimum(np.maximum((wx * dx + wz * dz) / self.sdd[seg], 0.0), 1.0)
+        best = np.hypot(wx - t * dx, wz - t * dz).min(axis=0)
+        # the rows' segments one after the other: row r's segment j is r·S + j
+        first = a + np.repeat(np.arange(K) * S, chords)
+        own = np.maximum.reduceat(np.tile(self.own, K), first)
+        if K * S <= BATCH:
+            band = self._band_bound(a, b, first, 1.0 - c)
+        else:  # long rows one by one: no copies of the samples' columns to lay them side by side
+            cuts = np.cumsum([0, *chords])
+            band = np.concatenate([
+                self._band_bound(a[cuts[r] : cuts[r + 1]], b[cuts[r] : cuts[r + 1]],
+                                 a[cuts[r] : cuts[r + 1]], 1.0 - c[cuts[r] : cuts[r + 1]])
+                for r in range(K)])
+        dev = np.maximum(best.max(axis=1), band) + own
+        return np.split(dev, np.cumsum(chords)[:-1])
 
-    def _band_bound(self, a: np.ndarray, b: np.ndarray, R: int) -> np.ndarray:
+    def _band_bound(self, a: np.ndarray, b: np.ndarray, first: np.ndarray,
+                    sag: np.ndarray) -> np.ndarray:
         """A bound (C,) of each band's deviation anywhere on its faces, not only where a mesh
         is measured: at every exact sample j between a chord's ends, its distance h_j from the
         chord plus the faces' radial sag at its place t along the chord — the cross-section of
         the band's two triangles there reaches the middle of a ring chord of radius
         (1 − t) r_a + t r_b, sag r (1 − cos(π/R)) — times the chord normal's radial part.
         Where the curve's bend is uneven (near a corner, a tight turn) the chord's worst point
-        is not at its middle, and the faces' points there are not among those measured."""
+        is not at its middle, and the faces' points there are not among those measured.
+        ``first`` (C,): each chord's first segment among the rows' (K·S,) laid one after the
+        other; ``sag`` (C,): its ring count's 1 − cos(π/R)."""
         S = self.ds.shape[0]
+        K = (first.shape[0] and int(first[-1]) // S) + 1
         # column by column (numpy's reductions over an axis of two are slow); what depends on
-        # the chord alone computed per chord and repeated over its segments (the chords'
-        # segments are 0 .. S - 1 in order)
+        # the chord alone computed per chord and repeated over its segments (each row's
+        # chords' segments are 0 .. S - 1 in order)
         ax, az, bx, bz = self.ex[a], self.ez[a], self.ex[b], self.ez[b]
         dx, dz = bx - ax, bz - az
         length2 = np.maximum(dx * dx + dz * dz, 1e-300)
         nr = np.abs(dz) / np.sqrt(length2)
         count = b - a
-        ax, az, bx, dx, dz, length2, nr = (np.repeat(x, count) for x in
-                                            (ax, az, bx, dx, dz, length2, nr))
-        px, pz = self.ex[:S] - ax, self.ez[:S] - az
+        ax, az, bx, dx, dz, length2, nr, sag = (np.repeat(x, count) for x in
+                                                 (ax, az, bx, dx, dz, length2, nr, sag))
+        ex, ez = (self.ex[:S], self.ez[:S]) if K == 1 else \
+            (np.tile(self.ex[:S], K), np.tile(self.ez[:S], K))
+        px, pz = ex - ax, ez - az
         tt = np.minimum(np.maximum((px * dx + pz * dz) / length2, 0.0), 1.0)
         h = np.hypot(px - tt * dx, pz - tt * dz)
         lin = (1.0 - tt) * ax + tt * bx
-        return np.maximum.reduceat(h + lin * (1.0 - np.cos(np.pi / R)) * nr, a)
+        return np.maximum.reduceat(h + lin * sag * nr, first)
 
-    def place(self, R: int, tol: float) -> np.ndarray | None:
-        """The fewest kept samples (indices into s) found for R within ROUNDS rounds, or None."""
-        w = self.density(R, tol)
-        best, since = None, 0
+    def place(self, rings: list[int], tol: float) -> list[np.ndarray | None]:
+        """For each ring count R of ``rings``, the fewest kept samples (indices into s) found
+        within ROUNDS rounds, or None. The ring counts' rounds side by side, each round of all
+        the counts still placing in the same numpy calls (each count's own arithmetic)."""
+        W = np.stack([self.density(R, tol) for R in rings])  # (K, S)
+        best: list[np.ndarray | None] = [None] * len(rings)
+        since = [0] * len(rings)
+        live = list(range(len(rings)))
         for _ in range(ROUNDS):
-            idx = self.chords(w)
-            if idx.shape[0] > MAX_KEPT:
+            if not live:
+                break
+            idxs = self.chords(W[live])
+            if max(i.shape[0] for i in idxs) > MAX_KEPT:
                 raise ValueError(f"the tolerance is too small for this profile: it needs more "
                                  f"than {MAX_KEPT:,} samples along it")
-            dev = self.deviation(idx, R)
-            ratio = dev / tol
-            since += 1
-            if ratio.max() <= 1.0 and (best is None or idx.shape[0] < best.shape[0]):
-                best, since = idx, 0
-            if best is not None and since >= PATIENCE:
-                break
-            # every chord's share scaled by sqrt(its ratio): the errors even out at the
-            # tolerance, less the one spacing by which a chord's ends may miss their places;
-            # a failed chord's twice over, so that it does not fail again
-            scale = np.sqrt(np.maximum(ratio, 1e-6)) * (1.0 + 1.0 / np.diff(idx))
-            scale[ratio > 1.0] *= 1.01 * np.sqrt(ratio[ratio > 1.0])
-            w = w * np.repeat(scale, np.diff(idx))
-        if best is None:
-            return None
-        return best[:-1] % self.s.shape[0] if self.closed else best
+            devs = self.deviation(idxs, [rings[r] for r in live])
+            moving, scales, steps = [], [], []
+            for r, idx, dev in zip(live, idxs, devs, strict=True):
+                ratio = dev / tol
+                since[r] += 1
+                if ratio.max() <= 1.0 and (best[r] is None or idx.shape[0] < best[r].shape[0]):
+                    best[r], since[r] = idx, 0
+                if best[r] is not None and since[r] >= PATIENCE:
+                    continue
+                # every chord's share scaled by sqrt(its ratio): the errors even out at the
+                # tolerance, less the one spacing by which a chord's ends may miss their
+                # places; a failed chord's twice over, so that it does not fail again
+                step = np.diff(idx)
+                scale = np.sqrt(np.maximum(ratio, 1e-6)) * (1.0 + 1.0 / step)
+                scale[ratio > 1.0] *= 1.01 * np.sqrt(ratio[ratio > 1.0])
+                moving.append(r)
+                scales.append(scale)
+                steps.append(step)
+            if moving:
+                W[moving] = W[moving] * np.repeat(np.concatenate(scales),
+                                                  np.concatenate(steps)).reshape(len(moving), -1)
+            live = moving
+        T = self.s.shape[0]
+        return [None if i is None else (i[:-1] % T if self.closed else i) for i in best]
 
     def triangles(self, R: int, samples: int) -> int:
         poles = int(self.first_pole) + int(self.last_pole)
@@ -442,15 +557,6 @@ def _cumulative(w: np.ndarray) -> np.ndarray:
     cum[0] = 0.0
     np.cumsum(w, out=cum[1:])
     return cum
-
-
-def _to_segments(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-    """Distances (N,) from points q (N, 2) to the segments p0 → p1 (N, 2) each."""
-    dx, dz = p1[:, 0] - p0[:, 0], p1[:, 1] - p0[:, 1]
-    wx, wz = q[:, 0] - p0[:, 0], q[:, 1] - p0[:, 1]
-    t = np.minimum(np.maximum((wx * dx + wz * dz) / np.maximum(dx * dx + dz * dz, 1e-300), 0.0),
-                   1.0)
-    return np.hypot(wx - t * dx, wz - t * dz)
 
 
 def _ring_count(rmax: float, error: float, segments: int | None) -> int:

@@ -194,18 +194,25 @@ def _stencil_matrices(first, second, *, end: bool) -> np.ndarray:
     """
     a = np.asarray(first, dtype=np.float64)
     b = np.asarray(second, dtype=np.float64)
-    mats = np.zeros((PRODUCT_ROUNDS, a.shape[0], 3, 3))
-    for m in mats:
-        a, b = update_tension(a), update_tension(b)
-        ua, ub = 1.0 / (4.0 + 4.0 * a), 1.0 / (4.0 + 4.0 * b)
-        if end:
-            m[:, 0, 0] = 1.0
-            m[:, 1, 0] = m[:, 1, 1] = 0.5
-            m[:, 2, 0], m[:, 2, 1], m[:, 2, 2] = ua, 1.0 - ua - ub, ub
-        else:
-            m[:, 0, 0] = m[:, 0, 1] = 0.5
-            m[:, 1, 0], m[:, 1, 1], m[:, 1, 2] = ua, 1.0 - ua - ub, ub
-            m[:, 2, 1] = m[:, 2, 2] = 0.5
+    B = a.shape[0]
+    # the tensions of every round first (one after the other, both segments at once), then
+    # every round's weights at once: the same values as round by round, in a few calls
+    ab = np.empty((PRODUCT_ROUNDS, 2 * B))
+    cur = np.concatenate([a, b])
+    for row in ab:
+        cur = update_tension(cur)
+        row[:] = cur
+    u = 1.0 / (4.0 + 4.0 * ab)
+    ua, ub = u[:, :B], u[:, B:]
+    mats = np.zeros((PRODUCT_ROUNDS, B, 3, 3))
+    if end:
+        mats[:, :, 0, 0] = 1.0
+        mats[:, :, 1, 0] = mats[:, :, 1, 1] = 0.5
+        mats[:, :, 2, 0], mats[:, :, 2, 1], mats[:, :, 2, 2] = ua, 1.0 - ua - ub, ub
+    else:
+        mats[:, :, 0, 0] = mats[:, :, 0, 1] = 0.5
+        mats[:, :, 1, 0], mats[:, :, 1, 1], mats[:, :, 1, 2] = ua, 1.0 - ua - ub, ub
+        mats[:, :, 2, 1] = mats[:, :, 2, 2] = 0.5
     return mats
 
 
@@ -225,41 +232,42 @@ def _pull_back(mats: np.ndarray, start: np.ndarray, scale: float, limit0) -> np.
 
 
 def limit_masks(left, right):
-    """Limit/tangent masks for many vertices: closed form where left == right, product elsewhere."""
+    """Limit/tangent masks for many vertices: closed form where left == right, product elsewhere.
 
+    left, right (B,) float64; returns (limit (B, 3), tangent (B, 3)) float64. The closed form is
+    written everywhere first (the same values at the vertices where it holds) and the few
+    vertices between segments of different tension overwritten, with no boolean masks."""
     lim = np.empty((left.shape[0], 3))
     tan = np.empty((left.shape[0], 3))
-    uni = left == right
-    if uni.all():  # the common case: every vertex between segments of one tension
-        w = _weights(left)
-        lim[:, 0], lim[:, 1], lim[:, 2] = w, 1.0 - 2.0 * w, w
-        tan[:] = (-0.5, 0.0, 0.5)
-        return lim, tan
-    w = _weights(left[uni])
-    lim[uni, 0], lim[uni, 1], lim[uni, 2] = w, 1.0 - 2.0 * w, w
-    tan[uni] = (-0.5, 0.0, 0.5)  # symmetric mask: the tangent is along p_1 − p_{-1}
-    if np.any(~uni):
+    w = _weights(left)
+    lim[:, 0], lim[:, 1], lim[:, 2] = w, 1.0 - 2.0 * w, w
+    tan[:] = (-0.5, 0.0, 0.5)  # symmetric mask: the tangent is along p_1 − p_{-1}
+    odd = np.flatnonzero(left != right)
+    if odd.size:
         # Few distinct (left, right) pairs: the vertices inherited from the coarse polygon.
-        pairs, inv = np.unique(
-            np.stack([left[~uni], right[~uni]], axis=1), axis=0, return_inverse=True
-        )
+        pairs, inv = np.unique(np.stack([left[odd], right[odd]], axis=1), axis=0,
+                               return_inverse=True)
         lm, tm = vertex_limit_masks(pairs[:, 0], pairs[:, 1])
-        lim[~uni], tan[~uni] = lm[inv.ravel()], tm[inv.ravel()]
+        lim[odd], tan[odd] = lm[inv.ravel()], tm[inv.ravel()]
     return lim, tan
 
 
 def _weights(t: np.ndarray) -> np.ndarray:
-    """`limit_weight` of every entry of t (B,): computed once per distinct tension (a level-K
-    polygon has as many as its coarse polygon), the same values."""
+    """`limit_weight` of every entry of t (B,): computed once per run of equal tensions (a
+    level-K polygon has as many as its coarse polygon has segments, each one run), the same
+    values."""
     from .tension import limit_weight
 
-    vals, inv = np.unique(t, return_inverse=True)
-    if 8 * vals.size > t.size:
+    if t.size == 0:
         return limit_weight(t)
-    return limit_weight(vals)[inv.ravel()]
+    starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]])
+    if 8 * starts.size > t.size:
+        return limit_weight(t)
+    return np.repeat(limit_weight(t[starts]), np.diff(np.r_[starts, t.size]))
 
 
-def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpolate"):
+def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpolate",
+                first: int | None = None):
     """Project the vertices of a (subdivided) polygon onto its limit curve.
 
     points: (n, d) float64, tensions: (n_seg,) float64 — the current tensions α_k, as returned by
@@ -268,14 +276,23 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
     `curve_vertices`). Exact for uniform tension (closed form, eq. 17 generalised); the product
     method of `vertex_limit_masks` at vertices between segments of different tension. A zero
     tangent (at a sharp, triple point) is replaced by the bisector of the chords next to it.
+    ``first``: for a closed polygon, only its first ``first`` vertices (m = first ≤ n; the same
+    values as the first rows of the whole), e.g. one half of a profile mirrored about the axis.
     """
     p, t = check_curve(points, tensions, closed, ends)
     if closed:
-        left, right = np.roll(t, 1), t
-        pm, pp = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        n = p.shape[0]
+        m = n if first is None else int(first)
+        if not 1 <= m <= n:
+            raise ValueError(f"first must be in 1..{n}, got {first!r}")
+        # vertex i between segments i − 1 and i, with points i − 1 and i + 1 (cyclic)
+        left, right = np.concatenate([t[-1:], t[: m - 1]]), t[:m]
+        pm = np.concatenate([p[-1:], p[: m - 1]])
+        pp = p[1 : m + 1] if m < n else np.concatenate([p[1:], p[:1]])
+        p_m = p[:m]
         lim, tan = limit_masks(left, right)
-        lp = lim[:, :1] * pm + lim[:, 1:2] * p + lim[:, 2:] * pp
-        tg = tan[:, :1] * pm + tan[:, 1:2] * p + tan[:, 2:] * pp
+        lp = lim[:, :1] * pm + lim[:, 1:2] * p_m + lim[:, 2:] * pp
+        tg = tan[:, :1] * pm + tan[:, 1:2] * p_m + tan[:, 2:] * pp
         return lp, _unit_tangents(tg, p, closed=True)
     lim, tan = limit_masks(t[:-1], t[1:])
     lp = np.zeros_like(p)
@@ -295,36 +312,52 @@ def limit_curve(points, tensions, *, closed: bool = False, ends: str = "interpol
     return lp, _unit_tangents(tg, p, closed=False)
 
 
+def _norms(v: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(v, axis=1)`` of v (m, d), the same values: for d = 2 column by column
+    (a reduction over an axis of two is slow)."""
+    if v.ndim == 2 and v.shape[1] == 2:
+        x, y = v[:, 0], v[:, 1]
+        return np.sqrt(x * x + y * y)
+    return np.linalg.norm(v, axis=1)
+
+
 def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray:
-    norm = np.linalg.norm(tg, axis=1)
+    """tg (m, d) made unit, the tangents of the first m ≤ n vertices of the polygon p (n, d);
+    a zero one replaced by the bisector of the chords to the nearest distinct points."""
+    norm = _norms(tg)
     scale = max(float(np.abs(p).max()), 1e-300)
     bad = np.flatnonzero(norm <= 1e-12 * scale)
     if bad.size:
         # A corner (repeated control points): the tangent is not defined there; use the bisector of
         # the chords to the nearest distinct points on either side. Runs of equal points are found
-        # once, so a long run costs O(n), not O(run²).
+        # once, so a long run costs O(n), not O(run²); and only at the few points that need them.
         tg = tg.copy()
         n = p.shape[0]
-        diff = np.any(p != np.roll(p, -1, axis=0), axis=1)  # point i differs from point i + 1
+        nxt_p = np.roll(p, -1, axis=0)
+        if p.shape[1] == 2:  # point i differs from point i + 1 (column by column: the same)
+            diff = (p[:, 0] != nxt_p[:, 0]) | (p[:, 1] != nxt_p[:, 1])
+        else:
+            diff = np.any(p != nxt_p, axis=1)
         if not closed:
             diff[-1] = True
         if not diff.any():
             return tg  # every point equal: no direction at all
-        idx = np.arange(n)
-        # next distinct point after i: the first j ≥ i with diff[j], plus one
-        nxt_change = np.where(diff, idx, n + idx.max() + 1)
-        ahead = np.minimum.accumulate(np.concatenate([nxt_change, nxt_change + n])[::-1])[::-1]
-        # previous distinct point before i: the last j < i with diff[j]
-        prv_change = np.where(np.roll(diff, 1), idx, -1)
-        if closed:
-            behind = np.maximum.accumulate(np.concatenate([prv_change - n, prv_change]))[n:]
-        else:
-            prv_change[0] = -1
-            behind = np.maximum.accumulate(prv_change)
+        # next distinct point after i: the first j ≥ i with diff[j] (closed: else the first
+        # one, a turn later), plus one
+        ends = np.flatnonzero(diff)
+        k = np.searchsorted(ends, bad)
+        ahead = np.where(k < ends.size, ends[np.minimum(k, ends.size - 1)], ends[0] + n)
+        # previous distinct point before i: the last j ≤ i with diff[j − 1] (-1: none), less one
+        starts = np.roll(diff, 1)
+        if not closed:
+            starts[0] = False
+        starts = np.flatnonzero(starts)
+        k = np.searchsorted(starts, bad, side="right") - 1
+        behind = np.where(k >= 0, starts[np.maximum(k, 0)] if starts.size else -1, -1)
         # every corner at once: the sum of the unit chords to the nearest distinct points
         # behind and ahead (a chord past an open end, or of length zero, left out)
         acc = np.zeros((bad.shape[0], p.shape[1]))
-        for j, step in ((behind[bad] - 1, -1.0), (ahead[bad] + 1, 1.0)):
+        for j, step in ((behind - 1, -1.0), (ahead + 1, 1.0)):
             chord = (p[j % n] - p[bad]) * step
             length = np.sqrt(np.einsum("ij,ij->i", chord, chord))
             use = length > 0
@@ -332,5 +365,5 @@ def _unit_tangents(tg: np.ndarray, p: np.ndarray, *, closed: bool) -> np.ndarray
                 use &= (j >= 0) & (j < n)
             acc[use] += chord[use] / length[use, None]
         tg[bad] = acc
-        norm = np.linalg.norm(tg, axis=1)
+        norm = _norms(tg)
     return tg / np.maximum(norm, 1e-300)[:, None]
