@@ -206,3 +206,12 @@ def test_region_area_against_romberg():
     ref = (16 * r1[1] - r1[0]) / 15
     assert abs(r1[1] - ref) <= 1e-13 * ref
     assert abs(got - ref) <= 1e-13 * ref
+
+
+def test_the_written_out_gauss_rule_is_numpys():
+    """The 8-point rule kernel.pieces writes out (not to import numpy.polynomial) is
+    leggauss(8)'s to the bit."""
+    import revsub.kernel.pieces as pieces
+
+    x, w = np.polynomial.legendre.leggauss(8)
+    assert np.array_equal(0.5 * (x + 1.0), pieces._X8) and np.array_equal(0.5 * w, pieces._W8)

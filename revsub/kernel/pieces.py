@@ -47,7 +47,15 @@ MIXED_LEVELS = 40
 #: bisections of one interval at most (2^-48 of a span: below every coordinate's rounding)
 MAX_DEPTH = 48
 
-_X8, _W8 = np.polynomial.legendre.leggauss(8)
+#: the 8-point Gauss–Legendre rule on [−1, 1], as numpy.polynomial.legendre.leggauss(8) gives
+#: it to the bit (tests/test_limit_measures.py): written out, since importing numpy.polynomial
+#: costs every check some 5 ms
+_X8 = np.array([-0.9602898564975362, -0.7966664774136267, -0.525532409916329,
+                -0.18343464249564978, 0.18343464249564978, 0.525532409916329,
+                0.7966664774136267, 0.9602898564975362])
+_W8 = np.array([0.10122853629037706, 0.22238103445337443, 0.3137066458778869,
+                0.36268378337836166, 0.36268378337836166, 0.3137066458778869,
+                0.22238103445337443, 0.10122853629037706])
 _X8, _W8 = 0.5 * (_X8 + 1.0), 0.5 * _W8  # on [0, 1]
 #: nodes of one interval's rule and its two halves' rules, in units of the interval
 _NODES = np.concatenate([_X8, 0.5 * _X8, 0.5 + 0.5 * _X8])
