@@ -360,12 +360,14 @@ _MESHING = frozenset({"build", "check", "compare", "render", "sweep", "view"})
 
 
 def _keep_freed_memory() -> None:
-    """glibc's malloc, for this process: blocks under 4 MiB from the heap, and up to 32 MiB of
-    freed memory kept there. Its defaults give memory back as soon as 128 KiB are free at the
-    top of the heap and map every block over 128 KiB anew (a threshold raised only by frees),
-    so the kernel's numpy temporaries of a few hundred KiB (a profile sampled for a tolerance,
-    a mesh) page-fault afresh each time: a quarter of a vase's `--tolerance` sampling. Blocks
-    of 4 MiB and more are still mapped and given back on their own. Without glibc, nothing."""
+    """glibc's malloc, for this process: blocks under 64 MiB from the heap, and up to 128 MiB
+    of freed memory kept there. Its defaults give memory back as soon as 128 KiB are free at
+    the top of the heap and map every block over 128 KiB anew (a threshold raised only by
+    frees), so the kernel's numpy temporaries (a profile sampled for a tolerance, a mesh)
+    page-fault afresh each time: a quarter of a vase's `--tolerance` sampling. A 100,000-point
+    check: 50,800 page faults by default, 33,000 with blocks under 4 MiB from the heap, 23,600
+    under 64 MiB. Blocks of 64 MiB and more are still mapped and given back on their own.
+    Without glibc, nothing."""
     if not sys.platform.startswith("linux"):
         return
     import ctypes  # numpy imports it too
@@ -374,8 +376,8 @@ def _keep_freed_memory() -> None:
         mallopt = ctypes.CDLL(None).mallopt
     except (OSError, AttributeError):  # not glibc (musl has no mallopt)
         return
-    mallopt(-1, 32 << 20)  # M_TRIM_THRESHOLD
-    mallopt(-3, 4 << 20)  # M_MMAP_THRESHOLD
+    mallopt(-1, 128 << 20)  # M_TRIM_THRESHOLD
+    mallopt(-3, 64 << 20)  # M_MMAP_THRESHOLD
 
 
 def _terminate_as_interrupt() -> None:
