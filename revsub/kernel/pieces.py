@@ -291,7 +291,7 @@ def limit_integrals(points, tensions, *, closed: bool, rule: str, first: int | N
         chords.append((chord, direction))
     Q, base, G, share, sign = (x[0] if len(x) == 1 else np.concatenate(x)
                                for x in (Q, base, G, share, sign))
-    out, err = _integrate(base, Q, G, share, sign, rtol)
+    out, err = _integrate(base, Q, G, share, sign, rtol, region)
     for (a, b), direction in chords:  # the last 2^-MIXED_LEVELS of a span: its chord
         x0, z0, x1, z1 = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
         out[0] += direction * np.pi * float(np.sum((x0 * x0 + x0 * x1 + x1 * x1) * (z1 - z0))) / 3.0
@@ -354,11 +354,12 @@ def _mixed_pieces(win, ta, tb, tc, far_mixed):
             (start, end))
 
 
-def _integrate(base, Q, G, share, sign, rtol):
+def _integrate(base, Q, G, share, sign, rtol, region=True):
     """Adaptive Gauss–Legendre over pieces: base (P, 2) and Q (P, 4, 2) the control points'
     offsets from it, G (P,) γ, share (P,)
     each piece's length in level-0 span units, sign (P,) ±1 for V (a piece read backward).
-    Returns ([V, A, R], [error V, error A, error R])."""
+    Returns ([V, A, R], [error V, error A, error R]); R and its error zero unless ``region``
+    (the volume and the area need not pay for it)."""
     total_share = float(share.sum())
     if G.size and G.min() == G.max():  # one tension throughout (the common case): no sort
         vals, inv = G[:1], np.zeros(G.shape[0], dtype=np.int64)
@@ -377,11 +378,12 @@ def _integrate(base, Q, G, share, sign, rtol):
         if not piece.size:
             break
         if whole is None:
-            res = _rules(base, Q, inv, vals, coef, piece, lo, width, sign, _NODES, _WEIGHTS)
+            res = _rules(base, Q, inv, vals, coef, piece, lo, width, sign, _NODES, _WEIGHTS,
+                         region)
             whole, parts = res[..., 0], res[..., 1:]
         else:  # only the halves' rules are new
             parts = _rules(base, Q, inv, vals, coef, piece, lo, width, sign, _NODES[8:],
-                           _WEIGHTS[8:, 1:])
+                           _WEIGHTS[8:, 1:], region)
         halves = parts[..., 0] + parts[..., 1]
         diff = np.abs(whole - halves)  # (I, 3)
         # |whole − halves| estimates the error of the whole interval's rule; the halves'
@@ -415,7 +417,7 @@ def _integrate(base, Q, G, share, sign, rtol):
 _CHUNK = 2048
 
 
-def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
+def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights, region):
     """Rules over every interval: (I, 3, R) float64, [V, A, R] × the R columns of ``weights``
     (N, R) over ``nodes`` (N,) in units of the interval (`_NODES`, `_WEIGHTS`: the interval's
     8-point rule and its halves'). Every interval of one pass has the same width."""
@@ -445,7 +447,8 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
                 r = rows[c : c + _CHUNK]
                 q, b = Q[piece[r]], base[piece[r]]
                 res[r] = _sums(b[:, :1] + q[..., 0] @ bv, b[:, 1:] + q[..., 1] @ bv,
-                               q[..., 0] @ bd, q[..., 1] @ bd, w, sign[piece[r]], weights)
+                               q[..., 0] @ bd, q[..., 1] @ bd, w, sign[piece[r]], weights,
+                               region)
         return res
     s = lo_of[:, None] + w * nodes  # (K, N)
     B = span_basis(vals[g_of][:, None], coef[g_of][:, None], s)  # (2, K, N, 4)
@@ -457,23 +460,27 @@ def _rules(base, Q, inv, vals, coef, piece, lo, width, sign, nodes, weights):
         z = b[:, 1:] + np.einsum("inj,ij->in", B[0][kk], q[..., 1])
         dx = np.einsum("inj,ij->in", B[1][kk], q[..., 0])
         dz = np.einsum("inj,ij->in", B[1][kk], q[..., 1])
-        res[rows] = _sums(x, z, dx, dz, w, sign[piece[rows]], weights)
+        res[rows] = _sums(x, z, dx, dz, w, sign[piece[rows]], weights, region)
     return res
 
 
-def _sums(x, z, dx, dz, width, sign, weights):
+def _sums(x, z, dx, dz, width, sign, weights, region=True):
     """(I, 3, R) from the values x, z (I, N) and derivatives d/ds at the intervals' nodes,
     the width of every interval and sign (I,): ∫ π x² z' ds, ∫ 2π x |p'| ds and ∫ x z' ds
-    (the first and last times sign) by each of the R rules of ``weights`` (N, R)."""
+    (the first and last times sign) by each of the R rules of ``weights`` (N, R); the last
+    zero unless ``region``."""
     dx *= dx
     dz2 = dz * dz
     dx += dz2
     np.sqrt(dx, out=dx)
     dx *= x  # x |p'|
     out = np.empty((x.shape[0], 3, weights.shape[1]))
-    np.multiply(x, dz, out=dz2)  # x z' (dz2 reused)
-    out[:, 2] = (dz2 @ weights) * width
-    out[:, 2] *= sign[:, None]
+    if region:
+        np.multiply(x, dz, out=dz2)  # x z' (dz2 reused)
+        out[:, 2] = (dz2 @ weights) * width
+        out[:, 2] *= sign[:, None]
+    else:
+        out[:, 2] = 0.0
     x *= x
     x *= dz  # x² z'
     out[:, 0] = (x @ weights) * (np.pi * width)
