@@ -205,48 +205,12 @@ def test_bad_input_is_refused():
         subdivide_curve(np.zeros((3, 2)), [1, 1], 1, ends="extend")
 
 
-def _unit_tangents_loop(tg, p, *, closed):
-    """`revsub.kernel.curve._unit_tangents` as it was, a Python loop over the corners: the
-    reference of its vectorised form."""
-    norm = np.linalg.norm(tg, axis=1)
-    scale = max(float(np.abs(p).max()), 1e-300)
-    bad = np.flatnonzero(norm <= 1e-12 * scale)
-    if bad.size:
-        tg = tg.copy()
-        n = p.shape[0]
-        diff = np.any(p != np.roll(p, -1, axis=0), axis=1)
-        if not closed:
-            diff[-1] = True
-        if not diff.any():
-            return tg
-        idx = np.arange(n)
-        nxt_change = np.where(diff, idx, n + idx.max() + 1)
-        ahead = np.minimum.accumulate(np.concatenate([nxt_change, nxt_change + n])[::-1])[::-1]
-        prv_change = np.where(np.roll(diff, 1), idx, -1)
-        if closed:
-            behind = np.maximum.accumulate(np.concatenate([prv_change - n, prv_change]))[n:]
-        else:
-            prv_change[0] = -1
-            behind = np.maximum.accumulate(prv_change)
-        for i in bad:
-            acc = np.zeros(p.shape[1])
-            j_next = ahead[i] + 1
-            j_prev = behind[i] - 1
-            for j, step in ((j_prev, -1), (j_next, 1)):
-                if closed or 0 <= j < n:
-                    chord = (p[j % n] - p[i]) * step
-                    length = np.linalg.norm(chord)
-                    if length > 0:
-                        acc += chord / length
-            tg[i] = acc
-        norm = np.linalg.norm(tg, axis=1)
-    return tg / np.maximum(norm, 1e-300)[:, None]
-
-
 def test_corner_tangents_vectorised_equal_the_loop():
     """The bisectors at corners (zero tangents at repeated points), all at once, equal the
-    former loop over them to the bit: random polygons of repeated points, open and closed,
-    every point one, tangents zero at random."""
+    former loop over them (tests/curve_reference.py) to the bit: random polygons of repeated
+    points, open and closed, every point one, tangents zero at random."""
+    from curve_reference import _unit_tangents as _unit_tangents_loop
+
     from revsub.kernel.curve import _unit_tangents
 
     rng = np.random.default_rng(3)
