@@ -344,8 +344,7 @@ def float32_collapse(mesh: TriMesh) -> int:
         # are rounded and tested; every other one provably keeps its area in float32
         step, shortest = grid["step"], grid["shortest"]
         tt = t[grid["suspects"]]
-        used = np.sort(tt, axis=None)  # np.unique's values (its first call imports numpy.ma)
-        used = used[np.r_[True, used[1:] != used[:-1]]] if used.size else used
+        used = sorted_unique(tt.ravel())
         v32 = v[used].astype(np.float32).astype(np.float64)
         tt = np.searchsorted(used, tt)
         a, b, c = v32[tt[:, 0]], v32[tt[:, 1]], v32[tt[:, 2]]
