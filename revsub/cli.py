@@ -384,26 +384,27 @@ def _terminate_as_interrupt() -> None:
     """SIGTERM, SIGHUP, SIGQUIT, SIGUSR1 and SIGUSR2 (a killed job, a closed terminal, a stray
     signal) unwind like Ctrl-C, so a write in progress removes its temporary files and leaves
     the previous outputs intact."""
-    import signal
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    for sig in STOP_SIGNALS[1:]:  # SIGINT is Python's KeyboardInterrupt already
-        if hasattr(signal, sig):
-            try:
-                signal.signal(getattr(signal, sig), handler)
-            except ValueError:  # not the main thread
-                pass
+    _handle(STOP_SIGNALS[1:], handler)  # SIGINT is Python's KeyboardInterrupt already
 
 
 def _default_signals() -> None:
     import signal
 
-    for sig in STOP_SIGNALS:
+    _handle(STOP_SIGNALS, signal.SIG_DFL)
+
+
+def _handle(names, handler) -> None:
+    """``handler`` for each signal of ``names`` that this system has (from the main thread)."""
+    import signal
+
+    for sig in names:
         if hasattr(signal, sig):
             try:
-                signal.signal(getattr(signal, sig), signal.SIG_DFL)
+                signal.signal(getattr(signal, sig), handler)
             except ValueError:  # not the main thread
                 pass
 
