@@ -23,10 +23,9 @@ integrand's error falls by about 2^-16 when the interval is halved); from the se
 it is scaled by the rate observed from the parent's difference, never above 1 (a kink's rate,
 about 1/4, gains nearly nothing). On the 100,000-point zigzag this kept one bisection of
 three: 6.5 M → 4.2 M evaluations, the area 8e-15 from the tighter result, its estimate honest
-(tests/test_limit_measures.py checks it against a fixed fine rule).
-The area's integrand x·sqrt(x'² + z'²) has complex
-singularities close to the span where the curve turns sharply (a zigzag profile's turns),
-which no fixed rule would meet; the bisection finds them.
+(tests/test_limit_measures.py checks it against a fixed fine rule). The area's integrand
+x·sqrt(x'² + z'²) has complex singularities close to the span where the curve turns sharply
+(a zigzag profile's turns), which no fixed rule would meet; the bisection finds them.
 
 Tests: tests/test_limit_measures.py holds these pieces to the scheme's own limit points at
 dyadic parameters (tensions from −1 to 1e12, both end rules, closed polygons) and the measures
