@@ -2048,7 +2048,7 @@ def _corner_sides(samples: np.ndarray, profile: ProfileCurve, found: list | None
                 np.sum(t_in * t_out, axis=1) > 0)
         keep = np.flatnonzero(~tangent)
         c, t_in, t_out = c[keep], t_in[keep], t_out[keep]
-        size = float(np.linalg.norm(samples.max(axis=0) - samples.min(axis=0)))
+        size = _size(samples)
         tol = 1e-12 * size
         windows = []  # per axis: (order, first, count) of each corner's window
         for axis in (0, 1):
